@@ -1,0 +1,49 @@
+"""Entry-point guard for MPI runs: an exception on one rank must not leave the other ranks hanging.
+
+An uncaught exception ends only its own rank; the others block forever in their next collective. `run_guarded`
+prints the one-line message from the failing rank and calls `comm.Abort(1)`, which ends every rank, so mpiexec
+exits non-zero. mpi4py is imported only when no communicator is passed.
+"""
+from __future__ import annotations
+
+import os
+import sys
+import traceback
+from typing import Callable
+
+
+def error_line(exc: BaseException) -> str:
+    """'mpisph: error: <message>' on one line; the exception type is named unless it is a ValueError
+    (ConfigError included), whose messages already say what is wrong."""
+    text = " ".join(str(exc).split()) or type(exc).__name__
+    if not isinstance(exc, ValueError):
+        text = f"{type(exc).__name__}: {text}"
+    return f"mpisph: error: {text}"
+
+
+def run_guarded(fn: Callable[[], object], comm=None):
+    """Return `fn()`; on any exception print `error_line` to stderr (this rank only) and `comm.Abort(1)`.
+
+    `comm` defaults to MPI.COMM_WORLD. Ranks failing at the same time each print their own line.
+    MPISPH_TRACEBACK=1 prints the traceback first. `SystemExit` with code 0/None passes through; another
+    integer code aborts with that code, a message code is printed as the error.
+    """
+    if comm is None:
+        from mpi4py import MPI
+
+        comm = MPI.COMM_WORLD
+    try:
+        return fn()
+    except SystemExit as exc:
+        if exc.code in (None, 0):
+            raise
+        if isinstance(exc.code, int):
+            comm.Abort(exc.code)
+        else:
+            print(f"mpisph: error: {' '.join(str(exc.code).split())}", file=sys.stderr, flush=True)
+            comm.Abort(1)
+    except BaseException as exc:  # noqa: BLE001 - any failure must take all ranks down
+        if os.environ.get("MPISPH_TRACEBACK"):
+            traceback.print_exc()
+        print(error_line(exc), file=sys.stderr, flush=True)
+        comm.Abort(1)

@@ -1,0 +1,55 @@
+"""SPH smoothing kernels W(r, h) with support 2h, in 2D and 3D (SPEC section 1).
+
+Cubic B-spline (Monaghan & Lattanzio 1985): W = sigma_d (1 - 1.5 q^2 + 0.75 q^3) for q < 1,
+sigma_d 0.25 (2 - q)^3 for 1 <= q < 2, q = r/h, sigma_d = 10/(7 pi h^2) (2D), 1/(pi h^3) (3D).
+Wendland C2 (Wendland 1995; Dehnen & Aly 2012), support 2h: W = sigma_d (1 - q/2)^4 (1 + 2 q),
+sigma_d = 7/(4 pi h^2) (2D), 21/(16 pi h^3) (3D). W has units 1/m^d; dW/dr 1/m^(d+1).
+"""
+import math
+
+from numba import njit
+
+CUBIC = 0
+WENDLAND_C2 = 1
+KERNELS = {"cubic": CUBIC, "wendland_c2": WENDLAND_C2}
+SUPPORT = 2.0  # kernel support radius in units of h
+
+
+@njit(cache=True)
+def norm(h, dim, kind):
+    """Normalisation sigma_d / h^d of kernel `kind`."""
+    if kind == CUBIC:
+        return 10.0 / (7.0 * math.pi * h * h) if dim == 2 else 1.0 / (math.pi * h * h * h)
+    return 7.0 / (4.0 * math.pi * h * h) if dim == 2 else 21.0 / (16.0 * math.pi * h * h * h)
+
+
+@njit(cache=True)
+def w(r, h, dim, kind):
+    """Kernel value W(r, h) in 1/m^dim."""
+    q = r / h
+    if q >= 2.0:
+        return 0.0
+    s = norm(h, dim, kind)
+    if kind == CUBIC:
+        if q < 1.0:
+            return s * (1.0 - 1.5 * q * q + 0.75 * q * q * q)
+        t = 2.0 - q
+        return s * 0.25 * t * t * t
+    t = 1.0 - 0.5 * q
+    return s * t * t * t * t * (1.0 + 2.0 * q)
+
+
+@njit(cache=True)
+def dw_dr(r, h, dim, kind):
+    """Radial derivative dW/dr in 1/m^(dim+1); grad_i W_ij = dW/dr * r_ij / r."""
+    q = r / h
+    if q >= 2.0:
+        return 0.0
+    s = norm(h, dim, kind) / h
+    if kind == CUBIC:
+        if q < 1.0:
+            return s * (-3.0 * q + 2.25 * q * q)
+        t = 2.0 - q
+        return -s * 0.75 * t * t
+    t = 1.0 - 0.5 * q
+    return -s * 5.0 * q * t * t * t

@@ -1,0 +1,131 @@
+"""Particles as a struct of arrays, and the registry of every per-particle field.
+
+A `Particles` object holds one numpy array per field; the first axis is the particle. The first `n_local`
+rows are the particles this rank owns; rows `n_local:` are ghosts (halo copies from other ranks or mirror
+images at walls), whose contents are valid only for the fields the domain layer last refreshed.
+
+Which fields exist is decided by the scene's effects (`mpisph.pipeline`): a switched-off effect allocates
+nothing. Units are SI. In 2D, mass is per unit length (kg/m) and density stays kg/m^3.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class FieldSpec:
+    """What a field is: `shape` is 'scalar', 'vector' (d) or 'tensor' (d x d); `unit` is SI."""
+
+    name: str
+    shape: str
+    dtype: str
+    unit: str
+    description: str
+
+
+_SPECS = [
+    FieldSpec("gid", "scalar", "int64", "1", "global particle id, unique over all ranks"),
+    FieldSpec("mat", "scalar", "int32", "1", "material index into the scene's material table"),
+    FieldSpec("x", "vector", "float64", "m", "position"),
+    FieldSpec("v", "vector", "float64", "m/s", "velocity"),
+    FieldSpec("m", "scalar", "float64", "kg (3D), kg/m (2D)", "particle mass (per unit length in 2D)"),
+    FieldSpec("h", "scalar", "float64", "m", "smoothing length (kernel support 2h)"),
+    FieldSpec("rho", "scalar", "float64", "kg/m^3", "density, integrated with the continuity equation"),
+    FieldSpec("S", "tensor", "float64", "Pa", "deviatoric stress tensor (tension positive)"),
+    FieldSpec("rho0p", "scalar", "float64", "kg/m^3", "Sirono reference density rho0' (stress-free density)"),
+    FieldSpec("K", "scalar", "float64", "Pa", "Sirono stored bulk modulus K(rho0')"),
+    FieldSpec("rho_cp", "scalar", "float64", "kg/m^3", "largest density reached in compressive flow (diagnostic)"),
+    FieldSpec("rho_cm", "scalar", "float64", "kg/m^3", "smallest density reached in tensile flow (diagnostic)"),
+    FieldSpec("boundary", "scalar", "int8", "1", "1 for boundary particles whose acceleration is zeroed"),
+    FieldSpec("body", "scalar", "int32", "1", "rigid-body index, -1 for deformable particles"),
+    FieldSpec("alpha", "scalar", "float64", "1", "artificial viscosity alpha from the contact rule (seed 4.1)"),
+    FieldSpec("rank", "scalar", "int32", "1", "owning MPI rank (output only)"),
+    FieldSpec("p", "scalar", "float64", "Pa", "pressure (output only; compression positive)"),
+]
+FIELDS: dict[str, FieldSpec] = {s.name: s for s in _SPECS}
+
+#: fields every scene has
+CORE_FIELDS = ("gid", "mat", "x", "v", "m", "h", "rho")
+
+
+def field_shape(name: str, n: int, dim: int) -> tuple[int, ...]:
+    """Array shape of field `name` for `n` particles in `dim` dimensions."""
+    kind = FIELDS[name].shape
+    if kind == "scalar":
+        return (n,)
+    if kind == "vector":
+        return (n, dim)
+    return (n, dim, dim)
+
+
+class Particles:
+    """Struct of arrays: `p.x`, `p.rho`, ... ; `p.names` lists the allocated fields.
+
+    `n_local` rows are owned; `len(p)` counts owned + ghost rows.
+    """
+
+    def __init__(self, dim: int, arrays: dict[str, np.ndarray], n_local: int | None = None):
+        if dim not in (2, 3):
+            raise ValueError(f"dim = {dim!r}: allowed 2 or 3")
+        self.dim = dim
+        self.arrays = dict(arrays)
+        n = len(next(iter(self.arrays.values()))) if self.arrays else 0
+        for k, a in self.arrays.items():
+            if len(a) != n:
+                raise ValueError(f"field {k!r} has {len(a)} rows, expected {n}")
+        self.n_local = n if n_local is None else n_local
+
+    @classmethod
+    def empty(cls, dim: int, n: int, names) -> "Particles":
+        """Zero-filled particles with the given fields (gid set to -1, body to -1)."""
+        arrays = {}
+        for k in names:
+            arrays[k] = np.zeros(field_shape(k, n, dim), dtype=FIELDS[k].dtype)
+        if "gid" in arrays:
+            arrays["gid"][:] = -1
+        if "body" in arrays:
+            arrays["body"][:] = -1
+        return cls(dim, arrays, n)
+
+    def __getattr__(self, name):
+        try:
+            return self.__dict__["arrays"][name]
+        except KeyError:
+            raise AttributeError(name) from None
+
+    def __len__(self) -> int:
+        return len(self.arrays["gid"])
+
+    def __contains__(self, name: str) -> bool:
+        return name in self.arrays
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(self.arrays)
+
+    def owned(self) -> "Particles":
+        """A copy holding only the owned rows."""
+        return Particles(self.dim, {k: a[: self.n_local].copy() for k, a in self.arrays.items()})
+
+    def take(self, idx) -> "Particles":
+        """A copy of rows `idx` (all become owned)."""
+        return Particles(self.dim, {k: a[idx].copy() for k, a in self.arrays.items()})
+
+    def with_ghosts(self, ghosts: "Particles") -> "Particles":
+        """Owned rows of self followed by the rows of `ghosts` (same fields)."""
+        arrays = {k: np.concatenate([a[: self.n_local], ghosts.arrays[k]]) for k, a in self.arrays.items()}
+        return Particles(self.dim, arrays, self.n_local)
+
+    @staticmethod
+    def concatenate(parts: list["Particles"]) -> "Particles":
+        """Owned rows of several particle sets in order."""
+        dim = parts[0].dim
+        names = parts[0].names
+        return Particles(dim, {k: np.concatenate([p.arrays[k][: p.n_local] for p in parts]) for k in names})
+
+    def sorted_by_gid(self) -> "Particles":
+        """Owned rows reordered by global id (for comparisons across rank counts)."""
+        order = np.argsort(self.gid[: self.n_local], kind="stable")
+        return self.take(order)

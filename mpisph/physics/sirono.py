@@ -1,0 +1,106 @@
+"""Modified Sirono equation of state (seed eq. 7) as a per-particle state machine (SPEC section 2), in Pa.
+
+State per particle: density rho, reference (stress-free) density rho0', stored bulk modulus K and the
+diagnostics rho_c+ (largest density in compressive flow) and rho_c- (smallest in tensile flow).
+Filling factor phi = rho / rho_s with rho_s = row[RHO0]. Pressure is positive in compression.
+
+Committed update, once per accepted step (ungated rule, SPEC decision):
+  p_tr = K (rho/rho0' - 1);
+  p_tr >= Sigma(phi): compressive flow, p = Sigma, K = K(rho), rho0' = rho / (1 + Sigma/K), rho_c+ = max;
+  p_tr <= T(phi):     tensile flow,     p = T,     K = K(rho), rho0' = rho / (1 + T/K),     rho_c- = min;
+  otherwise elastic, p = p_tr, state unchanged.
+After flow, p = K (rho/rho0' - 1) is the elastic line through the last plastic point; unloading reaches p = 0 at
+rho = rho0' (permanent filling factor rho0'/rho_s). At phi >= phi2 Sigma = +inf, so no compressive flow (no
+further compaction: the particle is elastic in compression); tensile flow stays possible there.
+Predictor stages use p = clip(K (rho/rho0' - 1), T, Sigma) and leave the state alone. After a commit that
+clipping returns the committed pressure, so the solver can take p from `stage_pressure` at any time.
+"""
+import numpy as np
+from numba import njit
+
+from mpisph.materials import EOS, K0, PHI2, RHO0, RHO_FLOOR
+from mpisph.physics.strength import bulk_modulus, compressive_strength, tensile_strength
+
+SIRONO = 2  # EOS kind of mpisph.materials.EOS_KINDS["sirono"]
+ELASTIC, COMPRESSIVE_FLOW, TENSILE_FLOW = 0, 1, 2
+
+
+@njit(cache=True)
+def stage_pressure(rho, rho0p, K, row):
+    """p = clip(K (rho/rho0' - 1), T(phi), Sigma(phi)) in Pa, phi = rho/rho_s; no state change."""
+    phi = rho / row[RHO0]
+    p = K * (rho / rho0p - 1.0)
+    sig = compressive_strength(phi, row)
+    if p > sig:
+        return sig
+    t = tensile_strength(phi, row)
+    if p < t:
+        return t
+    return p
+
+
+@njit(cache=True)
+def commit_particle(rho, rho0p, K, rho_cp, rho_cm, row):
+    """One committed EOS update of one particle.
+
+    Returns (p, rho0p_new, K_new, rho_cp_new, rho_cm_new, regime), regime 0 elastic, 1 compressive flow,
+    2 tensile flow.
+    """
+    phi = rho / row[RHO0]
+    p_tr = K * (rho / rho0p - 1.0)
+    sig = compressive_strength(phi, row)  # +inf at phi >= phi2: never compressive flow there
+    if p_tr >= sig:
+        k_new = bulk_modulus(rho, row)
+        return sig, rho / (1.0 + sig / k_new), k_new, max(rho_cp, rho), rho_cm, COMPRESSIVE_FLOW
+    t = tensile_strength(phi, row)
+    if p_tr <= t:
+        k_new = bulk_modulus(rho, row)
+        return t, rho / (1.0 + t / k_new), k_new, rho_cp, min(rho_cm, rho), TENSILE_FLOW
+    return p_tr, rho0p, K, rho_cp, rho_cm, ELASTIC
+
+
+@njit(cache=True)
+def commit_all(n, mat, rho, rho0p, K, rho_cp, rho_cm, table, counts):
+    """Committed update in place for particles 0..n-1 of Sirono materials (row[EOS] == 2).
+
+    First clamps rho >= RHO_FLOOR * rho_s (in place). `counts` (int64, length 4) accumulates
+    [n_compressive_flow, n_tensile_flow, n_density_floor_clamps, n_at_phi2].
+    """
+    for i in range(n):
+        row = table[mat[i]]
+        if row[EOS] != SIRONO:
+            continue
+        rho_min = row[RHO_FLOOR] * row[RHO0]
+        if rho[i] < rho_min:
+            rho[i] = rho_min
+            counts[2] += 1
+        if rho[i] >= row[PHI2] * row[RHO0]:
+            counts[3] += 1
+        _, rho0p[i], K[i], rho_cp[i], rho_cm[i], regime = commit_particle(
+            rho[i], rho0p[i], K[i], rho_cp[i], rho_cm[i], row)
+        if regime == COMPRESSIVE_FLOW:
+            counts[0] += 1
+        elif regime == TENSILE_FLOW:
+            counts[1] += 1
+
+
+@njit(cache=True)
+def initial_state(n, mat, rho, table):
+    """Initial (rho0p, K, rho_cp, rho_cm) arrays of length n: rho0' = rho_c+ = rho_c- = rho, K = K(rho).
+
+    Non-Sirono particles get rho0' = rho_c+- = rho and K = row[K0] (unused by their equations of state).
+    """
+    rho0p = np.empty(n)
+    k = np.empty(n)
+    rho_cp = np.empty(n)
+    rho_cm = np.empty(n)
+    for i in range(n):
+        row = table[mat[i]]
+        rho0p[i] = rho[i]
+        rho_cp[i] = rho[i]
+        rho_cm[i] = rho[i]
+        if row[EOS] == SIRONO:
+            k[i] = bulk_modulus(rho[i], row)
+        else:
+            k[i] = row[K0]
+    return rho0p, k, rho_cp, rho_cm

@@ -1,0 +1,276 @@
+"""Right-hand sides of solid SPH, built per scene from the effects it enables (SPEC section 1, seed eq. 1-6).
+
+`make_kernels(opts)` returns numba functions compiled for one frozen `Options`; every switch is a closure
+constant, so a disabled term is removed at compile time (it does no work and reads no array).
+
+- `prepare` (all rows, owned and ghost): pressure from the EOS, deviatoric stress limited by von Mises for the
+  stage (SPEC section 3), P-wave speed, artificial stress tensor.
+- `contact_alpha` (owned rows): the seed's viscosity rule, alpha on a material that has it and on every particle
+  with a neighbour of such a material (seed section 4.1).
+- `rates` (owned rows, gather form): the fused pair loop over neighbours in their fixed order:
+  continuity   d rho_i/dt = rho_i sum_j V_j v_ij . C_i grad W_ij                                   (seed eq. 1)
+  velocity gradient G_i^ab = -sum_j V_j v_ij^a (C_i grad W_ij)^b, eps = sym G, Omega = skew G
+  momentum     dv_i/dt = sum_j m_j (sigma_i/rho_i^2 + sigma_j/rho_j^2 - Pi_ij I + f^n (R_i/rho_i^2 + R_j/rho_j^2)) . grad W_ij + g
+                                                                                                    (seed eq. 2, 3)
+  Hooke/Jaumann dS_i/dt = 2 mu (eps - tr(eps)/d I) + Omega S - S Omega                             (seed eq. 4-6)
+  XSPH         dx_i/dt = v_i + eps_x sum_j (m_j/rho_ij) (v_j - v_i) W_ij
+"""
+from __future__ import annotations
+
+import functools
+import hashlib
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from numba import njit
+
+from . import materials as M
+from .kernels import dw_dr, w
+from .physics.artificial_stress import artificial_stress_tensor
+from .physics.correction import safeguarded_inverse_transpose
+from .physics.eos import bulk_stiffness, p_wave_speed, pressure
+from .physics.plasticity import limit_deviator
+from .physics.strength import shear_modulus, shear_strength
+from . import kernels as _kernels
+from .physics import artificial_stress as _astress, correction as _corr, eos as _eos, plasticity as _plast
+from .physics import sirono as _sirono, strength as _strength
+
+AV_OFF, AV_ALL, AV_CONTACT = 0, 1, 2
+
+
+@dataclass(frozen=True)
+class Options:
+    """Compile-time switches of the right-hand side (hashable: kernels are cached per value)."""
+
+    dim: int = 3
+    kernel: int = 0
+    solid_stress: bool = True
+    porosity: bool = False
+    plasticity: bool = False
+    tensorial_correction: bool = False
+    viscosity: int = AV_OFF
+    av_beta: bool = False
+    artificial_stress: bool = False
+    as_exponent: float = 4.0
+    xsph: bool = False
+    gravity: bool = False
+    boundary: bool = False
+
+
+def _source_key() -> int:
+    """A hash of the modules whose njit functions the kernels below call.
+
+    numba keys a cached function on its own file's text and its closure values only, so an edit in, say,
+    physics/correction.py would otherwise leave a stale compiled `rates` in the cache. The key is a closure
+    constant of every kernel: changing any of these sources forces a recompile.
+    """
+    h = hashlib.sha256()
+    for mod in (_kernels, _astress, _corr, _eos, _plast, _sirono, _strength, M):
+        h.update(Path(mod.__file__).read_bytes())
+    return int.from_bytes(h.digest()[:7], "little")
+
+
+SOURCE_KEY = _source_key()
+
+
+@functools.lru_cache(maxsize=None)
+def make_kernels(opts: Options):
+    """Compile the stage functions for `opts`; returns (prepare, contact_alpha, rates)."""
+    DIM = opts.dim
+    KIND = opts.kernel
+    SOLID = opts.solid_stress
+    POROUS = opts.porosity
+    PLASTIC = opts.plasticity
+    TCORR = opts.tensorial_correction
+    AV = opts.viscosity
+    AVBETA = opts.av_beta
+    ASTRESS = opts.artificial_stress
+    AS_N = opts.as_exponent
+    XSPH = opts.xsph
+    GRAV = opts.gravity
+    BOUND = opts.boundary
+    SRC = SOURCE_KEY  # closure constant: part of numba's cache key (see _source_key)
+
+    @njit(cache=True)
+    def prepare(n_all, mat, rho, rho0p, K, S, table, as_eps, p, Slim, c, R):
+        """Per-row stage quantities: p (Pa), Slim (Pa), c (m/s), R (Pa)."""
+        if SRC < 0:  # never: only here to put SRC into the cache key
+            return
+        sig = np.zeros((DIM, DIM))
+        for i in range(n_all):
+            row = table[mat[i]]
+            if POROUS:
+                pi = pressure(rho[i], rho0p[i], K[i], row)
+                ki = K[i]
+            else:
+                pi = pressure(rho[i], 0.0, 0.0, row)
+                ki = 0.0
+            p[i] = pi
+            c[i] = p_wave_speed(rho[i], ki, row, DIM, SOLID)
+            if SOLID:
+                for a in range(DIM):
+                    for b in range(DIM):
+                        Slim[i, a, b] = S[i, a, b]
+                if PLASTIC and row[M.SHEAR_MODEL] >= 0.0:
+                    y = shear_strength(rho[i] / row[M.RHO0], row)
+                    limit_deviator(Slim, i, y, int(row[M.LIMITER]), DIM)
+            if ASTRESS:
+                for a in range(DIM):
+                    for b in range(DIM):
+                        sig[a, b] = Slim[i, a, b] if SOLID else 0.0
+                    sig[a, a] -= pi
+                artificial_stress_tensor(sig, as_eps, DIM, R[i])
+
+    @njit(cache=True)
+    def contact_alpha(n_own, offsets, index, mat, table, alpha):
+        """alpha_i = alpha of its material, or the largest alpha of a neighbour of another material."""
+        if SRC < 0:
+            return
+        for i in range(n_own):
+            ai = table[mat[i], M.ALPHA]
+            if ai == 0.0:
+                for k in range(offsets[i], offsets[i + 1]):
+                    j = index[k]
+                    if mat[j] != mat[i]:
+                        ai = max(ai, table[mat[j], M.ALPHA])
+            alpha[i] = ai
+
+    @njit(cache=True)
+    def rates(n_own, offsets, index, x, v, m, h, rho, K, mat, p, Slim, c, R, alpha, table, g, boundary, dp,
+              xsph_eps, dxdt, dvdt, drho, dS, mu_max, counters):
+        """Fill dxdt, dvdt (m/s^2), drho (kg/m^3/s), dS (Pa/s) and mu_max (m/s) for owned rows."""
+        if SRC < 0:
+            return
+        Cm = np.zeros((DIM, DIM))
+        Mm = np.zeros((DIM, DIM))
+        G = np.zeros((DIM, DIM))
+        gw = np.zeros(DIM)
+        cg = np.zeros(DIM)
+        acc = np.zeros(DIM)
+        xs = np.zeros(DIM)
+        for i in range(n_own):
+            rho_i = rho[i]
+            hi = h[i]
+            if TCORR:
+                for a in range(DIM):
+                    for b in range(DIM):
+                        Mm[a, b] = 0.0
+                for k in range(offsets[i], offsets[i + 1]):
+                    j = index[k]
+                    r2 = 0.0
+                    for a in range(DIM):
+                        r2 += (x[i, a] - x[j, a]) ** 2
+                    r = math.sqrt(r2)
+                    if r == 0.0:
+                        continue
+                    f = dw_dr(r, 0.5 * (hi + h[j]), DIM, KIND) / r
+                    vj = m[j] / rho[j]
+                    for a in range(DIM):
+                        for b in range(DIM):
+                            Mm[a, b] += vj * (x[j, a] - x[i, a]) * f * (x[i, b] - x[j, b])
+                if safeguarded_inverse_transpose(Mm, DIM, Cm):
+                    counters[0] += 1
+            for a in range(DIM):
+                acc[a] = 0.0
+                xs[a] = 0.0
+                for b in range(DIM):
+                    G[a, b] = 0.0
+            dr = 0.0
+            mumax = 0.0
+            inv_r2i = 1.0 / (rho_i * rho_i)
+            for k in range(offsets[i], offsets[i + 1]):
+                j = index[k]
+                r2 = 0.0
+                for a in range(DIM):
+                    r2 += (x[i, a] - x[j, a]) ** 2
+                r = math.sqrt(r2)
+                if r == 0.0:
+                    continue
+                hij = 0.5 * (hi + h[j])
+                f = dw_dr(r, hij, DIM, KIND) / r
+                for a in range(DIM):
+                    gw[a] = f * (x[i, a] - x[j, a])
+                if TCORR:
+                    for a in range(DIM):
+                        s = 0.0
+                        for b in range(DIM):
+                            s += Cm[a, b] * gw[b]
+                        cg[a] = s
+                else:
+                    for a in range(DIM):
+                        cg[a] = gw[a]
+                vol_j = m[j] / rho[j]
+                vdotg = 0.0
+                for a in range(DIM):
+                    vdotg += (v[i, a] - v[j, a]) * cg[a]
+                dr += vol_j * vdotg
+                if SOLID:
+                    for a in range(DIM):
+                        for b in range(DIM):
+                            G[a, b] -= vol_j * (v[i, a] - v[j, a]) * cg[b]
+                inv_r2j = 1.0 / (rho[j] * rho[j])
+                pterm = -(p[i] * inv_r2i + p[j] * inv_r2j)
+                if AV != AV_OFF:
+                    vr = 0.0
+                    for a in range(DIM):
+                        vr += (v[i, a] - v[j, a]) * (x[i, a] - x[j, a])
+                    if vr < 0.0:
+                        mu = hij * vr / (r2 + 0.01 * hij * hij)
+                        if AV == AV_CONTACT:
+                            aij = 0.5 * (alpha[i] + alpha[j])
+                        else:
+                            aij = 0.5 * (table[mat[i], M.ALPHA] + table[mat[j], M.ALPHA])
+                        pi_ij = -aij * 0.5 * (c[i] + c[j]) * mu
+                        if AVBETA:
+                            pi_ij += 0.5 * (table[mat[i], M.BETA] + table[mat[j], M.BETA]) * mu * mu
+                        pterm -= pi_ij / (0.5 * (rho_i + rho[j]))
+                        if aij > 0.0 and -mu > mumax:
+                            mumax = -mu
+                for a in range(DIM):
+                    s = pterm * gw[a]
+                    if SOLID:
+                        for b in range(DIM):
+                            s += (Slim[i, a, b] * inv_r2i + Slim[j, a, b] * inv_r2j) * gw[b]
+                    acc[a] += m[j] * s
+                if ASTRESS:
+                    fn = (w(r, hij, DIM, KIND) / w(dp, hij, DIM, KIND)) ** AS_N
+                    for a in range(DIM):
+                        s = 0.0
+                        for b in range(DIM):
+                            s += (R[i, a, b] * inv_r2i + R[j, a, b] * inv_r2j) * gw[b]
+                        acc[a] += m[j] * fn * s
+                if XSPH:
+                    wij = w(r, hij, DIM, KIND) * m[j] / (0.5 * (rho_i + rho[j]))
+                    for a in range(DIM):
+                        xs[a] += wij * (v[j, a] - v[i, a])
+            drho[i] = rho_i * dr
+            mu_max[i] = mumax
+            fixed = BOUND and boundary[i] != 0
+            for a in range(DIM):
+                if fixed:
+                    dvdt[i, a] = 0.0
+                elif GRAV:
+                    dvdt[i, a] = acc[a] + g[a]
+                else:
+                    dvdt[i, a] = acc[a]
+                dxdt[i, a] = v[i, a] + xsph_eps * xs[a] if XSPH else v[i, a]
+            if SOLID:
+                row = table[mat[i]]
+                mu_i = shear_modulus(bulk_stiffness(rho_i, K[i] if POROUS else 0.0, row), row)
+                tr = 0.0
+                for a in range(DIM):
+                    tr += G[a, a]
+                for a in range(DIM):
+                    for b in range(DIM):
+                        e = 0.5 * (G[a, b] + G[b, a])
+                        if a == b:
+                            e -= tr / DIM
+                        rot = 0.0
+                        for k2 in range(DIM):
+                            rot += 0.5 * (G[a, k2] - G[k2, a]) * Slim[i, k2, b] - Slim[i, a, k2] * 0.5 * (G[k2, b] - G[b, k2])
+                        dS[i, a, b] = 2.0 * mu_i * e + rot
+
+    return prepare, contact_alpha, rates
+

@@ -1,0 +1,158 @@
+"""The `run` command: set up the domain for the ranks at hand, step to the end, log progress, write the
+resolved scene, snapshots and `summary.json` into the output folder.
+"""
+from __future__ import annotations
+
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__
+from .scene import to_toml
+from .simulation import Simulation
+
+
+def make_domain(scene: dict, comm=None):
+    """SerialDomain on one rank, MPIDomain (decomposition package) on several."""
+    if comm is None or comm.size == 1:
+        from .domain import SerialDomain
+        return SerialDomain()
+    from .decomposition.domain import MPIDomain
+    dec = scene["decomposition"]
+    axis = dec["axis"] if dec["axis"] == "auto" else "xyz".index(dec["axis"])
+    return MPIDomain(comm, method=dec["method"], axis=axis, rebalance_threshold=dec["rebalance_threshold"])
+
+
+class Progress:
+    """Rank-0 progress: a bar on a terminal, plain periodic lines in a log, nothing with --quiet."""
+
+    def __init__(self, sim: Simulation, t_end: float, max_steps: int, quiet: bool, every: int):
+        self.sim, self.t_end, self.max_steps = sim, t_end, max_steps
+        self.quiet = quiet or not sim.domain.is_root
+        self.tty = bool(sim.domain.bcast(sys.stdout.isatty()))  # same choice on every rank (collectives below)
+        self.every = max(1, every)
+        self.t0 = time.perf_counter()
+
+    def __call__(self, sim: Simulation) -> None:
+        if sim.step % self.every and not self.tty:
+            return
+        n_total = sim.domain.sum(float(sim.p.n_local))  # collective on every rank
+        n_max = sim.domain.max(float(sim.p.n_local))
+        if self.quiet:
+            return
+        frac = max(sim.t / self.t_end, sim.step / self.max_steps)
+        wall = time.perf_counter() - self.t0
+        eta = wall * (1 - frac) / frac if frac > 0 else float("nan")
+        imb = n_max / (n_total / sim.domain.size) if n_total > 0 else 1.0
+        line = (f"t = {sim.t:.4e} s  step {sim.step}  dt = {sim.dt:.3e} s  particles/rank {n_max:.0f} max  "
+                f"imbalance {imb:.2f}  ETA {eta:.0f} s")
+        if self.tty:
+            bar = "#" * int(30 * frac)
+            print(f"\r[{bar:<30}] {100 * frac:5.1f}%  {line}", end="", flush=True)
+        elif sim.step % self.every == 0:
+            print(line, flush=True)
+
+    def close(self) -> None:
+        if self.tty and not self.quiet:
+            print()
+
+
+def run_scene(scene: dict, out_dir: str | Path, comm=None, max_steps: int | None = None, quiet: bool = False,
+              diagnostics=None) -> dict:
+    """Run `scene`; returns the summary dict (also written to out_dir/summary.json on rank 0)."""
+    domain = make_domain(scene, comm)
+    out = Path(out_dir)
+    if domain.is_root:
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "scene.toml").write_text(to_toml(scene))
+    domain.barrier()
+    sim = Simulation(scene, domain)
+    t_end = scene["scene"]["t_end"]
+    max_steps = scene["scene"]["max_steps"] if max_steps is None else max_steps
+    n_total = int(domain.sum(float(sim.p.n_local)))
+    if domain.is_root and not quiet:
+        print(f"mpisph {__version__}: scene {scene['scene']['name']!r}, {scene['scene']['dim']}D, {n_total} particles "
+              f"on {domain.size} rank(s) ({domain.name}), effects: {', '.join(sim.pl.stages)}; output -> {out}",
+              flush=True)
+    writer = _snapshot_writer(scene, out, domain)
+    progress = Progress(sim, t_end, max_steps, quiet, scene["output"]["log_every"])
+    diag = diagnostics(sim) if diagnostics is not None else None
+
+    def callback(s):
+        progress(s)
+        if diag is not None:
+            diag.update(s)
+        if writer is not None:
+            writer(s)
+
+    if writer is not None:
+        writer(sim, force=True)
+    t0 = time.perf_counter()
+    sim.run(t_end=t_end, max_steps=max_steps, callback=callback)
+    wall = time.perf_counter() - t0
+    progress.close()
+    if writer is not None:
+        writer(sim, force=True)
+    summary = {
+        "scene": scene["scene"]["name"],
+        "ranks": domain.size,
+        "decomposition": domain.name,
+        "particles": n_total,
+        "steps": sim.step,
+        "simulated_time_s": sim.t,
+        "wall_time_s": wall,
+        "particle_steps_per_s": n_total * sim.step / wall if wall > 0 else None,
+        "last_dt_s": sim.dt,
+        "effects": list(sim.pl.stages),
+        "safeguards": {"sirono_compressive_flow": int(domain.sum(float(sim.safeguards[0]))),
+                       "sirono_tensile_flow": int(domain.sum(float(sim.safeguards[1]))),
+                       "density_floor_clamps": int(domain.sum(float(sim.safeguards[2]))),
+                       "at_phi2": int(domain.sum(float(sim.safeguards[3]))),
+                       "correction_resets": int(domain.sum(float(sim.solver.counters[0]))),
+                       "von_mises_limited": int(domain.sum(float(sim.n_limited)))},
+        "timings_s": {k: domain.max(v) for k, v in sim.timings.items()},
+    }
+    if diag is not None:
+        summary["diagnostics"] = diag.result(sim)
+    if domain.is_root:
+        (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
+        if not quiet:
+            print(f"done: {sim.step} steps to t = {sim.t:.4e} s in {wall:.1f} s "
+                  f"({summary['particle_steps_per_s'] or 0:.3g} particle-steps/s); summary: {out / 'summary.json'}",
+                  flush=True)
+    summary["_simulation"] = sim
+    return summary
+
+
+def _snapshot_writer(scene: dict, out: Path, domain):
+    """A callable writing snapshots at the scene's output cadence, or None when output is off."""
+    cfg = scene["output"]
+    if cfg["every_time"] <= 0 and cfg["every_steps"] <= 0:
+        return None
+    try:
+        from .io.snapshot import OutputSchedule, write_snapshot
+    except ImportError:  # the io layer is optional for a bare solver install
+        return None
+    sched = OutputSchedule(cfg["every_time"] or None, cfg["every_steps"] or None)
+    toml_text = to_toml(scene)
+    state = {"index": 0, "last_step": -1}
+
+    def write(sim, force=False):
+        if sim.step == state["last_step"] or not (force or sched.due(sim.t, sim.step)):
+            return
+        meta = {"time": sim.t, "step": sim.step, "dt": sim.dt, "n_ranks": domain.size, "decomposition": domain.name,
+                "scene_toml": toml_text, "code_version": __version__,
+                "solid_density_by_material": [float(r) for r in sim.pl.table[:, 1]]}
+        write_snapshot(out, state["index"], sim.p, meta, comm=getattr(domain, "comm", None))
+        state["index"] += 1
+        state["last_step"] = sim.step
+
+    return write
+
+
+def default_out_dir(scene: dict) -> Path:
+    return Path(os.environ.get("MPISPH_OUT", "runs")) / scene["scene"]["name"]

@@ -1,0 +1,301 @@
+"""Scene files: TOML read with `tomllib`, defaults filled in, every key validated, `--set` overrides applied.
+
+A scene names its effects; anything not named is off. Unknown sections or keys are errors that name the key
+and suggest the closest allowed one. The resolved scene (all defaults filled) is written back as TOML text
+into the output folder and every snapshot.
+"""
+from __future__ import annotations
+
+import copy
+import difflib
+import math
+import tomllib
+from pathlib import Path
+
+from .materials import ConfigError, resolve_material
+
+INF = math.inf
+
+SCHEMA: dict[str, dict] = {
+    "scene": {"name": "unnamed", "dim": 3, "t_end": 1.0e-3, "max_steps": 10_000_000, "description": ""},
+    "numerics": {"kernel": "cubic", "h_over_dx": 1.3, "integrator": "predictor_corrector", "courant": 0.3,
+                 "accel_factor": 0.25, "dt_max": INF, "dt_min": 1.0e-12, "max_neighbours": 400, "skin": 0.1},
+    "effects": {"solid_stress": True, "porosity": False, "plasticity": False, "tensorial_correction": False,
+                "viscosity": "off", "artificial_stress": False, "xsph": False, "gravity": False},
+    "gravity": {"g": []},  # empty: 9.81 m/s^2 along -y (2D) or -z (3D)
+    "artificial_stress": {"epsilon": 0.3, "exponent": 4.0},
+    "xsph": {"epsilon": 0.5},
+    "output": {"dir": "", "every_time": 0.0, "every_steps": 0, "log_every": 100},
+    "decomposition": {"method": "orb", "axis": "auto", "rebalance_threshold": 1.1},
+    "diagnostics": {"kind": "none", "target": "", "projectile": "", "wall_axis": -1, "wall_position": 0.0},
+}
+BODY_SCHEMA = {"name": "", "shape": "", "material": "", "center": None, "radius": 0.0, "inner_radius": 0.0,
+               "size": None, "spacing": 0.0, "lattice": "cubic", "velocity": None, "angular_velocity": 0.0,
+               "boundary_bottom": 0.0, "boundary_sides": 0.0, "n_particles": 0}
+WALL_SCHEMA = {"axis": "z", "position": 0.0, "side": "below", "slip": True}
+SHAPES = {2: ("circle", "rectangle", "ring"), 3: ("sphere", "box")}
+LATTICES = {2: ("cubic", "triangular"), 3: ("cubic",)}
+CHOICES = {
+    ("numerics", "kernel"): ("cubic", "wendland_c2"),
+    ("numerics", "integrator"): ("predictor_corrector", "leapfrog"),
+    ("effects", "viscosity"): ("off", "all", "contact"),
+    ("decomposition", "method"): ("orb", "slab"),
+    ("decomposition", "axis"): ("auto", "x", "y", "z"),
+    ("diagnostics", "kind"): ("none", "bounce", "penetration", "fragmentation", "wave", "rings"),
+}
+POSITIVE = {("scene", "t_end"), ("numerics", "h_over_dx"), ("numerics", "courant"), ("numerics", "accel_factor"),
+            ("numerics", "dt_max"), ("numerics", "dt_min"), ("numerics", "max_neighbours"),
+            ("decomposition", "rebalance_threshold"), ("artificial_stress", "epsilon"), ("scene", "max_steps")}
+
+
+def _unknown(where: str, key: str, allowed) -> ConfigError:
+    close = difflib.get_close_matches(key, list(allowed), n=1)
+    hint = f"; did you mean {close[0]!r}?" if close else ""
+    return ConfigError(f"{where}: unknown key {key!r}{hint} (allowed: {', '.join(sorted(allowed))})")
+
+
+def _typed(where: str, default, value):
+    """Check `value` against the type of `default`; ints are accepted for floats."""
+    if isinstance(default, bool):
+        if not isinstance(value, bool):
+            raise ConfigError(f"{where} = {value!r}: must be true or false")
+    elif isinstance(default, int):
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"{where} = {value!r}: must be an integer")
+    elif isinstance(default, float):
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or math.isnan(value):
+            raise ConfigError(f"{where} = {value!r}: must be a number")
+        value = float(value)
+    elif isinstance(default, str):
+        if not isinstance(value, str):
+            raise ConfigError(f"{where} = {value!r}: must be a string")
+    elif isinstance(default, list):
+        if not isinstance(value, list) or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
+            raise ConfigError(f"{where} = {value!r}: must be a list of numbers")
+        value = [float(v) for v in value]
+    return value
+
+
+def _vector(where: str, value, dim: int) -> list[float]:
+    if not isinstance(value, list) or len(value) != dim or not all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value):
+        raise ConfigError(f"{where} = {value!r}: must be a list of {dim} finite numbers")
+    return [float(v) for v in value]
+
+
+def resolve(raw: dict, source: str = "<scene>") -> dict:
+    """Validate the parsed TOML `raw` and return the fully resolved scene (a new dict)."""
+    raw = copy.deepcopy(raw)
+    out: dict = {}
+    allowed_sections = set(SCHEMA) | {"materials", "bodies", "walls"}
+    for sec in raw:
+        if sec not in allowed_sections:
+            raise _unknown(source, sec, allowed_sections)
+    for sec, keys in SCHEMA.items():
+        given = raw.get(sec, {})
+        if not isinstance(given, dict):
+            raise ConfigError(f"{source}: [{sec}] must be a table")
+        res = {}
+        for k in given:
+            if k not in keys:
+                raise _unknown(f"{source} [{sec}]", k, keys)
+        for k, default in keys.items():
+            v = given.get(k, default)
+            v = _typed(f"{sec}.{k}", default, v)
+            if (sec, k) in CHOICES and v not in CHOICES[(sec, k)]:
+                raise ConfigError(f"{sec}.{k} = {v!r}: allowed {', '.join(CHOICES[(sec, k)])}")
+            if (sec, k) in POSITIVE and not v > 0:
+                raise ConfigError(f"{sec}.{k} = {v!r}: must be > 0")
+            res[k] = v
+        out[sec] = res
+    dim = out["scene"]["dim"]
+    if dim not in (2, 3):
+        raise ConfigError(f"scene.dim = {dim!r}: allowed 2 or 3")
+    g = out["gravity"]["g"] or [0.0] * (dim - 1) + [-9.81]
+    out["gravity"]["g"] = _vector("gravity.g", g, dim)
+    if not 0 <= out["numerics"]["skin"] < 1:
+        raise ConfigError(f"numerics.skin = {out['numerics']['skin']!r}: allowed 0 <= skin < 1 (fraction of h)")
+
+    mats = raw.get("materials", {})
+    if not isinstance(mats, dict) or not mats:
+        raise ConfigError(f"{source}: [materials.NAME] tables are required (at least one material)")
+    out["materials"] = {name: resolve_material(name, spec) for name, spec in mats.items()}
+
+    bodies = raw.get("bodies", [])
+    if not isinstance(bodies, list) or not bodies:
+        raise ConfigError(f"{source}: [[bodies]] are required (at least one body)")
+    out["bodies"] = [_resolve_body(i, b, dim, out["materials"]) for i, b in enumerate(bodies)]
+    names = [b["name"] for b in out["bodies"]]
+    if len(set(names)) != len(names):
+        raise ConfigError(f"bodies: names must be unique, got {names}")
+    out["walls"] = [_resolve_wall(i, wspec, dim) for i, wspec in enumerate(raw.get("walls", []))]
+    check_effects(out)
+    return out
+
+
+def _resolve_body(i: int, spec: dict, dim: int, materials: dict) -> dict:
+    where = f"bodies[{i}]"
+    for k in spec:
+        if k not in BODY_SCHEMA:
+            raise _unknown(where, k, BODY_SCHEMA)
+    b = {**BODY_SCHEMA, **spec}
+    b["name"] = b["name"] or f"body{i}"
+    where = f"bodies.{b['name']}"
+    if b["shape"] not in SHAPES[dim]:
+        raise ConfigError(f"{where}.shape = {b['shape']!r}: allowed in {dim}D {', '.join(SHAPES[dim])}")
+    if b["material"] not in materials:
+        raise ConfigError(f"{where}.material = {b['material']!r}: allowed {', '.join(materials)}")
+    if b["lattice"] not in LATTICES[dim]:
+        raise ConfigError(f"{where}.lattice = {b['lattice']!r}: allowed in {dim}D {', '.join(LATTICES[dim])}")
+    b["center"] = _vector(f"{where}.center", b["center"] if b["center"] is not None else [0.0] * dim, dim)
+    b["velocity"] = _vector(f"{where}.velocity", b["velocity"] if b["velocity"] is not None else [0.0] * dim, dim)
+    if not (isinstance(b["spacing"], (int, float)) and b["spacing"] > 0):
+        raise ConfigError(f"{where}.spacing = {b['spacing']!r}: must be > 0 (m)")
+    b["spacing"] = float(b["spacing"])
+    if b["shape"] in ("sphere", "circle", "ring"):
+        if not (isinstance(b["radius"], (int, float)) and b["radius"] > b["spacing"]):
+            raise ConfigError(f"{where}.radius = {b['radius']!r}: must be > spacing = {b['spacing']} (m)")
+        b["radius"] = float(b["radius"])
+    if b["shape"] == "ring" and not 0 < b["inner_radius"] < b["radius"]:
+        raise ConfigError(f"{where}.inner_radius = {b['inner_radius']!r}: allowed 0 < inner_radius < radius")
+    if b["shape"] in ("box", "rectangle"):
+        b["size"] = _vector(f"{where}.size", b["size"], dim)
+        if min(b["size"]) <= b["spacing"]:
+            raise ConfigError(f"{where}.size = {b['size']!r}: every edge must exceed spacing = {b['spacing']} (m)")
+    om = b["angular_velocity"]
+    if dim == 3:
+        b["angular_velocity"] = _vector(f"{where}.angular_velocity", om if isinstance(om, list) else [0.0, 0.0, float(om)], 3)
+    else:
+        if isinstance(om, list) or isinstance(om, bool) or not isinstance(om, (int, float)):
+            raise ConfigError(f"{where}.angular_velocity = {om!r}: in 2D a number (rad/s, about z)")
+        b["angular_velocity"] = float(om)
+    for k in ("boundary_bottom", "boundary_sides"):
+        if not (isinstance(b[k], (int, float)) and b[k] >= 0):
+            raise ConfigError(f"{where}.{k} = {b[k]!r}: must be >= 0 (m)")
+        b[k] = float(b[k])
+    return b
+
+
+def _resolve_wall(i: int, spec: dict, dim: int) -> dict:
+    where = f"walls[{i}]"
+    for k in spec:
+        if k not in WALL_SCHEMA:
+            raise _unknown(where, k, WALL_SCHEMA)
+    wl = {**WALL_SCHEMA, **spec}
+    axes = "xyz"[:dim]
+    if wl["axis"] not in axes:
+        raise ConfigError(f"{where}.axis = {wl['axis']!r}: allowed {', '.join(axes)}")
+    if wl["side"] not in ("below", "above"):
+        raise ConfigError(f"{where}.side = {wl['side']!r}: allowed below (solid below the plane) or above")
+    wl["position"] = float(wl["position"])
+    return wl
+
+
+def check_effects(s: dict) -> None:
+    """Reject effect combinations that need something the scene lacks (issue: effects only where needed)."""
+    eff = s["effects"]
+    mats = s["materials"]
+    sirono = [n for n, m in mats.items() if m["eos"] == "sirono"]
+    if eff["porosity"] and not sirono:
+        raise ConfigError("effects.porosity = true: needs a material with eos = 'sirono' (a Sigma(phi) curve); none given")
+    if sirono and not eff["porosity"]:
+        raise ConfigError(f"materials.{sirono[0]}: eos = 'sirono' needs effects.porosity = true")
+    if eff["plasticity"]:
+        if not eff["solid_stress"]:
+            raise ConfigError("effects.plasticity = true: needs effects.solid_stress = true (von Mises acts on S)")
+        if not any(m["shear_model"] != "none" for m in mats.values()):
+            raise ConfigError("effects.plasticity = true: needs a material with a strength model "
+                              "(shear_model other than 'none')")
+    if eff["viscosity"] != "off" and not any(m["alpha"] > 0 or m["beta"] > 0 for m in mats.values()):
+        raise ConfigError(f"effects.viscosity = {eff['viscosity']!r}: needs a material with alpha > 0 or beta > 0")
+    if eff["artificial_stress"] and not eff["solid_stress"]:
+        raise ConfigError("effects.artificial_stress = true: needs effects.solid_stress = true")
+
+
+def _toml_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        if math.isinf(v):
+            return "inf" if v > 0 else "-inf"
+        return repr(v)
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, list):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    if v is None:
+        return '""'
+    raise TypeError(f"cannot write {v!r} as TOML")
+
+
+def to_toml(s: dict) -> str:
+    """Serialise a resolved scene as TOML (round-trips through `tomllib` and `resolve`)."""
+    lines = []
+    for sec in SCHEMA:
+        lines.append(f"[{sec}]")
+        lines += [f"{k} = {_toml_value(v)}" for k, v in s[sec].items()]
+        lines.append("")
+    for name, m in s["materials"].items():
+        lines.append(f"[materials.{name}]")
+        lines += [f"{k} = {_toml_value(v)}" for k, v in m.items() if v is not None]
+        lines.append("")
+    for key in ("bodies", "walls"):
+        for b in s[key]:
+            lines.append(f"[[{key}]]")
+            lines += [f"{k} = {_toml_value(v)}" for k, v in b.items() if v is not None]
+            lines.append("")
+    return "\n".join(lines)
+
+
+def parse_override(item: str) -> tuple[list[str], object]:
+    """'section.key=value' (value in TOML syntax, bare words taken as strings) -> (path, value)."""
+    if "=" not in item:
+        raise ConfigError(f"--set {item!r}: expected section.key=value")
+    path, text = item.split("=", 1)
+    try:
+        value = tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = text
+    parts = path.strip().split(".")
+    if len(parts) < 2:
+        raise ConfigError(f"--set {item!r}: expected section.key=value (e.g. numerics.courant=0.2)")
+    return parts, value
+
+
+def apply_overrides(raw: dict, overrides: list[str]) -> dict:
+    """Apply `--set` overrides to a raw scene dict; bodies/walls/materials are addressed by name or index."""
+    raw = copy.deepcopy(raw)
+    for item in overrides:
+        parts, value = parse_override(item)
+        node = raw
+        for depth, key in enumerate(parts[:-1]):
+            if isinstance(node, list):
+                names = [b.get("name", f"body{i}") for i, b in enumerate(node)]
+                if key.isdigit() and int(key) < len(node):
+                    node = node[int(key)]
+                elif key in names:
+                    node = node[names.index(key)]
+                else:
+                    raise ConfigError(f"--set {item!r}: no entry {key!r} (have {', '.join(names)})")
+            else:
+                node = node.setdefault(key, [] if key in ("bodies", "walls") else {})
+        if not isinstance(node, dict):
+            raise ConfigError(f"--set {item!r}: {'.'.join(parts[:-1])} is not a table")
+        node[parts[-1]] = value
+    return raw
+
+
+def load(path: str | Path, overrides: list[str] | None = None) -> dict:
+    """Read, override and resolve the scene file at `path`."""
+    path = Path(path)
+    try:
+        raw = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise ConfigError(f"scene file {str(path)!r} not found") from None
+    except tomllib.TOMLDecodeError as e:
+        raise ConfigError(f"{path}: not valid TOML: {e}") from None
+    if overrides:
+        raw = apply_overrides(raw, overrides)
+    return resolve(raw, str(path))

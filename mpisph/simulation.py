@@ -1,0 +1,162 @@
+"""A running simulation: particles, the domain, the local solver, walls, time and the step loop.
+
+Per step: `decompose` (migration/rebalance), `build_halo` with reach 2 h_max + skin h_max, wall mirrors, the
+integrator's stages (each refreshing on ghosts only the fields it changed), then the committed Sirono update
+and plastic limiting, then the checks for non-finite values (collective, so every rank stops together).
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from . import geometry, kernels, pipeline
+from .domain import SerialDomain
+from .integrators import INTEGRATORS
+from .particles import Particles
+from .physics import plasticity, sirono
+from .solver import LocalSolver
+from .timestep import global_step
+from .walls import Walls
+
+
+class NonFiniteError(RuntimeError):
+    """A field became NaN or infinite."""
+
+
+def initial_particles(scene: dict, pl, rank: int = 0, size: int = 1) -> Particles:
+    """The scene's particles with gid % size == rank (every rank builds the same global set)."""
+    dim = scene["scene"]["dim"]
+    data = geometry.build_bodies(scene)
+    n = len(data["m"])
+    keep = np.arange(n) % size == rank
+    p = Particles.empty(dim, int(keep.sum()), pl.fields)
+    p.gid[:] = np.arange(n, dtype=np.int64)[keep]
+    for k in ("x", "v", "m", "h", "rho", "mat"):
+        p.arrays[k][:] = data[k][keep]
+    if "boundary" in p:
+        p.boundary[:] = data["boundary"][keep]
+    if "body" in p:
+        p.body[:] = data["body"][keep]
+    if "rho0p" in p:
+        p.rho0p[:], p.K[:], p.rho_cp[:], p.rho_cm[:] = sirono.initial_state(len(p), p.mat, p.rho, pl.table)
+    return p
+
+
+class Simulation:
+    """Owns the state of one run; `advance()` takes one step, `run()` loops to the end time."""
+
+    def __init__(self, scene: dict, domain=None, particles: Particles | None = None):
+        self.scene = scene
+        self.pl = pipeline.build(scene)
+        self.domain = domain or SerialDomain()
+        self.solver = LocalSolver(self.pl, self.pl.table)
+        self.walls = Walls(scene["walls"], scene["scene"]["dim"])
+        self.integrate = INTEGRATORS[scene["numerics"]["integrator"]]
+        self.numerics = scene["numerics"]
+        if particles is None:
+            particles = initial_particles(scene, self.pl, self.domain.rank, self.domain.size)
+        self.p = self.domain.decompose(particles)
+        self.h_max = self.domain.max(float(self.p.h.max()) if len(self.p) else 0.0)
+        self.solver.cell_size = kernels.SUPPORT * self.h_max
+        self.skin = self.numerics["skin"]
+        self.reach = kernels.SUPPORT * self.h_max + self.skin * self.h_max
+        self.t = 0.0
+        self.step = 0
+        self.dt = 0.0
+        self.dt_next = None
+        self.safeguards = np.zeros(4, dtype=np.int64)  # Sirono: compressive flow, tensile flow, density floor, phi2
+        self.n_limited = 0
+        self.n_pairs = 0
+        self.timings = {"rates": 0.0, "halo": 0.0, "commit": 0.0}
+        self.last_rates = None
+
+    # ---- pieces the integrators call ---------------------------------------------------------------------
+    def halo(self) -> Particles:
+        t0 = time.perf_counter()
+        self.p = self.domain.decompose(self.p)
+        q = self.domain.build_halo(self.p, self.reach)
+        if self.walls:
+            q = self.walls.add(q, self.reach)
+        self.timings["halo"] += time.perf_counter() - t0
+        return q
+
+    def refresh(self, q: Particles, names) -> None:
+        t0 = time.perf_counter()
+        self.domain.refresh(q, names)
+        if self.walls:
+            self.walls.refresh(q, names)
+        self.timings["halo"] += time.perf_counter() - t0
+
+    def evaluate(self, q: Particles):
+        t0 = time.perf_counter()
+        k = self.solver.rates(q, self.domain, self.walls)
+        self.n_pairs += k.n_pairs
+        self.timings["rates"] += time.perf_counter() - t0
+        self.last_rates = k
+        return k
+
+    def time_step(self, q: Particles, k) -> float:
+        return global_step(q, k, self.pl.table, self.numerics, self.h_max, self.skin, self.domain, self.step)
+
+    def commit(self, q: Particles, k) -> None:
+        """Committed Sirono update and von Mises limiting of the owned rows; keep only owned rows."""
+        t0 = time.perf_counter()
+        n = q.n_local
+        if self.pl.options.porosity:
+            sirono.commit_all(n, q.mat, q.rho, q.rho0p, q.K, q.rho_cp, q.rho_cm, self.pl.table, self.safeguards)
+        if self.pl.options.plasticity:
+            self.n_limited += plasticity.limit_all(n, q.mat, q.rho, q.S, self.pl.table, q.dim)
+        self.p = q.owned()
+        self.timings["commit"] += time.perf_counter() - t0
+
+    # ---- stepping ----------------------------------------------------------------------------------------
+    def advance(self) -> float:
+        dt = self.integrate(self)
+        self.dt = dt
+        self.t += dt
+        self.step += 1
+        self.check_finite()
+        return dt
+
+    def check_finite(self) -> None:
+        p = self.p
+        bad_gid = np.inf
+        bad_field = ""
+        for name in self.pl.integrated + (("rho0p", "K") if self.pl.options.porosity else ()):
+            a = p.arrays[name].reshape(len(p), -1)
+            ok = np.isfinite(a).all(axis=1)
+            if not ok.all():
+                g = float(p.gid[~ok].min())
+                if g < bad_gid:
+                    bad_gid, bad_field = g, name
+        g_all = self.domain.min(bad_gid)
+        if np.isfinite(g_all):
+            names = list(self.pl.integrated) + ["rho0p", "K"]
+            code = self.domain.min(float(names.index(bad_field)) if bad_gid == g_all else np.inf)
+            raise NonFiniteError(f"step {self.step}: non-finite {names[int(code)]} of particle gid {int(g_all)} "
+                                 f"at t = {self.t:.6e} s")
+
+    def run(self, t_end: float | None = None, max_steps: int | None = None, callback=None) -> None:
+        t_end = self.scene["scene"]["t_end"] if t_end is None else t_end
+        max_steps = self.scene["scene"]["max_steps"] if max_steps is None else max_steps
+        while self.t < t_end * (1 - 1e-12) and self.step < max_steps:
+            self.advance()
+            if callback is not None:
+                callback(self)
+
+    # ---- diagnostics -------------------------------------------------------------------------------------
+    def gather(self) -> Particles | None:
+        """All owned particles on the root rank, sorted by gid."""
+        return self.domain.gather_owned(self.p)
+
+    def totals(self) -> dict:
+        """Mass (kg), momentum (kg m/s) and kinetic energy (J) summed in gid order (bitwise reproducible)."""
+        p = self.p
+        n = p.n_local
+        m = p.m[:n]
+        v = p.v[:n]
+        vals = np.column_stack([m, m[:, None] * v, 0.5 * m * np.einsum("ij,ij->i", v, v)])
+        s = self.domain.ordered_sum(p.gid[:n], vals)
+        d = p.dim
+        return {"mass": s[0], "momentum": s[1:1 + d], "kinetic_energy": s[1 + d]}

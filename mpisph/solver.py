@@ -1,0 +1,94 @@
+"""The local solver: from owned + ghost particles to the rates of the owned ones. It knows nothing about MPI.
+
+`LocalSolver.rates(p, domain)` runs the scene's pipeline: neighbour search, `prepare` on every row,
+(`contact_alpha` on owned rows, then the domain refreshes `alpha` on ghosts — the only halo field this stage
+produces), then the fused `rates` loop, and finally the rigid-body projection. Which stages exist is
+decided once, from the scene (`mpisph.pipeline`).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import kernels, neighbours
+from .rates import AV_CONTACT, make_kernels
+from .rigid import rigid_accelerations
+
+
+@dataclass
+class Rates:
+    """Time derivatives of the owned rows (SI units) and the per-particle limits used by the time step."""
+
+    dxdt: np.ndarray
+    dvdt: np.ndarray
+    drho: np.ndarray
+    dS: np.ndarray | None
+    c: np.ndarray  # P-wave speed, m/s
+    mu_max: np.ndarray  # largest |mu_ij| of approaching pairs with viscosity, m/s
+    alpha: np.ndarray | None
+    n_pairs: int = 0
+    timings: dict = field(default_factory=dict)
+
+
+class LocalSolver:
+    """Evaluates the right-hand side for one frozen set of effects (see `mpisph.pipeline.Pipeline`)."""
+
+    def __init__(self, pipeline, table: np.ndarray):
+        self.pl = pipeline
+        self.opts = pipeline.options
+        self.table = table
+        self.prepare, self.contact_alpha, self.kernel = make_kernels(self.opts)
+        self.counters = np.zeros(1, dtype=np.int64)  # [correction-matrix resets]
+        self.cell_size = None  # set by the driver from the global largest h
+        self.nb = None
+
+    def neighbours(self, p):
+        """CSR neighbour lists of the owned rows among all rows."""
+        return neighbours.build(p.x, p.h, p.gid, p.n_local, self.pl.max_neighbours, self.cell_size)
+
+    def rates(self, p, domain, walls=None) -> Rates:
+        opts = self.opts
+        n_all, n = len(p), p.n_local
+        dim = p.dim
+        offsets, index = self.neighbours(p)
+        self.nb = (offsets, index)
+        S = p.S if opts.solid_stress else np.zeros((0, dim, dim))
+        rho0p = p.rho0p if opts.porosity else np.zeros(0)
+        K = p.K if opts.porosity else np.zeros(0)
+        pr = np.empty(n_all)
+        c = np.empty(n_all)
+        Slim = np.empty((n_all, dim, dim)) if opts.solid_stress else np.zeros((0, dim, dim))
+        R = np.empty((n_all, dim, dim)) if opts.artificial_stress else np.zeros((0, dim, dim))
+        self.prepare(n_all, p.mat, p.rho, rho0p, K, S, self.table, self.pl.as_epsilon, pr, Slim, c, R)
+        if self.pl.rigid_bodies:
+            c[self.table[p.mat, _RIGID] > 0] = 0.0  # a rigid body carries no sound wave
+        alpha = None
+        if opts.viscosity == AV_CONTACT:
+            alpha = p.alpha
+            self.contact_alpha(n, offsets, index, p.mat, self.table, alpha)
+            domain.refresh(p, ("alpha",))
+            if walls:
+                walls.refresh(p, ("alpha",))
+        dxdt = np.empty((n, dim))
+        dvdt = np.empty((n, dim))
+        drho = np.empty(n)
+        dS = np.empty((n, dim, dim)) if opts.solid_stress else np.zeros((0, dim, dim))
+        mu_max = np.empty(n)
+        boundary = p.boundary if opts.boundary else np.zeros(0, dtype=np.int8)
+        self.kernel(n, offsets, index, p.x, p.v, p.m, p.h, p.rho, K, p.mat, pr, Slim, c, R,
+                    alpha if alpha is not None else np.zeros(0), self.table, self.pl.g, boundary,
+                    self.pl.dp, self.pl.xsph_epsilon, dxdt, dvdt, drho, dS, mu_max, self.counters)
+        if self.pl.rigid_bodies:
+            rigid_accelerations(p, dvdt, domain, self.pl.rigid_bodies)
+            rig = self.table[p.mat[:n], _RIGID] > 0
+            drho[rig] = 0.0
+            if opts.solid_stress:
+                dS[rig] = 0.0
+        self.last_pressure = pr
+        return Rates(dxdt, dvdt, drho, dS if opts.solid_stress else None, c[:n], mu_max,
+                     alpha[:n] if alpha is not None else None, n_pairs=int(offsets[-1]))
+
+
+from .materials import RIGID as _RIGID  # noqa: E402  (column index, after the class for readability)
+del kernels

@@ -1,0 +1,51 @@
+"""Adaptive time step (SPEC section 5).
+
+dt = min_i ( C h_i / (c_i + 1.2 (alpha_i c_i + beta_i max_j |mu_ij|)),  f_a sqrt(h_i / |a_i|),  dt_max,
+             skin h_max / (2 v_max) )
+with c_i the P-wave speed; the last term keeps the halo (reach 2 h_max + skin h_max) valid over a step.
+A step below `dt_min` stops the run with a message naming the limiting particle (by gid) and what limited it.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .materials import ALPHA, BETA
+
+LIMITS = ("sound speed", "acceleration", "dt_max", "halo skin")
+
+
+class StepCollapse(RuntimeError):
+    """The time step fell below numerics.dt_min."""
+
+
+def candidate(p, rates, table, numerics: dict, h_max: float, skin: float):
+    """Local (dt, gid of the limiting particle, index into LIMITS)."""
+    n = p.n_local
+    if n == 0:
+        return np.inf, -1, 2
+    h = p.h[:n]
+    mat = p.mat[:n]
+    alpha = rates.alpha if rates.alpha is not None else table[mat, ALPHA]
+    c = rates.c
+    sig = c + 1.2 * (alpha * c + table[mat, BETA] * rates.mu_max)
+    with np.errstate(divide="ignore"):
+        dt_c = np.where(sig > 0, numerics["courant"] * h / np.where(sig > 0, sig, 1.0), np.inf)
+        amag = np.sqrt(np.einsum("ij,ij->i", rates.dvdt, rates.dvdt))
+        dt_a = np.where(amag > 0, numerics["accel_factor"] * np.sqrt(h / np.where(amag > 0, amag, 1.0)), np.inf)
+    vmax = float(np.sqrt(np.max(np.einsum("ij,ij->i", p.v[:n], p.v[:n]))))
+    cands = [dt_c.min(), dt_a.min(), numerics["dt_max"], skin * h_max / (2 * vmax) if vmax > 0 and skin > 0 else np.inf]
+    k = int(np.argmin(cands))
+    i = int(np.argmin(dt_c)) if k == 0 else int(np.argmin(dt_a)) if k == 1 else int(np.argmax(np.abs(p.v[:n]).sum(1)))
+    return float(cands[k]), int(p.gid[i]), k
+
+
+def global_step(p, rates, table, numerics: dict, h_max: float, skin: float, domain, step: int) -> float:
+    """Global dt (identical on all ranks); raises StepCollapse below numerics.dt_min."""
+    dt, gid, k = candidate(p, rates, table, numerics, h_max, skin)
+    dt_g = domain.min(dt)
+    if dt_g < numerics["dt_min"]:
+        who = domain.max(float(gid) if dt == dt_g else -1.0)
+        why = domain.max(float(k) if dt == dt_g else -1.0)
+        raise StepCollapse(f"step {step}: time step {dt_g:.3e} s < numerics.dt_min = {numerics['dt_min']:.3e} s, "
+                           f"limited by the {LIMITS[int(why)]} of particle gid {int(who)}")
+    return dt_g

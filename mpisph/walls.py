@@ -1,0 +1,71 @@
+"""Rigid planar walls as mirror ghosts (SPEC section 6: 'flat rigid target').
+
+Every particle (owned or halo ghost) closer than `reach` to a wall plane gets a mirror image across it:
+x'_a = 2 c - x_a on the wall axis a; free-slip walls reflect the normal velocity (v'_a = -v_a), no-slip walls
+reverse the whole velocity; S'_ab = s_a s_b S_ab with s = -1 on the wall axis; all other fields are copied.
+Walls are taken in scene order and each one also mirrors the images made by the walls before it, so two
+perpendicular walls (a channel in 3D, a corner) get the doubly reflected images their edge needs.
+Mirror ids set bit 40 + k of the source id for wall k (gid + 2^(40+k)): unique also for images of images, so
+neighbour order stays rank independent. Since reflection across a plane only moves a point away from a domain
+on the particles' side, the mirrors a rank needs are images of particles it already holds (owned + halo).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .particles import Particles
+
+GID_BIT = 40  # mirror ids: gid | 2^(GID_BIT + k) for wall k (global ids stay below 2^40)
+
+
+class Walls:
+    """Mirror-ghost generator for the scene's walls; `add` after the halo, `refresh` after each halo refresh."""
+
+    def __init__(self, walls: list[dict], dim: int):
+        self.walls = [("xyz".index(w["axis"]), float(w["position"]), w["side"] == "below", bool(w["slip"]))
+                      for w in walls]
+        self.dim = dim
+        self.stages: list[tuple[int, np.ndarray]] = []  # per wall: (first mirror row, source rows)
+
+    def __bool__(self) -> bool:
+        return bool(self.walls)
+
+    def add(self, p: Particles, reach: float) -> Particles:
+        """Return `p` with mirror rows appended (after all existing rows), wall after wall."""
+        q = p
+        self.stages = []
+        for k, (a, c, below, _) in enumerate(self.walls):
+            d = q.x[:, a] - c if below else c - q.x[:, a]
+            src = np.nonzero(np.abs(d) < reach)[0]
+            start = len(q)
+            q = Particles(q.dim, {name: np.concatenate([arr, arr[src]]) for name, arr in q.arrays.items()},
+                          p.n_local)
+            self.stages.append((start, src))
+            self._transform(q, k, start, q.names)
+        return q
+
+    def refresh(self, p: Particles, names) -> None:
+        """Recompute the mirror rows of the named fields from their (already refreshed) sources."""
+        for k, (start, src) in enumerate(self.stages):
+            if len(src) == 0:
+                continue
+            for name in names:
+                arr = p.arrays[name]
+                arr[start:start + len(src)] = arr[src]
+            self._transform(p, k, start, names)
+
+    def _transform(self, p: Particles, k: int, start: int, names) -> None:
+        a, c, _, slip = self.walls[k]
+        rows = slice(start, start + len(self.stages[k][1]))
+        if "x" in names:
+            p.x[rows, a] = 2.0 * c - p.x[rows, a]
+        if "v" in names:
+            if slip:
+                p.v[rows, a] = -p.v[rows, a]
+            else:
+                p.v[rows] = -p.v[rows]
+        if "S" in names and "S" in p:
+            p.S[rows, a, :] *= -1.0
+            p.S[rows, :, a] *= -1.0
+        if "gid" in names:
+            p.gid[rows] += 1 << (GID_BIT + k)
