@@ -227,7 +227,7 @@ class MPIDomain:
         for k in names:
             if k not in p:
                 raise ValueError(f"refresh: field {k!r} not allocated: allowed {', '.join(p.names)}")
-        if p.n_local != plan.n_local or len(p) != plan.n_local + plan.n_ghost:
+        if p.n_local != plan.n_local or len(p) < plan.n_local + plan.n_ghost:
             raise ValueError(f"refresh: particles have {p.n_local} owned + {len(p) - p.n_local} ghost rows, the halo "
                              f"plan {plan.n_local} + {plan.n_ghost}: call build_halo again")
         if names:
@@ -235,7 +235,7 @@ class MPIDomain:
             rows = exchange.alltoallv_rows(self.comm, exchange.pack_rows(p.arrays, lay, plan.send_idx),
                                            plan.send_counts, plan.recv_counts)
             for k, a in exchange.unpack_rows(rows, lay).items():
-                p.arrays[k][plan.n_local:] = a
+                p.arrays[k][plan.n_local:plan.n_local + plan.n_ghost] = a  # rows after the halo (wall mirrors) are the solver's
         self.timings["halo"] += time.perf_counter() - t0
 
     # ---- reductions and collectives ------------------------------------------------------------------------

@@ -9,6 +9,7 @@ The solver never imports mpi4py. It talks to a `Domain`:
   this call. The exchange plan is kept until the next `build_halo`.
 - `refresh(p, names)`: overwrite the ghost rows of the named fields with the owners' current values
   (the owned rows must not have been reordered since `build_halo`). Fields not named stay as they were.
+  Rows appended after the halo (wall mirrors, see `mpisph.walls`) are left to their owner, the solver.
 - `min(x)`, `max(x)`: global reductions of a float (exact, hence rank-count independent).
 - `sum(x)`: global float sum, for diagnostics only (order of addition depends on the rank count).
 - `ordered_sum(keys, values)`: sum over all ranks of the rows of `values` (n, k), added in ascending order

@@ -2,10 +2,21 @@
 
 predictor_corrector (explicit midpoint, 2 rate evaluations per step):
     k1 = f(y_n);  y* = y_n + dt/2 k1;  k2 = f(y*);  y_{n+1} = y_n + dt k2
-leapfrog (drift-kick-drift, 1 rate evaluation per step; dt from the previous evaluation):
-    x* = x_n + dt/2 v_n;  k = f(x*, v_n, rho_n, S_n);  v, rho, S += dt k;  x_{n+1} = x* + dt/2 (v_{n+1} + xsph)
+
+leapfrog (drift-kick-drift, 1 full rate evaluation and 1 strain-rate pass per step):
+    x* = x_n + dt/2 v_n;  a = f_v(x*, v_n, rho, S);  v_{n+1} = v_n + dt a;
+    (rho, S) += dt f_(rho,S)(x*, v_{n+1});  x_{n+1} = x* + dt/2 (v_{n+1} + xsph)
+  x and v form the usual Verlet pair. rho and S are staggered against v (the Yee / symplectic-Euler pairing):
+  they are advanced with the strain rate of the *new* velocity, which keeps elastic oscillations neutrally
+  stable (advancing them with the old velocity, as the acceleration is, is forward Euler for the wave: it
+  grows every mode by sqrt(1 + (omega dt)^2) per step). In this reading rho and S after a step belong to
+  t_{n+1} + dt/2; the first step starts them there with a half step from the initial rates. The strain pass
+  reuses the neighbour lists of x*; it does not repeat the EOS, the momentum sum or the neighbour search.
+  The time step comes from the previous evaluation.
 """
 from __future__ import annotations
+
+import time
 
 
 def _saved(q, names):
@@ -36,17 +47,27 @@ def predictor_corrector(sim) -> float:
 def leapfrog(sim) -> float:
     q = sim.halo()
     n = q.n_local
-    if sim.dt_next is None:  # first step: one extra evaluation to know the time step
-        sim.dt_next = sim.time_step(q, sim.evaluate(q))
+    solid = "S" in sim.pl.integrated
+    if sim.dt_next is None:  # first step: one extra evaluation for the time step and the staggered start
+        k0 = sim.evaluate(q)
+        sim.dt_next = sim.time_step(q, k0)
+        q.rho[:n] += 0.5 * sim.dt_next * k0.drho
+        if solid:
+            q.S[:n] += 0.5 * sim.dt_next * k0.dS
+        sim.refresh(q, ("rho", "S") if solid else ("rho",))
     dt = sim.dt_next
     v0 = q.v[:n].copy()
     q.x[:n] += 0.5 * dt * v0
     sim.refresh(q, ("x",))
     k = sim.evaluate(q)
     q.v[:n] += dt * k.dvdt
-    q.rho[:n] += dt * k.drho
-    if k.dS is not None:
-        q.S[:n] += dt * k.dS
+    sim.refresh(q, ("v",))
+    t0 = time.perf_counter()
+    drho, dS = sim.solver.strain_rates(q)
+    sim.timings["rates"] += time.perf_counter() - t0
+    q.rho[:n] += dt * drho
+    if solid:
+        q.S[:n] += dt * dS
     q.x[:n] += 0.5 * dt * (k.dxdt - v0 + q.v[:n])
     sim.dt_next = sim.time_step(q, k)
     sim.commit(q, k)

@@ -14,6 +14,7 @@ constant, so a disabled term is removed at compile time (it does no work and rea
                                                                                                     (seed eq. 2, 3)
   Hooke/Jaumann dS_i/dt = 2 mu (eps - tr(eps)/d I) + Omega S - S Omega                             (seed eq. 4-6)
   XSPH         dx_i/dt = v_i + eps_x sum_j (m_j/rho_ij) (v_j - v_i) W_ij
+- `strain_rates` (owned rows): continuity and Hooke/Jaumann alone, for the leapfrog's second half-step.
 """
 from __future__ import annotations
 
@@ -75,9 +76,52 @@ def _source_key() -> int:
 SOURCE_KEY = _source_key()
 
 
+@njit(cache=True)
+def correction_matrix(i, offsets, index, x, m, h, rho, dim, kind, Mm, Cm):
+    """C_i = (M_i^T)^-1 of the linear-consistency correction into Cm; returns True when the safeguard reset it."""
+    for a in range(dim):
+        for b in range(dim):
+            Mm[a, b] = 0.0
+    for k in range(offsets[i], offsets[i + 1]):
+        j = index[k]
+        r2 = 0.0
+        for a in range(dim):
+            r2 += (x[i, a] - x[j, a]) ** 2
+        r = math.sqrt(r2)
+        if r == 0.0:
+            continue
+        f = dw_dr(r, 0.5 * (h[i] + h[j]), dim, kind) / r
+        vj = m[j] / rho[j]
+        for a in range(dim):
+            for b in range(dim):
+                Mm[a, b] += vj * (x[j, a] - x[i, a]) * f * (x[i, b] - x[j, b])
+    return safeguarded_inverse_transpose(Mm, dim, Cm)
+
+
+@njit(cache=True)
+def stress_rate(i, G, mu_i, Slim, dS, dim):
+    """dS_i = 2 mu (eps - tr(eps)/d I) + Omega S - S Omega, eps = (G + G^T)/2, Omega = (G - G^T)/2 (seed eq. 4-6).
+
+    G^ab = dv^a/dx^b; with dR/dt = Omega R a rigid rotation carries S = R S0 R^T (sign fixed by
+    tests/solver/test_rigid_rotation.py).
+    """
+    tr = 0.0
+    for a in range(dim):
+        tr += G[a, a]
+    for a in range(dim):
+        for b in range(dim):
+            e = 0.5 * (G[a, b] + G[b, a])
+            if a == b:
+                e -= tr / dim
+            rot = 0.0
+            for k in range(dim):
+                rot += 0.5 * (G[a, k] - G[k, a]) * Slim[i, k, b] - Slim[i, a, k] * 0.5 * (G[k, b] - G[b, k])
+            dS[i, a, b] = 2.0 * mu_i * e + rot
+
+
 @functools.lru_cache(maxsize=None)
 def make_kernels(opts: Options):
-    """Compile the stage functions for `opts`; returns (prepare, contact_alpha, rates)."""
+    """Compile the stage functions for `opts`; returns (prepare, contact_alpha, rates, strain_rates)."""
     DIM = opts.dim
     KIND = opts.kernel
     SOLID = opts.solid_stress
@@ -154,23 +198,7 @@ def make_kernels(opts: Options):
             rho_i = rho[i]
             hi = h[i]
             if TCORR:
-                for a in range(DIM):
-                    for b in range(DIM):
-                        Mm[a, b] = 0.0
-                for k in range(offsets[i], offsets[i + 1]):
-                    j = index[k]
-                    r2 = 0.0
-                    for a in range(DIM):
-                        r2 += (x[i, a] - x[j, a]) ** 2
-                    r = math.sqrt(r2)
-                    if r == 0.0:
-                        continue
-                    f = dw_dr(r, 0.5 * (hi + h[j]), DIM, KIND) / r
-                    vj = m[j] / rho[j]
-                    for a in range(DIM):
-                        for b in range(DIM):
-                            Mm[a, b] += vj * (x[j, a] - x[i, a]) * f * (x[i, b] - x[j, b])
-                if safeguarded_inverse_transpose(Mm, DIM, Cm):
+                if correction_matrix(i, offsets, index, x, m, h, rho, DIM, KIND, Mm, Cm):
                     counters[0] += 1
             for a in range(DIM):
                 acc[a] = 0.0
@@ -259,18 +287,57 @@ def make_kernels(opts: Options):
             if SOLID:
                 row = table[mat[i]]
                 mu_i = shear_modulus(bulk_stiffness(rho_i, K[i] if POROUS else 0.0, row), row)
-                tr = 0.0
-                for a in range(DIM):
-                    tr += G[a, a]
-                for a in range(DIM):
-                    for b in range(DIM):
-                        e = 0.5 * (G[a, b] + G[b, a])
-                        if a == b:
-                            e -= tr / DIM
-                        rot = 0.0
-                        for k2 in range(DIM):
-                            rot += 0.5 * (G[a, k2] - G[k2, a]) * Slim[i, k2, b] - Slim[i, a, k2] * 0.5 * (G[k2, b] - G[b, k2])
-                        dS[i, a, b] = 2.0 * mu_i * e + rot
+                stress_rate(i, G, mu_i, Slim, dS, DIM)
 
-    return prepare, contact_alpha, rates
+    @njit(cache=True)
+    def strain_rates(n_own, offsets, index, x, v, m, h, rho, K, mat, Slim, table, drho, dS, counters):
+        """Only the velocity-gradient part of `rates`: drho (kg/m^3/s) and dS (Pa/s) of owned rows."""
+        if SRC < 0:
+            return
+        Cm = np.zeros((DIM, DIM))
+        Mm = np.zeros((DIM, DIM))
+        G = np.zeros((DIM, DIM))
+        gw = np.zeros(DIM)
+        cg = np.zeros(DIM)
+        for i in range(n_own):
+            if TCORR:
+                if correction_matrix(i, offsets, index, x, m, h, rho, DIM, KIND, Mm, Cm):
+                    counters[0] += 1
+            for a in range(DIM):
+                for b in range(DIM):
+                    G[a, b] = 0.0
+            dr = 0.0
+            for k in range(offsets[i], offsets[i + 1]):
+                j = index[k]
+                r2 = 0.0
+                for a in range(DIM):
+                    r2 += (x[i, a] - x[j, a]) ** 2
+                r = math.sqrt(r2)
+                if r == 0.0:
+                    continue
+                f = dw_dr(r, 0.5 * (h[i] + h[j]), DIM, KIND) / r
+                for a in range(DIM):
+                    gw[a] = f * (x[i, a] - x[j, a])
+                for a in range(DIM):
+                    if TCORR:
+                        s = 0.0
+                        for b in range(DIM):
+                            s += Cm[a, b] * gw[b]
+                        cg[a] = s
+                    else:
+                        cg[a] = gw[a]
+                vol_j = m[j] / rho[j]
+                for a in range(DIM):
+                    dva = v[i, a] - v[j, a]
+                    dr += vol_j * dva * cg[a]
+                    if SOLID:
+                        for b in range(DIM):
+                            G[a, b] -= vol_j * dva * cg[b]
+            drho[i] = rho[i] * dr
+            if SOLID:
+                row = table[mat[i]]
+                mu_i = shear_modulus(bulk_stiffness(rho[i], K[i] if POROUS else 0.0, row), row)
+                stress_rate(i, G, mu_i, Slim, dS, DIM)
+
+    return prepare, contact_alpha, rates, strain_rates
 

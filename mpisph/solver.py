@@ -38,7 +38,7 @@ class LocalSolver:
         self.pl = pipeline
         self.opts = pipeline.options
         self.table = table
-        self.prepare, self.contact_alpha, self.kernel = make_kernels(self.opts)
+        self.prepare, self.contact_alpha, self.kernel, self.strain_kernel = make_kernels(self.opts)
         self.counters = np.zeros(1, dtype=np.int64)  # [correction-matrix resets]
         self.cell_size = None  # set by the driver from the global largest h
         self.nb = None
@@ -81,13 +81,36 @@ class LocalSolver:
                     self.pl.dp, self.pl.xsph_epsilon, dxdt, dvdt, drho, dS, mu_max, self.counters)
         if self.pl.rigid_bodies:
             rigid_accelerations(p, dvdt, domain, self.pl.rigid_bodies)
-            rig = self.table[p.mat[:n], _RIGID] > 0
-            drho[rig] = 0.0
-            if opts.solid_stress:
-                dS[rig] = 0.0
+            self._freeze_rigid(p, drho, dS)
         self.last_pressure = pr
+        self.last_Slim = Slim
         return Rates(dxdt, dvdt, drho, dS if opts.solid_stress else None, c[:n], mu_max,
                      alpha[:n] if alpha is not None else None, n_pairs=int(offsets[-1]))
+
+    def strain_rates(self, p):
+        """(drho, dS) of the owned rows from the current velocities, reusing the neighbour lists and the stage
+        deviator of the last `rates` call (positions, rho and S must not have changed since; v may have).
+
+        Ghost velocities must be current (refresh "v" first). dS is None without solid stress.
+        """
+        opts = self.opts
+        n, dim = p.n_local, p.dim
+        offsets, index = self.nb
+        K = p.K if opts.porosity else np.zeros(0)
+        drho = np.empty(n)
+        dS = np.empty((n, dim, dim)) if opts.solid_stress else np.zeros((0, dim, dim))
+        self.strain_kernel(n, offsets, index, p.x, p.v, p.m, p.h, p.rho, K, p.mat, self.last_Slim, self.table,
+                           drho, dS, self.counters)
+        if self.pl.rigid_bodies:
+            self._freeze_rigid(p, drho, dS)
+        return drho, dS if opts.solid_stress else None
+
+    def _freeze_rigid(self, p, drho, dS) -> None:
+        """A rigid particle's density and stress do not evolve."""
+        rig = self.table[p.mat[:p.n_local], _RIGID] > 0
+        drho[rig] = 0.0
+        if self.opts.solid_stress:
+            dS[rig] = 0.0
 
 
 from .materials import RIGID as _RIGID  # noqa: E402  (column index, after the class for readability)

@@ -3,9 +3,61 @@
 The stress sigma_i is diagonalised; each positive (tensile) principal value sigma_k gives R_k = -eps sigma_k
 (zero otherwise); R_i is rotated back to the frame of the particle. The pair term added to the acceleration is
 sum_j m_j f_ij^n (R_i/rho_i^2 + R_j/rho_j^2) . grad W_ij with f_ij = W(r_ij)/W(dp) (SPEC section 4). Pa.
+
+The 3D eigen-decomposition is a cyclic Jacobi iteration written out here: numba's np.linalg.eigh needs SciPy's
+LAPACK, which is not a dependency (and numba compiles both branches, so it broke 2D scenes as well).
 """
+import math
+
 import numpy as np
 from numba import njit
+
+JACOBI_SWEEPS = 20  # cyclic sweeps; a symmetric 3 x 3 converges to round-off in ~5
+
+
+@njit(cache=True)
+def symmetric_eigen3(a, vals, vecs):
+    """Eigenvalues `vals` (3,) and eigenvectors `vecs` (columns, 3 x 3) of the symmetric 3 x 3 `a` (Jacobi).
+
+    `a` is left unchanged; a = vecs diag(vals) vecs^T to round-off.
+    """
+    m = a.copy()
+    for i in range(3):
+        for j in range(3):
+            vecs[i, j] = 1.0 if i == j else 0.0
+    scale = 0.0
+    for i in range(3):
+        for j in range(3):
+            scale = max(scale, abs(m[i, j]))
+    for _ in range(JACOBI_SWEEPS):
+        off = abs(m[0, 1]) + abs(m[0, 2]) + abs(m[1, 2])
+        if off <= 1e-300 or off <= 1e-17 * scale:
+            break
+        for p in range(2):
+            for q in range(p + 1, 3):
+                if m[p, q] == 0.0:
+                    continue
+                theta = 0.5 * (m[q, q] - m[p, p]) / m[p, q]
+                t = (1.0 if theta >= 0.0 else -1.0) / (abs(theta) + math.sqrt(theta * theta + 1.0))
+                c = 1.0 / math.sqrt(t * t + 1.0)
+                s = t * c
+                for k in range(3):  # m <- m J  (columns p, q)
+                    mkp = m[k, p]
+                    mkq = m[k, q]
+                    m[k, p] = c * mkp - s * mkq
+                    m[k, q] = s * mkp + c * mkq
+                for k in range(3):  # m <- J^T m  (rows p, q)
+                    mpk = m[p, k]
+                    mqk = m[q, k]
+                    m[p, k] = c * mpk - s * mqk
+                    m[q, k] = s * mpk + c * mqk
+                for k in range(3):
+                    vkp = vecs[k, p]
+                    vkq = vecs[k, q]
+                    vecs[k, p] = c * vkp - s * vkq
+                    vecs[k, q] = s * vkp + c * vkq
+    for i in range(3):
+        vals[i] = m[i, i]
 
 
 @njit(cache=True)
@@ -31,7 +83,9 @@ def artificial_stress_tensor(sig, eps, dim, out):
         out[0, 1] = (r1 - r2) * cs * sn
         out[1, 0] = out[0, 1]
         return
-    vals, vecs = np.linalg.eigh(sig)
+    vals = np.empty(3)
+    vecs = np.empty((3, 3))
+    symmetric_eigen3(sig, vals, vecs)
     for a_ in range(3):
         for b in range(3):
             s = 0.0

@@ -1,0 +1,612 @@
+"""Benchmarks: `python -m mpisph bench [solver|effects|integrators|all] [options]`.
+
+Each benchmark prints its figures and merges them, under its own name, into a JSON file (default
+runs/bench/bench.json, `--out FILE` or `--out DIR/`). They measure; they never gate anything (CI and tests do not
+compare timings). Times are wall-clock seconds of one rank, one numba thread, after a warm-up step (warm cache).
+
+- solver: a 3D elastic block (linear EOS, solid stress; cubic lattice, h/dx 1.3, about 80 neighbours inside).
+  Directed neighbour pairs per second of the fused `rates` kernel (inside the steps, and replayed alone on the
+  captured arguments), particle-steps per second of whole steps, time per step split by stage, peak memory per
+  particle, and two reference loops over the same neighbour lists: `gather` (sum m_j, the cost of the irregular
+  reads alone) and `minimal_pair` (sum m_j grad W_ij . v_ij, the ceiling of a pair loop on this machine).
+- effects: cost per particle-step of the effects switched on one after the other (or, with --isolated, each on
+  top of the porous baseline) on two porous spheres, and the same scene with every other effect `false` versus
+  absent: both resolve to the same compiled `Options`, hence the same kernel and the same cost.
+- integrators: predictor_corrector vs leapfrog on an elastic collision of two spheres: cost per step and per
+  simulated second, and accuracy: the relative drift of the total energy (kinetic + elastic, below) after a
+  fixed simulated time at Courant C and C/2, and the distance between the C and the C/2 end states.
+
+Elastic energy of a linear-EOS solid (p = K0 (rho/rho0 - 1), S = 2 mu dev(eps)), in J:
+    E_el = sum_i m_i (K0/rho0) (ln(rho_i/rho0) + rho0/rho_i - 1)  +  sum_i (m_i/rho_i) S_i:S_i / (4 mu)
+(the first term is the integral of p/rho^2 drho; leapfrog's rho and S lead its x and v by half a step).
+"""
+from __future__ import annotations
+
+import argparse
+import functools
+import json
+import math
+import os
+import platform
+import resource
+import statistics
+import subprocess
+import sys
+import time
+import tracemalloc
+from pathlib import Path
+
+import numpy as np
+from numba import njit
+
+from . import materials as M
+from .kernels import dw_dr
+
+DEFAULT_OUT = Path("runs/bench/bench.json")
+STAGES = ("neighbours", "prepare", "contact_alpha", "fused_rates", "strain_rates", "rates_other", "halo",
+          "commit", "integrator_other")
+
+
+# ---- reference pair loops (the machine's ceiling for a loop over the same CSR lists) --------------------------
+@functools.lru_cache(maxsize=None)
+def make_reference_loops(dim: int, kind: int):
+    """(gather, minimal_pair) compiled for one dimension and kernel (constants unrolled like `rates`)."""
+    DIM = dim
+    KIND = kind
+
+    @njit(cache=True)
+    def gather(n, offsets, index, m, out):
+        """out_i = sum_j m_j: only the irregular reads of the neighbour loop."""
+        for i in range(n):
+            s = 0.0
+            for k in range(offsets[i], offsets[i + 1]):
+                s += m[index[k]]
+            out[i] = s
+
+    @njit(cache=True)
+    def minimal_pair(n, offsets, index, x, v, m, h, out):
+        """out_i = sum_j m_j grad_i W_ij . v_ij (1/s): distance, kernel gradient and one dot product per pair."""
+        for i in range(n):
+            s = 0.0
+            for k in range(offsets[i], offsets[i + 1]):
+                j = index[k]
+                r2 = 0.0
+                for a in range(DIM):
+                    r2 += (x[i, a] - x[j, a]) ** 2
+                r = math.sqrt(r2)
+                if r == 0.0:
+                    continue
+                f = dw_dr(r, 0.5 * (h[i] + h[j]), DIM, KIND) / r
+                dot = 0.0
+                for a in range(DIM):
+                    dot += (v[i, a] - v[j, a]) * (x[i, a] - x[j, a])
+                s += m[j] * f * dot
+            out[i] = s
+
+    return gather, minimal_pair
+
+
+# ---- stage clock: timing wrappers on one LocalSolver's pieces (the solver files stay untouched) ---------------
+class StageClock:
+    """Wraps the solver's neighbour search and kernels (instance attributes) with timers.
+
+    `t[name]` accumulates seconds, `calls[name]` counts calls, `pairs` the directed pairs the fused kernel
+    visited, `last_kernel_args` the arguments of its last call (to replay the kernel alone).
+    """
+
+    PIECES = {"neighbours": "neighbours", "prepare": "prepare", "contact_alpha": "contact_alpha",
+              "kernel": "fused_rates", "strain_kernel": "strain_rates", "rates": "rates_call"}
+
+    def __init__(self, solver):
+        self.solver = solver
+        self.t = dict.fromkeys(list(self.PIECES.values()), 0.0)
+        self.cpu = dict.fromkeys(self.t, 0.0)
+        self.calls = dict.fromkeys(self.t, 0)
+        self.pairs = 0
+        self.last_kernel_args = None
+        if not hasattr(solver, "kernel"):
+            raise RuntimeError("bench: LocalSolver has no attribute 'kernel' (the fused rates kernel)")
+        for attr, name in self.PIECES.items():
+            if hasattr(solver, attr):
+                setattr(solver, attr, self._timed(getattr(solver, attr), name, attr == "kernel"))
+
+    def _timed(self, fn, name: str, is_kernel: bool):
+        def timed(*args, **kwargs):
+            t0, c0 = time.perf_counter(), time.thread_time()
+            out = fn(*args, **kwargs)
+            self.t[name] += time.perf_counter() - t0
+            self.cpu[name] += time.thread_time() - c0
+            self.calls[name] += 1
+            if is_kernel:
+                self.pairs += self.kernel_pairs(args)
+                self.last_kernel_args = args
+            return out
+        timed.original = fn
+        return timed
+
+    def kernel_pairs(self, args) -> int:
+        """Directed pairs of one kernel call: offsets[-1] of its CSR lists (argument 1, else solver.nb)."""
+        offs = args[1] if len(args) > 1 and isinstance(args[1], np.ndarray) and args[1].dtype == np.int64 else None
+        if offs is None:
+            offs = self.solver.nb[0]
+        return int(offs[-1])
+
+    def snapshot(self) -> dict:
+        return {"t": dict(self.t), "cpu": dict(self.cpu), "calls": dict(self.calls), "pairs": self.pairs}
+
+
+def timed_steps(sim, clock: StageClock, steps: int) -> dict:
+    """Advance `steps` steps; wall and CPU seconds, stage seconds per step, pairs and particle count."""
+    before = clock.snapshot()
+    sim_t0 = dict(sim.timings)
+    n_pairs0 = sim.n_pairs
+    n = sim.p.n_local
+    w0, c0 = time.perf_counter(), time.process_time()
+    for _ in range(steps):
+        sim.advance()
+    wall, cpu = time.perf_counter() - w0, time.process_time() - c0
+    d = {k: clock.t[k] - before["t"][k] for k in clock.t}
+    dc = {k: clock.cpu[k] - before["cpu"][k] for k in clock.cpu}
+    st = _split(d, wall, sim.timings["halo"] - sim_t0["halo"], sim.timings["commit"] - sim_t0["commit"])
+    # CPU split: halo and commit are cheap Python/numpy on one rank, their wall time stands in for CPU time
+    st_cpu = _split(dc, cpu, st["halo"], st["commit"])
+    return {"wall_s": wall, "cpu_s": cpu, "steps": steps, "n": n, "stages_s": st, "stages_cpu_s": st_cpu,
+            "kernel_calls": clock.calls["fused_rates"] - before["calls"]["fused_rates"],
+            "pairs": clock.pairs - before["pairs"], "sim_pairs": sim.n_pairs - n_pairs0}
+
+
+def _split(d: dict, total: float, halo: float, commit: float) -> dict:
+    """Stage seconds from the clock's pieces; whatever the pieces do not cover is integrator_other."""
+    st = {"neighbours": d["neighbours"], "prepare": d["prepare"], "contact_alpha": d["contact_alpha"],
+          "fused_rates": d["fused_rates"], "strain_rates": d["strain_rates"],
+          "rates_other": max(d["rates_call"] - d["neighbours"] - d["prepare"] - d["contact_alpha"]
+                             - d["fused_rates"], 0.0),
+          "halo": halo, "commit": commit}
+    st["integrator_other"] = max(total - sum(st.values()), 0.0)
+    return st
+
+
+def _repeat(fn, repeats: int) -> tuple[list[float], list[float]]:
+    """Wall and CPU (thread) seconds of `repeats` calls of fn()."""
+    ws, cs = [], []
+    for _ in range(repeats):
+        t0, c0 = time.perf_counter(), time.thread_time()
+        fn()
+        ws.append(time.perf_counter() - t0)
+        cs.append(time.thread_time() - c0)
+    return ws, cs
+
+
+# ---- scenes ----------------------------------------------------------------------------------------------------
+def block_scene(n: int, integrator: str = "predictor_corrector") -> dict:
+    """A cube of about `n` particles (odd lattice side) of a linear elastic solid, slightly rotating."""
+    from . import scene as scene_mod
+    side = max(3, 2 * round((n ** (1 / 3) - 1) / 2) + 1)
+    dx = 1.0e-3
+    raw = {"scene": {"name": "bench_solver", "dim": 3, "t_end": 1.0},
+           "numerics": {"h_over_dx": 1.3, "integrator": integrator},
+           "effects": {"solid_stress": True},
+           "materials": {"block": {"eos": "linear", "rho0": 1000.0, "K0": 1.0e6, "mu": 5.0e5}},
+           "bodies": [{"name": "block", "shape": "box", "material": "block", "size": [(side - 1) * dx] * 3,
+                       "spacing": dx, "velocity": [0.1, 0.0, 0.0], "angular_velocity": [0.0, 0.0, 10.0]}]}
+    return scene_mod.resolve(raw)
+
+
+def two_spheres(n: int, material: dict, effects: dict, name: str, speed: float, dx: float,
+                numerics: dict | None = None, t_end: float = 1.0) -> dict:
+    """Two equal spheres of about n/2 particles each, one lattice spacing apart, approaching at +-speed (m/s)."""
+    from . import scene as scene_mod
+    radius = dx * max(2.0, (3 * n / 2 / (4 * math.pi)) ** (1 / 3))
+    gap = radius + dx
+    raw = {"scene": {"name": name, "dim": 3, "t_end": t_end},
+           "numerics": {"h_over_dx": 1.3, **(numerics or {})},
+           "effects": effects,
+           "materials": {"mat": material},
+           "bodies": [{"name": "a", "shape": "sphere", "material": "mat", "radius": radius, "spacing": dx,
+                       "center": [-gap, 0.0, 0.0], "velocity": [speed, 0.0, 0.0]},
+                      {"name": "b", "shape": "sphere", "material": "mat", "radius": radius, "spacing": dx,
+                       "center": [gap, 0.0, 0.0], "velocity": [-speed, 0.0, 0.0]}]}
+    return scene_mod.resolve(raw)
+
+
+# ---- bench solver ----------------------------------------------------------------------------------------------
+def bench_solver(n: int = 30000, steps: int = 5, repeats: int = 5, integrator: str = "predictor_corrector",
+                 quiet: bool = False) -> dict:
+    from .simulation import Simulation
+    say = (lambda *a: None) if quiet else (lambda *a: print(*a, flush=True))
+    sc = block_scene(n, integrator)
+    t0 = time.perf_counter()
+    sim = Simulation(sc)
+    setup = time.perf_counter() - t0
+    n = sim.p.n_local
+    opts = sim.pl.options
+    clock = StageClock(sim.solver)
+    say(f"bench solver: {n} particles, 3D elastic block, h/dx 1.3, {integrator}, effects {', '.join(sim.pl.stages)}")
+    t0 = time.perf_counter()
+    sim.advance()  # warm-up: loads (or compiles) every kernel of the step
+    gather, minimal = make_reference_loops(opts.dim, opts.kernel)
+    tiny = np.zeros(2, dtype=np.int64)
+    gather(1, tiny, tiny, np.zeros(1), np.zeros(1))
+    minimal(1, tiny, tiny, np.zeros((1, 3)), np.zeros((1, 3)), np.zeros(1), np.ones(1), np.zeros(1))
+    warm = time.perf_counter() - t0
+    say(f"  setup {setup:.2f} s, warm-up step {warm:.2f} s (includes numba cache load / compile)")
+
+    r = timed_steps(sim, clock, steps)
+    per_step = {k: v / steps for k, v in r["stages_s"].items()}
+    pair_rate_in_step = r["pairs"] / r["stages_s"]["fused_rates"]
+
+    # the fused kernel alone, replayed on the arguments of its last call
+    kargs = clock.last_kernel_args
+    raw_kernel = sim.solver.kernel.original
+    k_pairs = clock.kernel_pairs(kargs)
+    kt = _best_of(lambda: raw_kernel(*kargs), repeats)
+    # the reference loops over precomputed lists of the current state
+    p = sim.p
+    offsets, index = sim.solver.neighbours.original(p)
+    nq = p.n_local
+    out = np.empty(nq)
+    ref_pairs = int(offsets[-1])
+    gt = _best_of(lambda: gather(nq, offsets, index, p.m, out), repeats)
+    mt = _best_of(lambda: minimal(nq, offsets, index, p.x, p.v, p.m, p.h, out), repeats)
+    nt = _best_of(lambda: sim.solver.neighbours.original(p), max(1, repeats // 2))
+
+    # memory: particle arrays held between steps + everything numpy/numba allocates during one step
+    # (numba's runtime allocates through Python's raw allocator, so tracemalloc sees the neighbour lists too)
+    arrays_bytes = sum(a.nbytes for a in sim.p.arrays.values())
+    tracemalloc.start()
+    sim.advance()
+    _, step_peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    tracemalloc.start()
+    nb = sim.solver.neighbours.original(sim.p)
+    nb_held, nb_peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    del nb
+    maxrss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024  # Linux: KiB
+
+    res = {
+        "particles": n,
+        "pairs_per_particle": r["pairs"] / max(r["kernel_calls"], 1) / n,
+        "fused_rates_pairs_per_s": k_pairs / min(kt),
+        "fused_rates_pairs_per_s_median": k_pairs / statistics.median(kt),
+        "fused_rates_pairs_per_s_in_steps": pair_rate_in_step,
+        "fused_rates_ns_per_pair": 1e9 * min(kt) / k_pairs,
+        "reference_minimal_pair_pairs_per_s": ref_pairs / min(mt),
+        "reference_gather_pairs_per_s": ref_pairs / min(gt),
+        "neighbour_search_pairs_per_s": ref_pairs / min(nt),
+        "particle_steps_per_s": n * steps / r["wall_s"],
+        "particle_steps_per_cpu_s": n * steps / r["cpu_s"],
+        "step_s": r["wall_s"] / steps,
+        "step_cpu_s": r["cpu_s"] / steps,
+        "rates_evaluations_per_step": r["kernel_calls"] / steps,
+        "stages_s_per_step": per_step,
+        "stages_fraction": {k: v / (r["wall_s"] / steps) for k, v in per_step.items()},
+        "memory_bytes_per_particle": (arrays_bytes + step_peak) / n,
+        "memory_particle_arrays_bytes_per_particle": arrays_bytes / n,
+        "memory_step_peak_traced_bytes_per_particle": step_peak / n,
+        "memory_neighbour_lists_bytes_per_particle": nb_held / n,
+        "memory_neighbour_search_peak_bytes_per_particle": nb_peak / n,
+        "ru_maxrss_bytes": float(maxrss),
+        "ru_maxrss_bytes_per_particle": maxrss / n,
+        "setup_s": setup,
+        "warmup_step_s": warm,
+    }
+    res["fused_vs_minimal_pair"] = res["fused_rates_pairs_per_s"] / res["reference_minimal_pair_pairs_per_s"]
+    targets = {"fused_rates_pairs_per_s_per_core": 2.0e7, "memory_bytes_per_particle": 2000.0}
+    if not quiet:
+        _print_solver(res, targets)
+    return {"config": {"n_requested": n, "steps": steps, "repeats": repeats, "integrator": integrator,
+                       "h_over_dx": 1.3, "lattice": "cubic", "dim": 3, "stages": list(sim.pl.stages)},
+            "targets": targets, "results": res}
+
+
+def _print_solver(r: dict, targets: dict) -> None:
+    ok = lambda good: "meets target" if good else "BELOW target"  # noqa: E731
+    t_pair = targets["fused_rates_pairs_per_s_per_core"]
+    t_mem = targets["memory_bytes_per_particle"]
+    print(f"  {r['pairs_per_particle']:.1f} directed pairs per particle")
+    print(f"  fused rates loop: {r['fused_rates_pairs_per_s']:.3e} pairs/s alone (median "
+          f"{r['fused_rates_pairs_per_s_median']:.3e}), {r['fused_rates_pairs_per_s_in_steps']:.3e} inside steps, "
+          f"{r['fused_rates_ns_per_pair']:.1f} ns/pair  [{ok(r['fused_rates_pairs_per_s'] >= t_pair)}: {t_pair:.0e}]")
+    print(f"  reference loops:  minimal pair {r['reference_minimal_pair_pairs_per_s']:.3e} pairs/s, gather "
+          f"{r['reference_gather_pairs_per_s']:.3e} pairs/s; fused / minimal = {r['fused_vs_minimal_pair']:.2f}")
+    print(f"  neighbour search: {r['neighbour_search_pairs_per_s']:.3e} pairs/s")
+    print(f"  whole steps: {r['particle_steps_per_s']:.3e} particle-steps/s ({r['step_s'] * 1e3:.1f} ms/step wall, "
+          f"{r['step_cpu_s'] * 1e3:.1f} ms CPU, {r['rates_evaluations_per_step']:.0f} rate evaluations/step)")
+    for k, v in r["stages_s_per_step"].items():
+        print(f"    {k:<17} {v * 1e3:9.2f} ms/step  {100 * r['stages_fraction'][k]:5.1f} %")
+    print(f"  memory: {r['memory_bytes_per_particle']:.0f} B/particle [{ok(r['memory_bytes_per_particle'] < t_mem)}: "
+          f"< {t_mem:.0f}] = arrays {r['memory_particle_arrays_bytes_per_particle']:.0f} + step peak "
+          f"{r['memory_step_peak_traced_bytes_per_particle']:.0f} (of which neighbour lists held "
+          f"{r['memory_neighbour_lists_bytes_per_particle']:.0f}); ru_maxrss {r['ru_maxrss_bytes'] / 2**20:.0f} MiB "
+          f"(interpreter, numba and LLVM included)")
+
+
+# ---- bench effects ---------------------------------------------------------------------------------------------
+LINEAR_DUST = {"eos": "linear", "rho0": 300.0, "K0": 3.0e5, "mu": 1.5e5}  # the Sirono dust's initial stiffness
+SIRONO_DUST = {"eos": "sirono"}  # material defaults: RBD dust, phi0 0.15, rho 300 kg/m^3
+#: (label, effects added, material keys added) applied one after the other
+EFFECT_STEPS = (
+    ("baseline: solid stress, linear EOS", {"solid_stress": True}, {}),
+    ("+ porosity (Sirono)", {"porosity": True}, {}),
+    ("+ plasticity", {"plasticity": True}, {}),
+    ("+ tensorial correction", {"tensorial_correction": True}, {}),
+    ("+ viscosity (all, alpha 1, beta 2)", {"viscosity": "all"}, {"alpha": 1.0, "beta": 2.0}),
+    ("+ artificial stress", {"artificial_stress": True}, {}),
+    ("+ xsph", {"xsph": True}, {}),
+    ("+ gravity", {"gravity": True}, {}),
+)
+
+
+def _effect_scenes(n: int, isolated: bool):
+    """[(label, effects, material)]: cumulative, or each effect on top of the porous baseline."""
+    rows = []
+    eff, extra = {}, {}
+    for i, (label, add, mat_add) in enumerate(EFFECT_STEPS):
+        if isolated and i >= 2:
+            eff_i, mat_i = {**EFFECT_STEPS[0][1], **EFFECT_STEPS[1][1], **add}, dict(mat_add)
+        else:
+            eff, extra = {**eff, **add}, {**extra, **mat_add}
+            eff_i, mat_i = dict(eff), dict(extra)
+        base = SIRONO_DUST if eff_i.get("porosity") else LINEAR_DUST
+        rows.append((label, eff_i, {**base, **mat_i}))
+    return rows
+
+
+def _cost(sc: dict, steps: int) -> dict:
+    """One Simulation of `sc`: a warm-up step, then `steps` timed steps; cost per particle-step."""
+    from .simulation import Simulation
+    sim = Simulation(sc)
+    clock = StageClock(sim.solver)
+    sim.advance()
+    r = timed_steps(sim, clock, steps)
+    ps = r["n"] * steps
+    return {"us_per_particle_step": 1e6 * r["wall_s"] / ps, "cpu_us_per_particle_step": 1e6 * r["cpu_s"] / ps,
+            "fused_rates_us_per_particle_step": 1e6 * r["stages_s"]["fused_rates"] / ps,
+            "pairs_per_particle": r["pairs"] / max(r["kernel_calls"], 1) / r["n"], "particles": r["n"],
+            "stages": list(sim.pl.stages), "options": sim.pl.options}
+
+
+def bench_effects(n: int = 5000, steps: int = 5, isolated: bool = False, quiet: bool = False) -> dict:
+    from . import scene as scene_mod
+    from .rates import make_kernels
+    say = (lambda *a: None) if quiet else (lambda *a: print(*a, flush=True))
+    dx, speed = 1.0e-3, 0.5
+    mode = "isolated (each on top of the porous baseline)" if isolated else "cumulative (one after the other)"
+    say(f"bench effects: two porous spheres, about {n} particles, {steps} steps each, {mode}")
+    rows = []
+    for label, eff, mat in _effect_scenes(n, isolated):
+        c = _cost(two_spheres(n, mat, eff, "bench_effects", speed, dx), steps)
+        rows.append({"label": label, "effects": eff, **{k: v for k, v in c.items() if k != "options"}})
+        say(f"  {label:<38} {c['us_per_particle_step']:7.2f} us/particle-step  (fused loop "
+            f"{c['fused_rates_us_per_particle_step']:.2f}, {c['particles']} particles)")
+    base = rows[0]["us_per_particle_step"]
+    for i, row in enumerate(rows):
+        ref = rows[1] if isolated and i >= 2 else rows[i - 1] if i else row
+        row["added_us_per_particle_step"] = row["us_per_particle_step"] - ref["us_per_particle_step"]
+        row["relative_to_baseline"] = row["us_per_particle_step"] / base
+
+    # the same porous scene with every other effect false versus absent
+    absent = {"solid_stress": True, "porosity": True}
+    explicit = {**absent, "plasticity": False, "tensorial_correction": False, "viscosity": "off",
+                "artificial_stress": False, "xsph": False, "gravity": False}
+    sa = two_spheres(n, SIRONO_DUST, absent, "bench_effects", speed, dx)
+    sb = two_spheres(n, SIRONO_DUST, explicit, "bench_effects", speed, dx)
+    oa, ob = (_pipeline_options(s) for s in (sa, sb))
+    ca, cb = [], []
+    for _ in range(2):  # interleaved, so that a drift of the machine's load hits both alike
+        ca.append(_cost(sa, steps)["us_per_particle_step"])
+        cb.append(_cost(sb, steps)["us_per_particle_step"])
+    off = {"effects_absent": absent, "effects_explicit_off": explicit, "same_options": oa == ob,
+           "same_kernels": make_kernels(oa) is make_kernels(ob), "same_resolved_scene": sa == sb,
+           "absent_us_per_particle_step": min(ca), "explicit_off_us_per_particle_step": min(cb),
+           "explicit_off_over_absent": min(cb) / min(ca)}
+    say(f"  off vs absent: same Options {off['same_options']}, same kernels {off['same_kernels']}, same resolved "
+        f"scene {off['same_resolved_scene']}; {off['absent_us_per_particle_step']:.2f} vs "
+        f"{off['explicit_off_us_per_particle_step']:.2f} us/particle-step (ratio {off['explicit_off_over_absent']:.3f})")
+    _print_effects(rows, isolated) if not quiet else None
+    return {"config": {"n_requested": n, "steps": steps, "mode": "isolated" if isolated else "cumulative",
+                       "spacing_m": dx, "speed_m_s": speed, "scene": "two porous spheres, 3D, cubic lattice, h/dx 1.3"},
+            "results": {"rows": rows, "off_vs_absent": off}}
+
+
+def _pipeline_options(sc: dict):
+    from . import pipeline
+    return pipeline.build(sc).options
+
+
+def _print_effects(rows: list[dict], isolated: bool) -> None:
+    what = "vs porous baseline" if isolated else "vs previous row"
+    print(f"\n  | effects | us/particle-step | added ({what}) | x baseline | fused loop us |")
+    print("  |---|---:|---:|---:|---:|")
+    for r in rows:
+        print(f"  | {r['label']} | {r['us_per_particle_step']:.2f} | {r['added_us_per_particle_step']:+.2f} | "
+              f"{r['relative_to_baseline']:.2f} | {r['fused_rates_us_per_particle_step']:.2f} |")
+
+
+# ---- bench integrators -----------------------------------------------------------------------------------------
+def total_energy(sim) -> float:
+    """Kinetic + elastic energy (J) of a linear-EOS solid (module docstring); one material assumed per row."""
+    p = sim.p
+    n = p.n_local
+    row = sim.pl.table[p.mat[:n]]
+    m, rho = p.m[:n], p.rho[:n]
+    rho0, k0, mu = row[:, M.RHO0], row[:, M.K0], row[:, M.MU]
+    ke = 0.5 * np.sum(m * np.einsum("ij,ij->i", p.v[:n], p.v[:n]))
+    e_vol = np.sum(m * k0 / rho0 * (np.log(rho / rho0) + rho0 / rho - 1.0))
+    e_dev = 0.0
+    if "S" in p:
+        ss = np.einsum("iab,iab->i", p.S[:n], p.S[:n])
+        e_dev = float(np.sum(np.where(mu > 0, m / rho * ss / (4.0 * np.where(mu > 0, mu, 1.0)), 0.0)))
+    return float(ke + e_vol + e_dev)
+
+
+def _collision(integrator: str, courant: float, n: int, t_end: float) -> dict:
+    from .simulation import Simulation
+    rubber = {"eos": "linear", "rho0": 1000.0, "K0": 1.0e6, "mu": 5.0e5}
+    sc = two_spheres(n, rubber, {"solid_stress": True}, "bench_integrators", 1.0, 1.0e-4,
+                     {"integrator": integrator, "courant": courant}, t_end)
+    sim = Simulation(sc)
+    clock = StageClock(sim.solver)
+    e0 = total_energy(sim)
+    w0, c0 = time.perf_counter(), time.process_time()
+    sim.run(t_end)
+    wall, cpu = time.perf_counter() - w0, time.process_time() - c0
+    e1 = total_energy(sim)
+    p = sim.gather()
+    x = p.x + p.v * (t_end - sim.t)  # drift the last overshoot back to t_end (compared between runs)
+    return {"integrator": integrator, "courant": courant, "steps": sim.step, "t_end_s": sim.t,
+            "particles": len(p), "wall_s": wall, "cpu_s": cpu, "s_per_step": wall / sim.step,
+            "wall_s_per_simulated_s": wall / sim.t, "cpu_s_per_simulated_s": cpu / sim.t,
+            "rates_evaluations_per_step": clock.calls["fused_rates"] / sim.step,
+            "strain_passes_per_step": clock.calls["strain_rates"] / sim.step,
+            "energy_initial_J": e0, "energy_final_J": e1, "energy_drift_rel": abs(e1 - e0) / e0,
+            "_x": x, "_dx": 1.0e-4}
+
+
+def bench_integrators(n: int = 1000, t_end: float = 1.5e-4, courant: float = 0.3, quiet: bool = False) -> dict:
+    say = (lambda *a: None) if quiet else (lambda *a: print(*a, flush=True))
+    say(f"bench integrators: elastic collision of two rubber spheres at 2 m/s, about {n} particles, "
+        f"t_end {t_end:.2e} s, Courant {courant} and {courant / 2}")
+    for integ in ("predictor_corrector", "leapfrog"):  # warm-up: load every kernel both integrators call
+        _collision(integ, courant, n, 2e-6)
+    rows = []
+    for integ in ("predictor_corrector", "leapfrog"):
+        a = _collision(integ, courant, n, t_end)
+        b = _collision(integ, courant / 2, n, t_end)
+        diff = float(np.max(np.linalg.norm(a.pop("_x") - b.pop("_x"), axis=1))) / a.pop("_dx")
+        b.pop("_dx")
+        row = {"integrator": integ, "courant": a, "half_courant": b, "max_position_diff_over_dx": diff,
+               "drift_ratio_C_over_halfC": a["energy_drift_rel"] / b["energy_drift_rel"]
+               if b["energy_drift_rel"] > 0 else math.inf}
+        rows.append(row)
+        say(f"  {integ:<20} C={courant}: {a['steps']} steps, {a['s_per_step'] * 1e3:.2f} ms/step, "
+            f"{a['wall_s_per_simulated_s']:.3e} s per simulated s, energy drift {a['energy_drift_rel']:.2e}; "
+            f"C={courant / 2}: {b['steps']} steps, drift {b['energy_drift_rel']:.2e}; "
+            f"max |x_C - x_C/2| = {diff:.3e} dx")
+    pc, lf = rows
+    summary = {"leapfrog_over_pc_s_per_step": lf["courant"]["s_per_step"] / pc["courant"]["s_per_step"],
+               "leapfrog_over_pc_s_per_simulated_s":
+                   lf["courant"]["wall_s_per_simulated_s"] / pc["courant"]["wall_s_per_simulated_s"]}
+    say(f"  leapfrog / predictor_corrector: {summary['leapfrog_over_pc_s_per_step']:.2f} x cost per step, "
+        f"{summary['leapfrog_over_pc_s_per_simulated_s']:.2f} x cost per simulated second")
+    return {"config": {"n_requested": n, "t_end_s": t_end, "courant": courant, "spacing_m": 1.0e-4,
+                       "speed_m_s": 1.0, "material": "linear K0 1e6 Pa, mu 5e5 Pa, rho0 1000 kg/m^3"},
+            "results": {"rows": rows, "summary": summary}}
+
+
+# ---- output ----------------------------------------------------------------------------------------------------
+def machine() -> dict:
+    cpu = ""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    import numba
+    info = {"cpu": cpu or platform.processor(), "cores": os.cpu_count(), "python": platform.python_version(),
+            "numpy": np.__version__, "numba": numba.__version__,
+            "numba_threads": int(os.environ.get("NUMBA_NUM_THREADS", "0") or 0),
+            "load_average_1min": os.getloadavg()[0], "date": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
+    try:
+        root = Path(__file__).resolve().parent.parent
+        info["git_commit"] = subprocess.run(["git", "-C", str(root), "rev-parse", "--short", "HEAD"],
+                                            capture_output=True, text=True, timeout=5).stdout.strip()
+        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
+                               capture_output=True, text=True, timeout=5).stdout.strip()
+        info["git_dirty"] = bool(dirty)
+    except (OSError, subprocess.SubprocessError):
+        pass
+    return info
+
+
+def _jsonable(x):
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, (np.floating, float)):
+        return float(x) if math.isfinite(x) else str(float(x))
+    if isinstance(x, (np.integer, np.bool_)):
+        return x.item()
+    return x
+
+
+def write(out: Path, name: str, record: dict) -> Path:
+    """Merge `record` under `name` into the JSON file `out` (a directory gets bench.json)."""
+    if out.is_dir() or str(out).endswith(os.sep):
+        out = out / "bench.json"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    data = {}
+    if out.is_file():
+        try:
+            data = json.loads(out.read_text())
+        except (OSError, ValueError):
+            data = {}
+        if not isinstance(data, dict):
+            data = {}
+    data[name] = _jsonable({"benchmark": name, "machine": machine(), **record})
+    out.write_text(json.dumps(data, indent=1) + "\n")
+    return out
+
+
+# ---- command line ----------------------------------------------------------------------------------------------
+def _positive_int(s: str) -> int:
+    v = int(s)
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"{s!r}: must be >= 1")
+    return v
+
+
+def _positive_float(s: str) -> float:
+    v = float(s)
+    if not v > 0 or not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"{s!r}: must be a finite number > 0")
+    return v
+
+
+def _parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="python -m mpisph bench", description="Benchmarks (figures, never gates).")
+    sub = ap.add_subparsers(dest="which")
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"JSON file (default {DEFAULT_OUT})")
+    common.add_argument("--quiet", action="store_true", help="print nothing but the output path")
+    s = sub.add_parser("solver", parents=[common], help="pair rate, step rate, stages, memory (default)")
+    s.add_argument("--n", type=_positive_int, default=30000, help="particles in the block (default 30000)")
+    s.add_argument("--steps", type=_positive_int, default=5, help="timed steps (default 5)")
+    s.add_argument("--repeats", type=_positive_int, default=5, help="replays of the kernels alone (default 5)")
+    s.add_argument("--integrator", choices=("predictor_corrector", "leapfrog"), default="predictor_corrector")
+    e = sub.add_parser("effects", parents=[common], help="cost per particle-step of each effect")
+    e.add_argument("--n", type=_positive_int, default=5000, help="particles (default 5000)")
+    e.add_argument("--steps", type=_positive_int, default=5, help="timed steps per scene (default 5)")
+    e.add_argument("--isolated", action="store_true", help="each effect on the porous baseline, not cumulative")
+    i = sub.add_parser("integrators", parents=[common], help="predictor_corrector vs leapfrog")
+    i.add_argument("--n", type=_positive_int, default=1000, help="particles (default 1000)")
+    i.add_argument("--t-end", type=_positive_float, default=1.5e-4, help="simulated time, s (default 1.5e-4)")
+    i.add_argument("--courant", type=_positive_float, default=0.3, help="Courant number C (default 0.3)")
+    sub.add_parser("all", parents=[common], help="solver, effects and integrators with their defaults")
+    return ap
+
+
+def main(argv: list[str]) -> int:
+    argv = list(argv)
+    if not argv or argv[0].startswith("-") and argv[0] not in ("-h", "--help"):
+        argv = ["solver"] + argv
+    args = _parser().parse_args(argv)
+    runs = {
+        "solver": lambda: bench_solver(args.n, args.steps, args.repeats, args.integrator, args.quiet),
+        "effects": lambda: bench_effects(args.n, args.steps, args.isolated, args.quiet),
+        "integrators": lambda: bench_integrators(args.n, args.t_end, args.courant, args.quiet),
+    }
+    if args.which == "all":
+        chosen = {"solver": lambda: bench_solver(quiet=args.quiet), "effects": lambda: bench_effects(quiet=args.quiet),
+                  "integrators": lambda: bench_integrators(quiet=args.quiet)}
+    else:
+        chosen = {args.which: runs[args.which]}
+    for name, fn in chosen.items():
+        path = write(args.out, name, fn())
+        print(f"bench {name}: figures written to {path}", flush=True)
+    return 0
+
