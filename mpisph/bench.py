@@ -214,6 +214,7 @@ def bench_solver(n: int = 30000, steps: int = 5, repeats: int = 5, integrator: s
                  quiet: bool = False) -> dict:
     from .simulation import Simulation
     say = (lambda *a: None) if quiet else (lambda *a: print(*a, flush=True))
+    n_req = n
     sc = block_scene(n, integrator)
     t0 = time.perf_counter()
     sim = Simulation(sc)
@@ -232,23 +233,23 @@ def bench_solver(n: int = 30000, steps: int = 5, repeats: int = 5, integrator: s
     say(f"  setup {setup:.2f} s, warm-up step {warm:.2f} s (includes numba cache load / compile)")
 
     r = timed_steps(sim, clock, steps)
-    per_step = {k: v / steps for k, v in r["stages_s"].items()}
-    pair_rate_in_step = r["pairs"] / r["stages_s"]["fused_rates"]
+    wall_step, cpu_step = r["wall_s"] / steps, r["cpu_s"] / steps
 
     # the fused kernel alone, replayed on the arguments of its last call
     kargs = clock.last_kernel_args
     raw_kernel = sim.solver.kernel.original
     k_pairs = clock.kernel_pairs(kargs)
-    kt = _best_of(lambda: raw_kernel(*kargs), repeats)
-    # the reference loops over precomputed lists of the current state
+    kw, kc = _repeat(lambda: raw_kernel(*kargs), repeats)
+    # the reference loops and the neighbour search on precomputed lists of the current state
     p = sim.p
-    offsets, index = sim.solver.neighbours.original(p)
+    search = sim.solver.neighbours.original
+    offsets, index = search(p)
     nq = p.n_local
     out = np.empty(nq)
     ref_pairs = int(offsets[-1])
-    gt = _best_of(lambda: gather(nq, offsets, index, p.m, out), repeats)
-    mt = _best_of(lambda: minimal(nq, offsets, index, p.x, p.v, p.m, p.h, out), repeats)
-    nt = _best_of(lambda: sim.solver.neighbours.original(p), max(1, repeats // 2))
+    gw, gc = _repeat(lambda: gather(nq, offsets, index, p.m, out), repeats)
+    mw, mc = _repeat(lambda: minimal(nq, offsets, index, p.x, p.v, p.m, p.h, out), repeats)
+    nw, nc = _repeat(lambda: search(p), max(1, repeats // 2))
 
     # memory: particle arrays held between steps + everything numpy/numba allocates during one step
     # (numba's runtime allocates through Python's raw allocator, so tracemalloc sees the neighbour lists too)
@@ -258,7 +259,7 @@ def bench_solver(n: int = 30000, steps: int = 5, repeats: int = 5, integrator: s
     _, step_peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
     tracemalloc.start()
-    nb = sim.solver.neighbours.original(sim.p)
+    nb = search(sim.p)
     nb_held, nb_peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
     del nb
@@ -267,20 +268,28 @@ def bench_solver(n: int = 30000, steps: int = 5, repeats: int = 5, integrator: s
     res = {
         "particles": n,
         "pairs_per_particle": r["pairs"] / max(r["kernel_calls"], 1) / n,
-        "fused_rates_pairs_per_s": k_pairs / min(kt),
-        "fused_rates_pairs_per_s_median": k_pairs / statistics.median(kt),
-        "fused_rates_pairs_per_s_in_steps": pair_rate_in_step,
-        "fused_rates_ns_per_pair": 1e9 * min(kt) / k_pairs,
-        "reference_minimal_pair_pairs_per_s": ref_pairs / min(mt),
-        "reference_gather_pairs_per_s": ref_pairs / min(gt),
-        "neighbour_search_pairs_per_s": ref_pairs / min(nt),
-        "particle_steps_per_s": n * steps / r["wall_s"],
-        "particle_steps_per_cpu_s": n * steps / r["cpu_s"],
-        "step_s": r["wall_s"] / steps,
-        "step_cpu_s": r["cpu_s"] / steps,
+        # per core = per CPU-second of this (single-threaded) process; wall figures suffer from other load
+        "fused_rates_pairs_per_cpu_s": k_pairs / min(kc),
+        "fused_rates_pairs_per_s": k_pairs / min(kw),
+        "fused_rates_pairs_per_s_median": k_pairs / statistics.median(kw),
+        "fused_rates_pairs_per_cpu_s_in_steps": r["pairs"] / r["stages_cpu_s"]["fused_rates"],
+        "fused_rates_pairs_per_s_in_steps": r["pairs"] / r["stages_s"]["fused_rates"],
+        "fused_rates_ns_per_pair_cpu": 1e9 * min(kc) / k_pairs,
+        "reference_minimal_pair_pairs_per_cpu_s": ref_pairs / min(mc),
+        "reference_minimal_pair_pairs_per_s": ref_pairs / min(mw),
+        "reference_gather_pairs_per_cpu_s": ref_pairs / min(gc),
+        "reference_gather_pairs_per_s": ref_pairs / min(gw),
+        "neighbour_search_pairs_per_cpu_s": ref_pairs / min(nc),
+        "neighbour_search_pairs_per_s": ref_pairs / min(nw),
+        "particle_steps_per_s": n / wall_step,
+        "particle_steps_per_cpu_s": n / cpu_step,
+        "step_s": wall_step,
+        "step_cpu_s": cpu_step,
+        "cpu_share": r["cpu_s"] / r["wall_s"],
         "rates_evaluations_per_step": r["kernel_calls"] / steps,
-        "stages_s_per_step": per_step,
-        "stages_fraction": {k: v / (r["wall_s"] / steps) for k, v in per_step.items()},
+        "stages_s_per_step": {k: v / steps for k, v in r["stages_s"].items()},
+        "stages_cpu_s_per_step": {k: v / steps for k, v in r["stages_cpu_s"].items()},
+        "stages_cpu_fraction": {k: v / r["cpu_s"] for k, v in r["stages_cpu_s"].items()},
         "memory_bytes_per_particle": (arrays_bytes + step_peak) / n,
         "memory_particle_arrays_bytes_per_particle": arrays_bytes / n,
         "memory_step_peak_traced_bytes_per_particle": step_peak / n,
@@ -291,34 +300,42 @@ def bench_solver(n: int = 30000, steps: int = 5, repeats: int = 5, integrator: s
         "setup_s": setup,
         "warmup_step_s": warm,
     }
-    res["fused_vs_minimal_pair"] = res["fused_rates_pairs_per_s"] / res["reference_minimal_pair_pairs_per_s"]
-    targets = {"fused_rates_pairs_per_s_per_core": 2.0e7, "memory_bytes_per_particle": 2000.0}
+    res["fused_over_minimal_pair"] = res["fused_rates_pairs_per_cpu_s"] / res["reference_minimal_pair_pairs_per_cpu_s"]
+    targets = {"fused_rates_pairs_per_cpu_s": 2.0e7, "memory_bytes_per_particle": 2000.0}
     if not quiet:
         _print_solver(res, targets)
-    return {"config": {"n_requested": n, "steps": steps, "repeats": repeats, "integrator": integrator,
+    return {"config": {"n_requested": n_req, "steps": steps, "repeats": repeats, "integrator": integrator,
                        "h_over_dx": 1.3, "lattice": "cubic", "dim": 3, "stages": list(sim.pl.stages)},
             "targets": targets, "results": res}
 
 
 def _print_solver(r: dict, targets: dict) -> None:
     ok = lambda good: "meets target" if good else "BELOW target"  # noqa: E731
-    t_pair = targets["fused_rates_pairs_per_s_per_core"]
+    t_pair = targets["fused_rates_pairs_per_cpu_s"]
     t_mem = targets["memory_bytes_per_particle"]
-    print(f"  {r['pairs_per_particle']:.1f} directed pairs per particle")
-    print(f"  fused rates loop: {r['fused_rates_pairs_per_s']:.3e} pairs/s alone (median "
-          f"{r['fused_rates_pairs_per_s_median']:.3e}), {r['fused_rates_pairs_per_s_in_steps']:.3e} inside steps, "
-          f"{r['fused_rates_ns_per_pair']:.1f} ns/pair  [{ok(r['fused_rates_pairs_per_s'] >= t_pair)}: {t_pair:.0e}]")
-    print(f"  reference loops:  minimal pair {r['reference_minimal_pair_pairs_per_s']:.3e} pairs/s, gather "
-          f"{r['reference_gather_pairs_per_s']:.3e} pairs/s; fused / minimal = {r['fused_vs_minimal_pair']:.2f}")
-    print(f"  neighbour search: {r['neighbour_search_pairs_per_s']:.3e} pairs/s")
-    print(f"  whole steps: {r['particle_steps_per_s']:.3e} particle-steps/s ({r['step_s'] * 1e3:.1f} ms/step wall, "
-          f"{r['step_cpu_s'] * 1e3:.1f} ms CPU, {r['rates_evaluations_per_step']:.0f} rate evaluations/step)")
-    for k, v in r["stages_s_per_step"].items():
-        print(f"    {k:<17} {v * 1e3:9.2f} ms/step  {100 * r['stages_fraction'][k]:5.1f} %")
+    print(f"  {r['pairs_per_particle']:.1f} directed pairs per particle; this process got {100 * r['cpu_share']:.0f} % "
+          f"of a core during the steps (wall figures below 100 % include other load)")
+    print(f"  fused rates loop alone: {r['fused_rates_pairs_per_cpu_s']:.3e} pairs per CPU-s "
+          f"({r['fused_rates_ns_per_pair_cpu']:.1f} ns/pair; wall {r['fused_rates_pairs_per_s']:.3e} pairs/s)  "
+          f"[{ok(r['fused_rates_pairs_per_cpu_s'] >= t_pair)}: {t_pair:.0e} per core]")
+    print(f"  fused rates loop inside steps: {r['fused_rates_pairs_per_cpu_s_in_steps']:.3e} pairs per CPU-s "
+          f"(wall {r['fused_rates_pairs_per_s_in_steps']:.3e})")
+    print(f"  reference loops: minimal pair {r['reference_minimal_pair_pairs_per_cpu_s']:.3e}, gather "
+          f"{r['reference_gather_pairs_per_cpu_s']:.3e} pairs per CPU-s; fused / minimal = "
+          f"{r['fused_over_minimal_pair']:.2f}")
+    print(f"  neighbour search: {r['neighbour_search_pairs_per_cpu_s']:.3e} pairs per CPU-s")
+    print(f"  whole steps: {r['particle_steps_per_cpu_s']:.3e} particle-steps per CPU-s, "
+          f"{r['particle_steps_per_s']:.3e} per wall-s ({r['step_cpu_s'] * 1e3:.1f} ms CPU, {r['step_s'] * 1e3:.1f} ms "
+          f"wall per step, {r['rates_evaluations_per_step']:.0f} rate evaluations/step)")
+    print(f"    {'stage':<17} {'CPU ms/step':>11} {'share':>7} {'wall ms/step':>13}")
+    for k, v in r["stages_cpu_s_per_step"].items():
+        print(f"    {k:<17} {v * 1e3:11.2f} {100 * r['stages_cpu_fraction'][k]:6.1f}% "
+              f"{r['stages_s_per_step'][k] * 1e3:13.2f}")
     print(f"  memory: {r['memory_bytes_per_particle']:.0f} B/particle [{ok(r['memory_bytes_per_particle'] < t_mem)}: "
           f"< {t_mem:.0f}] = arrays {r['memory_particle_arrays_bytes_per_particle']:.0f} + step peak "
-          f"{r['memory_step_peak_traced_bytes_per_particle']:.0f} (of which neighbour lists held "
-          f"{r['memory_neighbour_lists_bytes_per_particle']:.0f}); ru_maxrss {r['ru_maxrss_bytes'] / 2**20:.0f} MiB "
+          f"{r['memory_step_peak_traced_bytes_per_particle']:.0f} (neighbour lists held: "
+          f"{r['memory_neighbour_lists_bytes_per_particle']:.0f}, search peak "
+          f"{r['memory_neighbour_search_peak_bytes_per_particle']:.0f}); ru_maxrss {r['ru_maxrss_bytes'] / 2**20:.0f} MiB "
           f"(interpreter, numba and LLVM included)")
 
 

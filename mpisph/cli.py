@@ -58,15 +58,17 @@ def cmd_run(argv: list[str], comm) -> int:
     from . import scene as scene_mod
     from .run import default_out_dir, run_scene
     args = _run_parser().parse_args(argv)
-    path = _scene_path(args.job)
-    sc = scene_mod.load(path, args.overrides)
+    from .materials import ConfigError
     if args.max_steps is not None and args.max_steps < 0:
-        from .materials import ConfigError
         raise ConfigError(f"--max-steps = {args.max_steps}: must be >= 0")
-    out = args.out or sc["output"]["dir"] or default_out_dir(sc)
     if args.resume:
-        from .materials import ConfigError
-        raise ConfigError("--resume: restart from snapshots is not available yet in this build")
+        if args.job is not None or args.overrides:
+            raise ConfigError("--resume DIR continues the run recorded in DIR: give no JOB and no --set with it")
+        run_scene(None, args.out or args.resume, comm=comm, max_steps=args.max_steps, quiet=args.quiet,
+                  resume=args.resume)
+        return 0
+    sc = scene_mod.load(_scene_path(args.job), args.overrides)
+    out = args.out or sc["output"]["dir"] or default_out_dir(sc)
     run_scene(sc, out, comm=comm, max_steps=args.max_steps, quiet=args.quiet)
     return 0
 

@@ -61,16 +61,39 @@ class Progress:
             print()
 
 
-def run_scene(scene: dict, out_dir: str | Path, comm=None, max_steps: int | None = None, quiet: bool = False,
-              diagnostics=None) -> dict:
-    """Run `scene`; returns the summary dict (also written to out_dir/summary.json on rank 0)."""
+def resume_state(resume_dir: str | Path, comm=None):
+    """(scene, particles share of this rank, meta) of the last complete snapshot in `resume_dir`."""
+    import tomllib
+
+    from .io.snapshot import SnapshotError, latest_snapshot, read_snapshot_rows
+    from .particles import Particles
+    from .scene import resolve
+    path = latest_snapshot(resume_dir)
+    if path is None:
+        raise SnapshotError(f"--resume {str(resume_dir)!r}: no complete mpisph snapshot in that folder")
+    arrays, meta = read_snapshot_rows(path, comm)
+    scene = resolve(tomllib.loads(meta["scene_toml"]), str(path))
+    return scene, Particles(int(meta["dim"]), arrays), meta
+
+
+def run_scene(scene: dict | None, out_dir: str | Path, comm=None, max_steps: int | None = None, quiet: bool = False,
+              diagnostics=None, resume: str | Path | None = None) -> dict:
+    """Run `scene` (or continue the run in folder `resume`); returns the summary dict (also written to
+    out_dir/summary.json on rank 0). `max_steps` counts from the start of the original run."""
+    particles, meta = None, None
+    if resume is not None:
+        scene, particles, meta = resume_state(resume, comm if comm is not None and comm.size > 1 else None)
     domain = make_domain(scene, comm)
     out = Path(out_dir)
     if domain.is_root:
         out.mkdir(parents=True, exist_ok=True)
         (out / "scene.toml").write_text(to_toml(scene))
     domain.barrier()
-    sim = Simulation(scene, domain)
+    sim = Simulation(scene, domain, particles=particles)
+    if meta is not None:
+        sim.t, sim.step, sim.dt = float(meta["time"]), int(meta["step"]), float(meta["dt"])
+        dt_next = float(meta.get("dt_next", -1.0))
+        sim.dt_next = dt_next if dt_next > 0 else None
     t_end = scene["scene"]["t_end"]
     max_steps = scene["scene"]["max_steps"] if max_steps is None else max_steps
     n_total = int(domain.sum(float(sim.p.n_local)))
@@ -78,7 +101,7 @@ def run_scene(scene: dict, out_dir: str | Path, comm=None, max_steps: int | None
         print(f"mpisph {__version__}: scene {scene['scene']['name']!r}, {scene['scene']['dim']}D, {n_total} particles "
               f"on {domain.size} rank(s) ({domain.name}), effects: {', '.join(sim.pl.stages)}; output -> {out}",
               flush=True)
-    writer = _snapshot_writer(scene, out, domain)
+    writer = _snapshot_writer(scene, out, domain, resumed=meta)
     progress = Progress(sim, t_end, max_steps, quiet, scene["output"]["log_every"])
     diag = diagnostics(sim) if diagnostics is not None else None
 
@@ -128,7 +151,7 @@ def run_scene(scene: dict, out_dir: str | Path, comm=None, max_steps: int | None
     return summary
 
 
-def _snapshot_writer(scene: dict, out: Path, domain):
+def _snapshot_writer(scene: dict, out: Path, domain, resumed: dict | None = None):
     """A callable writing snapshots at the scene's output cadence, or None when output is off."""
     cfg = scene["output"]
     if cfg["every_time"] <= 0 and cfg["every_steps"] <= 0:
@@ -140,12 +163,19 @@ def _snapshot_writer(scene: dict, out: Path, domain):
     sched = OutputSchedule(cfg["every_time"] or None, cfg["every_steps"] or None)
     toml_text = to_toml(scene)
     state = {"index": 0, "last_step": -1}
+    if resumed is not None:
+        from .io.snapshot import list_snapshots, snapshot_index
+        done = list_snapshots(out)
+        state["index"] = snapshot_index(done[-1]) + 1 if done else 0
+        state["last_step"] = int(resumed["step"])
+        sched.resume(float(resumed["time"]), int(resumed["step"]))
 
     def write(sim, force=False):
         if sim.step == state["last_step"] or not (force or sched.due(sim.t, sim.step)):
             return
         meta = {"time": sim.t, "step": sim.step, "dt": sim.dt, "n_ranks": domain.size, "decomposition": domain.name,
                 "scene_toml": toml_text, "code_version": __version__,
+                "dt_next": sim.dt_next if sim.dt_next is not None else -1.0,
                 "solid_density_by_material": [float(r) for r in sim.pl.table[:, 1]]}
         write_snapshot(out, state["index"], sim.p, meta, comm=getattr(domain, "comm", None))
         state["index"] += 1
