@@ -193,11 +193,12 @@ def block_scene(n: int, integrator: str = "predictor_corrector") -> dict:
 
 
 def two_spheres(n: int, material: dict, effects: dict, name: str, speed: float, dx: float,
-                numerics: dict | None = None, t_end: float = 1.0) -> dict:
-    """Two equal spheres of about n/2 particles each, one lattice spacing apart, approaching at +-speed (m/s)."""
+                numerics: dict | None = None, t_end: float = 1.0, surface_gap: float = 1.0) -> dict:
+    """Two equal spheres of about n/2 particles each along x, approaching at +-speed (m/s), their facing
+    surface particles `surface_gap` lattice spacings apart (below 2 h/dx = 2.6 they interact from the start)."""
     from . import scene as scene_mod
     radius = dx * max(2.0, (3 * n / 2 / (4 * math.pi)) ** (1 / 3))
-    gap = radius + dx
+    gap = (math.floor(radius / dx + 1e-9) + 0.5 * surface_gap) * dx  # centre offset from the origin
     raw = {"scene": {"name": name, "dim": 3, "t_end": t_end},
            "numerics": {"h_over_dx": 1.3, **(numerics or {})},
            "effects": effects,
@@ -378,8 +379,11 @@ def _cost(sc: dict, steps: int) -> dict:
     sim.advance()
     r = timed_steps(sim, clock, steps)
     ps = r["n"] * steps
-    return {"us_per_particle_step": 1e6 * r["wall_s"] / ps, "cpu_us_per_particle_step": 1e6 * r["cpu_s"] / ps,
-            "fused_rates_us_per_particle_step": 1e6 * r["stages_s"]["fused_rates"] / ps,
+    # CPU seconds of this single-threaded process: the figure that other load on the machine disturbs least
+    return {"cpu_us_per_particle_step": 1e6 * r["cpu_s"] / ps, "wall_us_per_particle_step": 1e6 * r["wall_s"] / ps,
+            "fused_rates_cpu_us_per_particle_step": 1e6 * r["stages_cpu_s"]["fused_rates"] / ps,
+            "neighbours_cpu_us_per_particle_step": 1e6 * r["stages_cpu_s"]["neighbours"] / ps,
+            "cpu_share": r["cpu_s"] / r["wall_s"],
             "pairs_per_particle": r["pairs"] / max(r["kernel_calls"], 1) / r["n"], "particles": r["n"],
             "stages": list(sim.pl.stages), "options": sim.pl.options}
 
@@ -395,13 +399,14 @@ def bench_effects(n: int = 5000, steps: int = 5, isolated: bool = False, quiet: 
     for label, eff, mat in _effect_scenes(n, isolated):
         c = _cost(two_spheres(n, mat, eff, "bench_effects", speed, dx), steps)
         rows.append({"label": label, "effects": eff, **{k: v for k, v in c.items() if k != "options"}})
-        say(f"  {label:<38} {c['us_per_particle_step']:7.2f} us/particle-step  (fused loop "
-            f"{c['fused_rates_us_per_particle_step']:.2f}, {c['particles']} particles)")
-    base = rows[0]["us_per_particle_step"]
+        say(f"  {label:<38} {c['cpu_us_per_particle_step']:7.2f} CPU-us/particle-step (fused loop "
+            f"{c['fused_rates_cpu_us_per_particle_step']:.2f}; wall {c['wall_us_per_particle_step']:.2f}; "
+            f"{c['particles']} particles)")
+    base = rows[0]["cpu_us_per_particle_step"]
     for i, row in enumerate(rows):
         ref = rows[1] if isolated and i >= 2 else rows[i - 1] if i else row
-        row["added_us_per_particle_step"] = row["us_per_particle_step"] - ref["us_per_particle_step"]
-        row["relative_to_baseline"] = row["us_per_particle_step"] / base
+        row["added_cpu_us_per_particle_step"] = row["cpu_us_per_particle_step"] - ref["cpu_us_per_particle_step"]
+        row["relative_to_baseline"] = row["cpu_us_per_particle_step"] / base
 
     # the same porous scene with every other effect false versus absent
     absent = {"solid_stress": True, "porosity": True}
@@ -411,16 +416,17 @@ def bench_effects(n: int = 5000, steps: int = 5, isolated: bool = False, quiet: 
     sb = two_spheres(n, SIRONO_DUST, explicit, "bench_effects", speed, dx)
     oa, ob = (_pipeline_options(s) for s in (sa, sb))
     ca, cb = [], []
-    for _ in range(2):  # interleaved, so that a drift of the machine's load hits both alike
-        ca.append(_cost(sa, steps)["us_per_particle_step"])
-        cb.append(_cost(sb, steps)["us_per_particle_step"])
+    for _ in range(3):  # interleaved, so that a drift of the machine's load hits both alike
+        ca.append(_cost(sa, steps)["cpu_us_per_particle_step"])
+        cb.append(_cost(sb, steps)["cpu_us_per_particle_step"])
     off = {"effects_absent": absent, "effects_explicit_off": explicit, "same_options": oa == ob,
            "same_kernels": make_kernels(oa) is make_kernels(ob), "same_resolved_scene": sa == sb,
-           "absent_us_per_particle_step": min(ca), "explicit_off_us_per_particle_step": min(cb),
-           "explicit_off_over_absent": min(cb) / min(ca)}
+           "absent_cpu_us_per_particle_step": min(ca), "explicit_off_cpu_us_per_particle_step": min(cb),
+           "explicit_off_over_absent": min(cb) / min(ca), "absent_all_runs": ca, "explicit_off_all_runs": cb}
     say(f"  off vs absent: same Options {off['same_options']}, same kernels {off['same_kernels']}, same resolved "
-        f"scene {off['same_resolved_scene']}; {off['absent_us_per_particle_step']:.2f} vs "
-        f"{off['explicit_off_us_per_particle_step']:.2f} us/particle-step (ratio {off['explicit_off_over_absent']:.3f})")
+        f"scene {off['same_resolved_scene']}; {off['absent_cpu_us_per_particle_step']:.2f} vs "
+        f"{off['explicit_off_cpu_us_per_particle_step']:.2f} CPU-us/particle-step, best of 3 "
+        f"(ratio {off['explicit_off_over_absent']:.3f})")
     _print_effects(rows, isolated) if not quiet else None
     return {"config": {"n_requested": n, "steps": steps, "mode": "isolated" if isolated else "cumulative",
                        "spacing_m": dx, "speed_m_s": speed, "scene": "two porous spheres, 3D, cubic lattice, h/dx 1.3"},
@@ -434,56 +440,103 @@ def _pipeline_options(sc: dict):
 
 def _print_effects(rows: list[dict], isolated: bool) -> None:
     what = "vs porous baseline" if isolated else "vs previous row"
-    print(f"\n  | effects | us/particle-step | added ({what}) | x baseline | fused loop us |")
-    print("  |---|---:|---:|---:|---:|")
+    print(f"\n  | effects | CPU us/particle-step | added ({what}) | x baseline | fused loop | neighbours |")
+    print("  |---|---:|---:|---:|---:|---:|")
     for r in rows:
-        print(f"  | {r['label']} | {r['us_per_particle_step']:.2f} | {r['added_us_per_particle_step']:+.2f} | "
-              f"{r['relative_to_baseline']:.2f} | {r['fused_rates_us_per_particle_step']:.2f} |")
+        print(f"  | {r['label']} | {r['cpu_us_per_particle_step']:.2f} | {r['added_cpu_us_per_particle_step']:+.2f} | "
+              f"{r['relative_to_baseline']:.2f} | {r['fused_rates_cpu_us_per_particle_step']:.2f} | "
+              f"{r['neighbours_cpu_us_per_particle_step']:.2f} |")
 
 
 # ---- bench integrators -----------------------------------------------------------------------------------------
-def total_energy(sim) -> float:
-    """Kinetic + elastic energy (J) of a linear-EOS solid (module docstring); one material assumed per row."""
+def kinetic_energy(sim) -> float:
+    """sum m v^2 / 2 (J) of the owned rows."""
+    p = sim.p
+    n = p.n_local
+    return float(0.5 * np.sum(p.m[:n] * np.einsum("ij,ij->i", p.v[:n], p.v[:n])))
+
+
+def elastic_energy(sim) -> float:
+    """Elastic energy (J) of linear-EOS solids (module docstring): volumetric + deviatoric."""
     p = sim.p
     n = p.n_local
     row = sim.pl.table[p.mat[:n]]
     m, rho = p.m[:n], p.rho[:n]
     rho0, k0, mu = row[:, M.RHO0], row[:, M.K0], row[:, M.MU]
-    ke = 0.5 * np.sum(m * np.einsum("ij,ij->i", p.v[:n], p.v[:n]))
-    e_vol = np.sum(m * k0 / rho0 * (np.log(rho / rho0) + rho0 / rho - 1.0))
-    e_dev = 0.0
+    e = float(np.sum(m * k0 / rho0 * (np.log(rho / rho0) + rho0 / rho - 1.0)))
     if "S" in p:
         ss = np.einsum("iab,iab->i", p.S[:n], p.S[:n])
-        e_dev = float(np.sum(np.where(mu > 0, m / rho * ss / (4.0 * np.where(mu > 0, mu, 1.0)), 0.0)))
-    return float(ke + e_vol + e_dev)
+        e += float(np.sum(np.where(mu > 0, m / rho * ss / (4.0 * np.where(mu > 0, mu, 1.0)), 0.0)))
+    return e
+
+
+def total_energy(sim) -> float:
+    """Kinetic + elastic energy (J), every field taken as stored (no time centring)."""
+    return kinetic_energy(sim) + elastic_energy(sim)
+
+
+class EnergyLog:
+    """Per-step energies; `centred` also gives leapfrog's time-centred total (its rho and S lead by dt/2):
+    E_n = KE_n + (E_el after step n-1 + E_el after step n) / 2, from the second step on."""
+
+    def __init__(self, sim):
+        self.t = [sim.t]
+        self.ke = [kinetic_energy(sim)]
+        self.el = [elastic_energy(sim)]
+        self.cpu = 0.0
+        self.wall = 0.0
+
+    def __call__(self, sim) -> None:
+        t0, c0 = time.perf_counter(), time.process_time()
+        self.t.append(sim.t)
+        self.ke.append(kinetic_energy(sim))
+        self.el.append(elastic_energy(sim))
+        self.wall += time.perf_counter() - t0
+        self.cpu += time.process_time() - c0
+
+    def totals(self, centred: bool) -> np.ndarray:
+        ke, el = np.array(self.ke), np.array(self.el)
+        e = ke + el
+        if centred and len(e) > 2:
+            e[2:] = ke[2:] + 0.5 * (el[1:-1] + el[2:])
+        return e
 
 
 def _collision(integrator: str, courant: float, n: int, t_end: float) -> dict:
+    """Run the elastic collision to t_end; cost, energies and the end positions (for the C vs C/2 comparison)."""
     from .simulation import Simulation
     rubber = {"eos": "linear", "rho0": 1000.0, "K0": 1.0e6, "mu": 5.0e5}
     sc = two_spheres(n, rubber, {"solid_stress": True}, "bench_integrators", 1.0, 1.0e-4,
-                     {"integrator": integrator, "courant": courant}, t_end)
+                     {"integrator": integrator, "courant": courant}, t_end, surface_gap=2.8)
     sim = Simulation(sc)
     clock = StageClock(sim.solver)
-    e0 = total_energy(sim)
+    log = EnergyLog(sim)
     w0, c0 = time.perf_counter(), time.process_time()
-    sim.run(t_end)
-    wall, cpu = time.perf_counter() - w0, time.process_time() - c0
-    e1 = total_energy(sim)
+    sim.run(t_end, callback=log)
+    wall, cpu = time.perf_counter() - w0 - log.wall, time.process_time() - c0 - log.cpu
+    e = log.totals(centred=integrator == "leapfrog")
+    e0 = e[0]
+    ke = np.array(log.ke)
     p = sim.gather()
-    x = p.x + p.v * (t_end - sim.t)  # drift the last overshoot back to t_end (compared between runs)
-    return {"integrator": integrator, "courant": courant, "steps": sim.step, "t_end_s": sim.t,
-            "particles": len(p), "wall_s": wall, "cpu_s": cpu, "s_per_step": wall / sim.step,
-            "wall_s_per_simulated_s": wall / sim.t, "cpu_s_per_simulated_s": cpu / sim.t,
+    x = p.x + p.v * (t_end - sim.t)  # drift the last overshoot of t_end back (the runs end at different t)
+    return {"integrator": integrator, "courant": courant, "steps": sim.step, "t_final_s": sim.t,
+            "particles": len(p), "wall_s": wall, "cpu_s": cpu, "cpu_s_per_step": cpu / sim.step,
+            "wall_s_per_step": wall / sim.step, "cpu_s_per_simulated_s": cpu / sim.t,
+            "wall_s_per_simulated_s": wall / sim.t,
             "rates_evaluations_per_step": clock.calls["fused_rates"] / sim.step,
             "strain_passes_per_step": clock.calls["strain_rates"] / sim.step,
-            "energy_initial_J": e0, "energy_final_J": e1, "energy_drift_rel": abs(e1 - e0) / e0,
-            "_x": x, "_dx": 1.0e-4}
+            "energy_initial_J": float(e0), "energy_final_J": float(e[-1]),
+            "energy_error_final_rel": float(abs(e[-1] - e0) / e0),
+            "energy_error_max_rel": float(np.max(np.abs(e - e0)) / e0),
+            "energy_error_final_rel_uncentred": float(abs(log.ke[-1] + log.el[-1] - e0) / e0),
+            "kinetic_min_over_initial": float(ke.min() / ke[0]), "kinetic_final_over_initial": float(ke[-1] / ke[0]),
+            "_x": x, "_t": np.array(log.t), "_e": e}
 
 
-def bench_integrators(n: int = 1000, t_end: float = 1.5e-4, courant: float = 0.3, quiet: bool = False) -> dict:
+def bench_integrators(n: int = 1000, t_end: float = 2.0e-4, courant: float = 0.3, quiet: bool = False) -> dict:
     say = (lambda *a: None) if quiet else (lambda *a: print(*a, flush=True))
-    say(f"bench integrators: elastic collision of two rubber spheres at 2 m/s, about {n} particles, "
+    dx = 1.0e-4
+    say(f"bench integrators: elastic collision of two rubber spheres closing at 2 m/s, about {n} particles, "
         f"t_end {t_end:.2e} s, Courant {courant} and {courant / 2}")
     for integ in ("predictor_corrector", "leapfrog"):  # warm-up: load every kernel both integrators call
         _collision(integ, courant, n, 2e-6)
@@ -491,24 +544,34 @@ def bench_integrators(n: int = 1000, t_end: float = 1.5e-4, courant: float = 0.3
     for integ in ("predictor_corrector", "leapfrog"):
         a = _collision(integ, courant, n, t_end)
         b = _collision(integ, courant / 2, n, t_end)
-        diff = float(np.max(np.linalg.norm(a.pop("_x") - b.pop("_x"), axis=1))) / a.pop("_dx")
-        b.pop("_dx")
-        row = {"integrator": integ, "courant": a, "half_courant": b, "max_position_diff_over_dx": diff,
-               "drift_ratio_C_over_halfC": a["energy_drift_rel"] / b["energy_drift_rel"]
-               if b["energy_drift_rel"] > 0 else math.inf}
+        diff = float(np.max(np.linalg.norm(a.pop("_x") - b.pop("_x"), axis=1))) / dx
+        # the time-step part of the energy error: E(t) at C against E(t) at C/2 (interpolated to the same t)
+        ta, ea, tb, eb = a.pop("_t"), a.pop("_e"), b.pop("_t"), b.pop("_e")
+        de = np.abs(ea - np.interp(ta, tb, eb)) / ea[0]
+        row = {"integrator": integ, "at_C": a, "at_half_C": b, "max_position_diff_C_vs_half_C_over_dx": diff,
+               "energy_diff_C_vs_half_C_max_rel": float(de.max()), "energy_diff_C_vs_half_C_final_rel": float(de[-1]),
+               "energy_error_ratio_C_over_half_C": a["energy_error_final_rel"] / b["energy_error_final_rel"]
+               if b["energy_error_final_rel"] > 0 else math.inf}
         rows.append(row)
-        say(f"  {integ:<20} C={courant}: {a['steps']} steps, {a['s_per_step'] * 1e3:.2f} ms/step, "
-            f"{a['wall_s_per_simulated_s']:.3e} s per simulated s, energy drift {a['energy_drift_rel']:.2e}; "
-            f"C={courant / 2}: {b['steps']} steps, drift {b['energy_drift_rel']:.2e}; "
-            f"max |x_C - x_C/2| = {diff:.3e} dx")
+        say(f"  {integ}: C={courant}: {a['steps']} steps, {a['cpu_s_per_step'] * 1e3:.2f} CPU-ms/step "
+            f"({a['rates_evaluations_per_step']:.2f} rate evaluations + {a['strain_passes_per_step']:.2f} strain "
+            f"passes per step), {a['cpu_s_per_simulated_s']:.3e} CPU-s per simulated s")
+        say(f"    energy error at t_end {a['energy_error_final_rel']:.2e} (max over the run "
+            f"{a['energy_error_max_rel']:.2e}); at C={courant / 2}: {b['energy_error_final_rel']:.2e} (max "
+            f"{b['energy_error_max_rel']:.2e}); KE min/initial {a['kinetic_min_over_initial']:.3f}, "
+            f"end/initial {a['kinetic_final_over_initial']:.3f}")
+        say(f"    C vs C/2: max |x_C - x_C/2| at t_end {diff:.2e} dx, max |E_C(t) - E_C/2(t)| / E0 "
+            f"{row['energy_diff_C_vs_half_C_max_rel']:.2e}")
     pc, lf = rows
-    summary = {"leapfrog_over_pc_s_per_step": lf["courant"]["s_per_step"] / pc["courant"]["s_per_step"],
-               "leapfrog_over_pc_s_per_simulated_s":
-                   lf["courant"]["wall_s_per_simulated_s"] / pc["courant"]["wall_s_per_simulated_s"]}
-    say(f"  leapfrog / predictor_corrector: {summary['leapfrog_over_pc_s_per_step']:.2f} x cost per step, "
-        f"{summary['leapfrog_over_pc_s_per_simulated_s']:.2f} x cost per simulated second")
-    return {"config": {"n_requested": n, "t_end_s": t_end, "courant": courant, "spacing_m": 1.0e-4,
-                       "speed_m_s": 1.0, "material": "linear K0 1e6 Pa, mu 5e5 Pa, rho0 1000 kg/m^3"},
+    summary = {"leapfrog_over_pc_cpu_per_step": lf["at_C"]["cpu_s_per_step"] / pc["at_C"]["cpu_s_per_step"],
+               "leapfrog_over_pc_cpu_per_simulated_s":
+                   lf["at_C"]["cpu_s_per_simulated_s"] / pc["at_C"]["cpu_s_per_simulated_s"]}
+    say(f"  leapfrog / predictor_corrector: {summary['leapfrog_over_pc_cpu_per_step']:.2f} x CPU per step, "
+        f"{summary['leapfrog_over_pc_cpu_per_simulated_s']:.2f} x CPU per simulated second")
+    return {"config": {"n_requested": n, "t_end_s": t_end, "courant": courant, "spacing_m": dx,
+                       "speed_m_s": 1.0, "surface_gap_dx": 2.8,
+                       "material": "linear, K0 1e6 Pa, mu 5e5 Pa, rho0 1000 kg/m^3",
+                       "energy": "kinetic + elastic; leapfrog time-centred (see EnergyLog)"},
             "results": {"rows": rows, "summary": summary}}
 
 
@@ -601,7 +664,7 @@ def _parser() -> argparse.ArgumentParser:
     e.add_argument("--isolated", action="store_true", help="each effect on the porous baseline, not cumulative")
     i = sub.add_parser("integrators", parents=[common], help="predictor_corrector vs leapfrog")
     i.add_argument("--n", type=_positive_int, default=1000, help="particles (default 1000)")
-    i.add_argument("--t-end", type=_positive_float, default=1.5e-4, help="simulated time, s (default 1.5e-4)")
+    i.add_argument("--t-end", type=_positive_float, default=2.0e-4, help="simulated time, s (default 2e-4)")
     i.add_argument("--courant", type=_positive_float, default=0.3, help="Courant number C (default 0.3)")
     sub.add_parser("all", parents=[common], help="solver, effects and integrators with their defaults")
     return ap

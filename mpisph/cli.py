@@ -98,8 +98,8 @@ def dispatch(argv: list[str], comm) -> int:
     else:
         cmd, rest = "run", argv
     if cmd == "study":
-        from .materials import ConfigError
-        raise ConfigError("study: the accuracy-cost study command is not available yet in this build")
+        from .study import main as study_main
+        return study_main(rest, comm)
     return {"run": cmd_run, "bench": cmd_bench, "convert": cmd_convert, "render": cmd_render}[cmd](rest, comm)
 
 

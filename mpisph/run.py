@@ -103,6 +103,9 @@ def run_scene(scene: dict | None, out_dir: str | Path, comm=None, max_steps: int
               flush=True)
     writer = _snapshot_writer(scene, out, domain, resumed=meta)
     progress = Progress(sim, t_end, max_steps, quiet, scene["output"]["log_every"])
+    if diagnostics is None:
+        from .diagnostics import for_scene
+        diagnostics = for_scene(scene)
     diag = diagnostics(sim) if diagnostics is not None else None
 
     def callback(s):
@@ -114,9 +117,18 @@ def run_scene(scene: dict | None, out_dir: str | Path, comm=None, max_steps: int
 
     if writer is not None:
         writer(sim, force=True)
+    # the first step compiles the scene's kernels (numba, cached on disk): timed apart from the rest
+    t_first = time.perf_counter()
+    first_steps = 0
+    if sim.t < t_end * (1 - 1e-12) and sim.step < max_steps:
+        sim.advance()
+        callback(sim)
+        first_steps = 1
     t0 = time.perf_counter()
+    t_first = t0 - t_first
     sim.run(t_end=t_end, max_steps=max_steps, callback=callback)
     wall = time.perf_counter() - t0
+    timed_steps = max(sim.step - (int(meta["step"]) if meta is not None else 0) - first_steps, 0)
     progress.close()
     if writer is not None:
         writer(sim, force=True)
@@ -127,8 +139,9 @@ def run_scene(scene: dict | None, out_dir: str | Path, comm=None, max_steps: int
         "particles": n_total,
         "steps": sim.step,
         "simulated_time_s": sim.t,
-        "wall_time_s": wall,
-        "particle_steps_per_s": n_total * sim.step / wall if wall > 0 else None,
+        "wall_time_s": wall + t_first,
+        "first_step_s": t_first,
+        "particle_steps_per_s": n_total * timed_steps / wall if wall > 0 and timed_steps > 0 else None,
         "last_dt_s": sim.dt,
         "effects": list(sim.pl.stages),
         "safeguards": {"sirono_compressive_flow": int(domain.sum(float(sim.safeguards[0]))),
@@ -144,7 +157,7 @@ def run_scene(scene: dict | None, out_dir: str | Path, comm=None, max_steps: int
     if domain.is_root:
         (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
         if not quiet:
-            print(f"done: {sim.step} steps to t = {sim.t:.4e} s in {wall:.1f} s "
+            print(f"done: {sim.step} steps to t = {sim.t:.4e} s in {wall + t_first:.1f} s "
                   f"({summary['particle_steps_per_s'] or 0:.3g} particle-steps/s); summary: {out / 'summary.json'}",
                   flush=True)
     summary["_simulation"] = sim

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import kernels, neighbours
-from .rates import AV_CONTACT, make_kernels
+from .rates import AV_CONTACT, AV_OFF, make_kernels
 from .rigid import rigid_accelerations
 
 
@@ -26,7 +26,7 @@ class Rates:
     dS: np.ndarray | None
     c: np.ndarray  # P-wave speed, m/s
     mu_max: np.ndarray  # largest |mu_ij| of approaching pairs with viscosity, m/s
-    alpha: np.ndarray | None
+    alpha: np.ndarray | None  # per-particle alpha for the time step; None: the material table's
     n_pairs: int = 0
     timings: dict = field(default_factory=dict)
 
@@ -85,7 +85,15 @@ class LocalSolver:
         self.last_pressure = pr
         self.last_Slim = Slim
         return Rates(dxdt, dvdt, drho, dS if opts.solid_stress else None, c[:n], mu_max,
-                     alpha[:n] if alpha is not None else None, n_pairs=int(offsets[-1]))
+                     self._alpha_for_dt(alpha, n), n_pairs=int(offsets[-1]))
+
+    def _alpha_for_dt(self, alpha, n):
+        """The alpha the time step must respect: the contact rule's, none without viscosity, else the table's."""
+        if alpha is not None:
+            return alpha[:n]
+        if self.opts.viscosity == AV_OFF:
+            return np.zeros(n)
+        return None
 
     def strain_rates(self, p):
         """(drho, dS) of the owned rows from the current velocities, reusing the neighbour lists and the stage

@@ -1,8 +1,10 @@
 """Adaptive time step (SPEC section 5).
 
-dt = min_i ( C h_i / (c_i + 1.2 (alpha_i c_i + beta_i max_j |mu_ij|)),  f_a sqrt(h_i / |a_i|),  dt_max,
-             skin h_max / (2 v_max) )
-with c_i the P-wave speed; the last term keeps the halo (reach 2 h_max + skin h_max) valid over a step.
+dt = min_i ( C h_i / c_i,  h_i / (c_i + 1.2 (alpha_i c_i + beta_i max_j |mu_ij|)),  f_a sqrt(h_i / |a_i|),
+             dt_max,  skin h_max / (2 v_max) )
+with c_i the P-wave speed (courant limit), the viscosity limit of the SPEC (no Courant factor: with alpha = 1 it
+is 0.45 h/c and the courant limit 0.3 h/c rules), the acceleration limit, and a last term that keeps the halo
+(reach 2 h_max + skin h_max) valid over a step.
 A step below `dt_min` stops the run with a message naming the limiting particle (by gid) and what limited it.
 """
 from __future__ import annotations
@@ -11,7 +13,7 @@ import numpy as np
 
 from .materials import ALPHA, BETA
 
-LIMITS = ("sound speed", "acceleration", "dt_max", "halo skin")
+LIMITS = ("sound speed", "acceleration", "dt_max", "halo skin", "viscosity")
 
 
 class StepCollapse(RuntimeError):
@@ -29,13 +31,16 @@ def candidate(p, rates, table, numerics: dict, h_max: float, skin: float):
     c = rates.c
     sig = c + 1.2 * (alpha * c + table[mat, BETA] * rates.mu_max)
     with np.errstate(divide="ignore"):
-        dt_c = np.where(sig > 0, numerics["courant"] * h / np.where(sig > 0, sig, 1.0), np.inf)
+        dt_c = np.where(c > 0, numerics["courant"] * h / np.where(c > 0, c, 1.0), np.inf)
+        dt_v = np.where(sig > 0, h / np.where(sig > 0, sig, 1.0), np.inf)
         amag = np.sqrt(np.einsum("ij,ij->i", rates.dvdt, rates.dvdt))
         dt_a = np.where(amag > 0, numerics["accel_factor"] * np.sqrt(h / np.where(amag > 0, amag, 1.0)), np.inf)
     vmax = float(np.sqrt(np.max(np.einsum("ij,ij->i", p.v[:n], p.v[:n]))))
-    cands = [dt_c.min(), dt_a.min(), numerics["dt_max"], skin * h_max / (2 * vmax) if vmax > 0 and skin > 0 else np.inf]
+    cands = [dt_c.min(), dt_a.min(), numerics["dt_max"], skin * h_max / (2 * vmax) if vmax > 0 and skin > 0 else np.inf,
+             dt_v.min()]
     k = int(np.argmin(cands))
-    i = int(np.argmin(dt_c)) if k == 0 else int(np.argmin(dt_a)) if k == 1 else int(np.argmax(np.abs(p.v[:n]).sum(1)))
+    per_particle = {0: dt_c, 1: dt_a, 4: dt_v}
+    i = int(np.argmin(per_particle[k])) if k in per_particle else int(np.argmax(np.abs(p.v[:n]).sum(1)))
     return float(cands[k]), int(p.gid[i]), k
 
 

@@ -1,0 +1,189 @@
+"""`python -m mpisph study JOB.toml --vary key=v1,v2,... [--vary ...]`: what accuracy costs in time.
+
+Runs the scene over the grid (outer product) of the numerical choices given, and reports for each case the
+scene's diagnostics, their deviation from the reference case (by default the last value of every --vary
+key, e.g. the finest resolution; `--reference k` picks case k) and from a lab figure (`--lab key=value`),
+the wall time (without the first step, which compiles) and particle-steps per second: a CSV, a table on the terminal and a PNG of error against cost
+with the Pareto front. Under `mpirun -n N` the cases run as independent jobs, several at once: the
+communicator is split into min(N, cases) groups, each running its share of the cases.
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import itertools
+import json
+import math
+from pathlib import Path
+
+from .materials import ConfigError
+
+
+def parse_vary(items: list[str]) -> list[tuple[str, list[str]]]:
+    out = []
+    for it in items:
+        if "=" not in it:
+            raise ConfigError(f"--vary {it!r}: expected section.key=v1,v2,...")
+        key, vals = it.split("=", 1)
+        values = [v.strip() for v in _split_values(vals)]
+        if not values or any(v == "" for v in values):
+            raise ConfigError(f"--vary {it!r}: give at least one value (comma separated)")
+        out.append((key.strip(), values))
+    return out
+
+
+def _split_values(text: str) -> list[str]:
+    """Split on commas outside brackets, so list values like [0,0,-0.2] stay whole."""
+    parts, depth, cur = [], 0, ""
+    for ch in text:
+        depth += ch == "["
+        depth -= ch == "]"
+        if ch == "," and depth == 0:
+            parts.append(cur)
+            cur = ""
+        else:
+            cur += ch
+    parts.append(cur)
+    return parts
+
+
+def cases(vary: list[tuple[str, list[str]]]) -> list[list[str]]:
+    """Every combination as a list of --set overrides."""
+    keys = [k for k, _ in vary]
+    return [[f"{k}={v}" for k, v in zip(keys, combo)] for combo in itertools.product(*[vs for _, vs in vary])]
+
+
+def numeric_leaves(d: dict, prefix: str = "") -> dict[str, float]:
+    out = {}
+    for k, v in (d or {}).items():
+        if isinstance(v, bool) or v is None:
+            continue
+        if isinstance(v, (int, float)) and math.isfinite(v):
+            out[prefix + k] = float(v)
+        elif isinstance(v, dict):
+            out.update(numeric_leaves(v, prefix + k + "."))
+    return out
+
+
+def pareto(points: list[tuple[float, float]]) -> list[int]:
+    """Indices of the points not dominated in (cost, error), both to be small."""
+    front = []
+    for i, (c, e) in enumerate(points):
+        if not any((c2 <= c and e2 <= e) and (c2 < c or e2 < e) for j, (c2, e2) in enumerate(points) if j != i):
+            front.append(i)
+    return sorted(front, key=lambda i: points[i][0])
+
+
+def main(argv: list[str], comm=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m mpisph study")
+    ap.add_argument("job")
+    ap.add_argument("--vary", action="append", default=[], required=True, metavar="KEY=V1,V2,...")
+    ap.add_argument("--set", dest="overrides", action="append", default=[])
+    ap.add_argument("--out", default=None)
+    ap.add_argument("--max-steps", type=int, default=None)
+    ap.add_argument("--reference", type=int, default=None, help="index of the reference case (default: the last)")
+    ap.add_argument("--lab", action="append", default=[], metavar="DIAGNOSTIC=VALUE",
+                    help="a lab figure to compare a diagnostic with, e.g. coefficient_of_restitution=0.2")
+    ap.add_argument("--metric", default=None, help="diagnostic plotted as error (default: the first one)")
+    args = ap.parse_args(argv)
+    from . import scene as scene_mod
+    from .cli import _scene_path
+    from .run import default_out_dir, run_scene
+    path = _scene_path(args.job)
+    vary = parse_vary(args.vary)
+    grid = cases(vary)
+    base = scene_mod.load(path, args.overrides)
+    for c in grid:  # validate every case before running any
+        scene_mod.load(path, args.overrides + c)
+    out = Path(args.out or default_out_dir(base).with_name(base["scene"]["name"] + "_study"))
+    lab = {}
+    for item in args.lab:
+        k, _, v = item.partition("=")
+        try:
+            lab[k] = float(v)
+        except ValueError:
+            raise ConfigError(f"--lab {item!r}: expected DIAGNOSTIC=number") from None
+    size = comm.size if comm is not None else 1
+    rank = comm.rank if comm is not None else 0
+    n_groups = max(1, min(size, len(grid)))
+    color = rank % n_groups
+    sub = comm.Split(color, rank) if comm is not None else None
+    mine = []
+    for k in range(color, len(grid), n_groups):
+        sc = scene_mod.load(path, args.overrides + grid[k])
+        s = run_scene(sc, out / f"case_{k:03d}", comm=sub, max_steps=args.max_steps, quiet=True)
+        s.pop("_simulation", None)
+        if sub is None or sub.rank == 0:
+            mine.append((k, s))
+    allres = comm.gather(mine, root=0) if comm is not None else [mine]
+    if rank != 0:
+        return 0
+    results = dict(kv for part in allres for kv in part)
+    ref_k = len(grid) - 1 if args.reference is None else args.reference
+    if not 0 <= ref_k < len(grid):
+        raise ConfigError(f"--reference = {args.reference}: allowed 0..{len(grid) - 1}")
+    ref = numeric_leaves(results[ref_k].get("diagnostics", {}))
+    rows = []
+    for k, c in enumerate(grid):
+        s = results[k]
+        diag = numeric_leaves(s.get("diagnostics", {}))
+        row = {"case": k, **{kv.split("=", 1)[0]: kv.split("=", 1)[1] for kv in c},
+               "wall_time_s": s["wall_time_s"] - s["first_step_s"], "particle_steps_per_s": s["particle_steps_per_s"],
+               "particles": s["particles"], "steps": s["steps"]}
+        for key, val in diag.items():
+            row[key] = val
+            if key in ref and ref[key] != 0:
+                row[f"{key}.rel_dev_from_reference"] = (val - ref[key]) / abs(ref[key])
+            if key in lab and lab[key] != 0:
+                row[f"{key}.rel_dev_from_lab"] = (val - lab[key]) / abs(lab[key])
+        rows.append(row)
+    out.mkdir(parents=True, exist_ok=True)
+    cols = list(dict.fromkeys(k for r in rows for k in r))
+    with open(out / "study.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=cols)
+        w.writeheader()
+        w.writerows(rows)
+    (out / "study.json").write_text(json.dumps({"cases": grid, "reference": ref_k, "lab": lab, "rows": rows},
+                                               indent=2, default=float))
+    metric = args.metric or next(iter(ref), None)
+    _print_table(rows, [k for k, _ in vary], metric)
+    if metric is not None:
+        _plot(rows, metric, out / "study.png", ref_k)
+    print(f"study: {len(grid)} cases; {out / 'study.csv'}, {out / 'study.png'}")
+    return 0
+
+
+def _print_table(rows, keys, metric):
+    head = ["case", *keys, "wall_time_s", "particle_steps_per_s"]
+    if metric:
+        head += [metric, f"{metric}.rel_dev_from_reference"]
+    print("  ".join(f"{h:>14.14}" for h in head))
+    for r in rows:
+        cells = []
+        for h in head:
+            v = r.get(h, "")
+            cells.append(f"{v:>14.4g}" if isinstance(v, float) else f"{str(v):>14.14}")
+        print("  ".join(cells))
+
+
+def _plot(rows, metric, path, ref_k):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    key = f"{metric}.rel_dev_from_reference"
+    pts = [(r["wall_time_s"], abs(r.get(key, float("nan"))), r["case"]) for r in rows
+           if r["case"] != ref_k and math.isfinite(r.get(key, float("nan")))]
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    if pts:
+        ax.scatter([p[0] for p in pts], [max(p[1], 1e-16) for p in pts], label="cases")
+        for c, e, k in pts:
+            ax.annotate(str(k), (c, max(e, 1e-16)), fontsize=8)
+        front = pareto([(p[0], p[1]) for p in pts])
+        ax.plot([pts[i][0] for i in front], [max(pts[i][1], 1e-16) for i in front], "r-", label="Pareto front")
+        ax.set_yscale("log")
+    ax.set_xlabel("wall time (s)")
+    ax.set_ylabel(f"|relative deviation of {metric}| from case {ref_k}")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)

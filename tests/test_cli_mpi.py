@@ -1,0 +1,38 @@
+"""The command line under mpirun: the default scene runs on 2 ranks and writes summary.json; bad input on
+2 ranks gives one line, printed once, and every rank exits non-zero (no hang)."""
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+MPIEXEC = str(Path(sys.executable).parent / "mpiexec") if (Path(sys.executable).parent / "mpiexec").exists() \
+    else shutil.which("mpiexec")
+ENV = {**os.environ, "NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
+
+
+def mpirun(n, *args, timeout=300):
+    return subprocess.run([MPIEXEC, "-n", str(n), sys.executable, "-m", "mpisph", *args], cwd=ROOT, env=ENV,
+                          stdin=subprocess.DEVNULL, capture_output=True, text=True, timeout=timeout)
+
+
+def test_default_scene_on_two_ranks_writes_summary(tmp_path):
+    r = mpirun(2, "--max-steps", "3", "--out", str(tmp_path))
+    assert r.returncode == 0, r.stderr
+    assert "scene 'default'" in r.stdout and str(tmp_path) in r.stdout
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert s["ranks"] == 2 and s["steps"] == 3 and s["particles"] > 1000
+    for key in ("scene", "simulated_time_s", "wall_time_s", "particle_steps_per_s", "diagnostics"):
+        assert key in s
+    assert s["simulated_time_s"] > 0
+    assert "coefficient_of_restitution" in s["diagnostics"]
+    assert (tmp_path / "scene.toml").is_file()
+
+
+def test_bad_input_on_two_ranks_is_one_line_once():
+    r = mpirun(2, "run", "jobs/porous_collision.toml", "--set", "numerics.courant=-1", timeout=120)
+    assert r.returncode != 0
+    errs = [l for l in r.stderr.splitlines() if l.startswith("mpisph: error")]
+    assert errs == ["mpisph: error: numerics.courant = -1.0: must be > 0"], r.stderr
