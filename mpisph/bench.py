@@ -2,7 +2,9 @@
 
 Each benchmark prints its figures and merges them, under its own name, into a JSON file (default
 runs/bench/bench.json, `--out FILE` or `--out DIR/`). They measure; they never gate anything (CI and tests do not
-compare timings). Times are wall-clock seconds of one rank, one numba thread, after a warm-up step (warm cache).
+compare timings). One rank, one numba thread, after a warm-up step (warm cache). Headline figures use the CPU
+time of this process (`time.thread_time` around kernels, `time.process_time` around steps): on a shared machine
+the wall clock also counts the time other processes held the core. Wall-clock figures are recorded beside them.
 
 - solver: a 3D elastic block (linear EOS, solid stress; cubic lattice, h/dx 1.3, about 80 neighbours inside).
   Directed neighbour pairs per second of the fused `rates` kernel (inside the steps, and replayed alone on the
@@ -13,12 +15,14 @@ compare timings). Times are wall-clock seconds of one rank, one numba thread, af
   top of the porous baseline) on two porous spheres, and the same scene with every other effect `false` versus
   absent: both resolve to the same compiled `Options`, hence the same kernel and the same cost.
 - integrators: predictor_corrector vs leapfrog on an elastic collision of two spheres: cost per step and per
-  simulated second, and accuracy: the relative drift of the total energy (kinetic + elastic, below) after a
-  fixed simulated time at Courant C and C/2, and the distance between the C and the C/2 end states.
+  simulated second, and accuracy: the relative error of the total energy (kinetic + elastic, below) after a
+  fixed simulated time at Courant C and C/2, the energy difference between the C and C/2 runs over time (the
+  time-step part of the error; the rest is spatial), and the distance between the C and the C/2 end states.
 
 Elastic energy of a linear-EOS solid (p = K0 (rho/rho0 - 1), S = 2 mu dev(eps)), in J:
     E_el = sum_i m_i (K0/rho0) (ln(rho_i/rho0) + rho0/rho_i - 1)  +  sum_i (m_i/rho_i) S_i:S_i / (4 mu)
-(the first term is the integral of p/rho^2 drho; leapfrog's rho and S lead its x and v by half a step).
+(the first term is the integral of p/rho^2 drho; leapfrog's rho and S lead its x and v by half a step, so its
+total is time-centred, see `EnergyLog`).
 """
 from __future__ import annotations
 
@@ -31,7 +35,6 @@ import platform
 import resource
 import statistics
 import subprocess
-import sys
 import time
 import tracemalloc
 from pathlib import Path
@@ -41,6 +44,7 @@ from numba import njit
 
 from . import materials as M
 from .kernels import dw_dr
+from .rates import SOURCE_KEY
 
 DEFAULT_OUT = Path("runs/bench/bench.json")
 STAGES = ("neighbours", "prepare", "contact_alpha", "fused_rates", "strain_rates", "rates_other", "halo",
@@ -53,10 +57,13 @@ def make_reference_loops(dim: int, kind: int):
     """(gather, minimal_pair) compiled for one dimension and kernel (constants unrolled like `rates`)."""
     DIM = dim
     KIND = kind
+    SRC = SOURCE_KEY  # closure constant: recompiles when kernels.py (dw_dr) changes, as in mpisph.rates
 
     @njit(cache=True)
     def gather(n, offsets, index, m, out):
         """out_i = sum_j m_j: only the irregular reads of the neighbour loop."""
+        if SRC < 0:
+            return
         for i in range(n):
             s = 0.0
             for k in range(offsets[i], offsets[i + 1]):
@@ -66,6 +73,8 @@ def make_reference_loops(dim: int, kind: int):
     @njit(cache=True)
     def minimal_pair(n, offsets, index, x, v, m, h, out):
         """out_i = sum_j m_j grad_i W_ij . v_ij (1/s): distance, kernel gradient and one dot product per pair."""
+        if SRC < 0:
+            return
         for i in range(n):
             s = 0.0
             for k in range(offsets[i], offsets[i + 1]):
@@ -141,16 +150,20 @@ def timed_steps(sim, clock: StageClock, steps: int) -> dict:
     sim_t0 = dict(sim.timings)
     n_pairs0 = sim.n_pairs
     n = sim.p.n_local
-    w0, c0 = time.perf_counter(), time.process_time()
+    walls, cpus = [], []
     for _ in range(steps):
+        w0, c0 = time.perf_counter(), time.process_time()
         sim.advance()
-    wall, cpu = time.perf_counter() - w0, time.process_time() - c0
+        walls.append(time.perf_counter() - w0)
+        cpus.append(time.process_time() - c0)
+    wall, cpu = sum(walls), sum(cpus)
     d = {k: clock.t[k] - before["t"][k] for k in clock.t}
     dc = {k: clock.cpu[k] - before["cpu"][k] for k in clock.cpu}
     st = _split(d, wall, sim.timings["halo"] - sim_t0["halo"], sim.timings["commit"] - sim_t0["commit"])
     # CPU split: halo and commit are cheap Python/numpy on one rank, their wall time stands in for CPU time
     st_cpu = _split(dc, cpu, st["halo"], st["commit"])
     return {"wall_s": wall, "cpu_s": cpu, "steps": steps, "n": n, "stages_s": st, "stages_cpu_s": st_cpu,
+            "step_cpu_median_s": statistics.median(cpus), "step_wall_median_s": statistics.median(walls),
             "kernel_calls": clock.calls["fused_rates"] - before["calls"]["fused_rates"],
             "pairs": clock.pairs - before["pairs"], "sim_pairs": sim.n_pairs - n_pairs0}
 
@@ -286,6 +299,7 @@ def bench_solver(n: int = 30000, steps: int = 5, repeats: int = 5, integrator: s
         "particle_steps_per_cpu_s": n / cpu_step,
         "step_s": wall_step,
         "step_cpu_s": cpu_step,
+        "step_cpu_median_s": r["step_cpu_median_s"],
         "cpu_share": r["cpu_s"] / r["wall_s"],
         "rates_evaluations_per_step": r["kernel_calls"] / steps,
         "stages_s_per_step": {k: v / steps for k, v in r["stages_s"].items()},
@@ -336,8 +350,8 @@ def _print_solver(r: dict, targets: dict) -> None:
           f"< {t_mem:.0f}] = arrays {r['memory_particle_arrays_bytes_per_particle']:.0f} + step peak "
           f"{r['memory_step_peak_traced_bytes_per_particle']:.0f} (neighbour lists held: "
           f"{r['memory_neighbour_lists_bytes_per_particle']:.0f}, search peak "
-          f"{r['memory_neighbour_search_peak_bytes_per_particle']:.0f}); ru_maxrss {r['ru_maxrss_bytes'] / 2**20:.0f} MiB "
-          f"(interpreter, numba and LLVM included)")
+          f"{r['memory_neighbour_search_peak_bytes_per_particle']:.0f}); "
+          f"ru_maxrss {r['ru_maxrss_bytes'] / 2**20:.0f} MiB (interpreter, numba and LLVM included)")
 
 
 # ---- bench effects ---------------------------------------------------------------------------------------------
@@ -356,7 +370,7 @@ EFFECT_STEPS = (
 )
 
 
-def _effect_scenes(n: int, isolated: bool):
+def _effect_scenes(isolated: bool):
     """[(label, effects, material)]: cumulative, or each effect on top of the porous baseline."""
     rows = []
     eff, extra = {}, {}
@@ -379,8 +393,10 @@ def _cost(sc: dict, steps: int) -> dict:
     sim.advance()
     r = timed_steps(sim, clock, steps)
     ps = r["n"] * steps
-    # CPU seconds of this single-threaded process: the figure that other load on the machine disturbs least
-    return {"cpu_us_per_particle_step": 1e6 * r["cpu_s"] / ps, "wall_us_per_particle_step": 1e6 * r["wall_s"] / ps,
+    # CPU seconds of this single-threaded process (the figure other load disturbs least), median step
+    return {"cpu_us_per_particle_step": 1e6 * r["step_cpu_median_s"] / r["n"],
+            "cpu_us_per_particle_step_mean": 1e6 * r["cpu_s"] / ps,
+            "wall_us_per_particle_step": 1e6 * r["step_wall_median_s"] / r["n"],
             "fused_rates_cpu_us_per_particle_step": 1e6 * r["stages_cpu_s"]["fused_rates"] / ps,
             "neighbours_cpu_us_per_particle_step": 1e6 * r["stages_cpu_s"]["neighbours"] / ps,
             "cpu_share": r["cpu_s"] / r["wall_s"],
@@ -389,14 +405,13 @@ def _cost(sc: dict, steps: int) -> dict:
 
 
 def bench_effects(n: int = 5000, steps: int = 5, isolated: bool = False, quiet: bool = False) -> dict:
-    from . import scene as scene_mod
     from .rates import make_kernels
     say = (lambda *a: None) if quiet else (lambda *a: print(*a, flush=True))
     dx, speed = 1.0e-3, 0.5
     mode = "isolated (each on top of the porous baseline)" if isolated else "cumulative (one after the other)"
     say(f"bench effects: two porous spheres, about {n} particles, {steps} steps each, {mode}")
     rows = []
-    for label, eff, mat in _effect_scenes(n, isolated):
+    for label, eff, mat in _effect_scenes(isolated):
         c = _cost(two_spheres(n, mat, eff, "bench_effects", speed, dx), steps)
         rows.append({"label": label, "effects": eff, **{k: v for k, v in c.items() if k != "options"}})
         say(f"  {label:<38} {c['cpu_us_per_particle_step']:7.2f} CPU-us/particle-step (fused loop "
@@ -422,12 +437,16 @@ def bench_effects(n: int = 5000, steps: int = 5, isolated: bool = False, quiet: 
     off = {"effects_absent": absent, "effects_explicit_off": explicit, "same_options": oa == ob,
            "same_kernels": make_kernels(oa) is make_kernels(ob), "same_resolved_scene": sa == sb,
            "absent_cpu_us_per_particle_step": min(ca), "explicit_off_cpu_us_per_particle_step": min(cb),
-           "explicit_off_over_absent": min(cb) / min(ca), "absent_all_runs": ca, "explicit_off_all_runs": cb}
+           "explicit_off_over_absent": min(cb) / min(ca), "absent_all_runs": ca, "explicit_off_all_runs": cb,
+           # six runs of one compiled kernel on one scene: the run-to-run noise of every figure in the table
+           "spread_of_identical_runs": (max(ca + cb) - min(ca + cb)) / min(ca + cb)}
     say(f"  off vs absent: same Options {off['same_options']}, same kernels {off['same_kernels']}, same resolved "
         f"scene {off['same_resolved_scene']}; {off['absent_cpu_us_per_particle_step']:.2f} vs "
         f"{off['explicit_off_cpu_us_per_particle_step']:.2f} CPU-us/particle-step, best of 3 "
-        f"(ratio {off['explicit_off_over_absent']:.3f})")
-    _print_effects(rows, isolated) if not quiet else None
+        f"(ratio {off['explicit_off_over_absent']:.3f}); spread of these 6 identical runs "
+        f"{100 * off['spread_of_identical_runs']:.1f} % (the noise of the table)")
+    if not quiet:
+        _print_effects(rows, isolated)
     return {"config": {"n_requested": n, "steps": steps, "mode": "isolated" if isolated else "cumulative",
                        "spacing_m": dx, "speed_m_s": speed, "scene": "two porous spheres, 3D, cubic lattice, h/dx 1.3"},
             "results": {"rows": rows, "off_vs_absent": off}}
@@ -614,9 +633,12 @@ def _jsonable(x):
     return x
 
 
-def write(out: Path, name: str, record: dict) -> Path:
-    """Merge `record` under `name` into the JSON file `out` (a directory gets bench.json)."""
-    if out.is_dir() or str(out).endswith(os.sep):
+def write(out: str | Path, name: str, record: dict) -> Path:
+    """Merge `record` under `name` into the JSON file `out` (an existing directory or a path ending in '/' gets
+    bench.json)."""
+    text = str(out)
+    out = Path(out)
+    if out.is_dir() or text.endswith(("/", os.sep)):
         out = out / "bench.json"
     out.parent.mkdir(parents=True, exist_ok=True)
     data = {}
@@ -651,7 +673,7 @@ def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="python -m mpisph bench", description="Benchmarks (figures, never gates).")
     sub = ap.add_subparsers(dest="which")
     common = argparse.ArgumentParser(add_help=False)
-    common.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"JSON file (default {DEFAULT_OUT})")
+    common.add_argument("--out", default=str(DEFAULT_OUT), help=f"JSON file, or DIR/ (default {DEFAULT_OUT})")
     common.add_argument("--quiet", action="store_true", help="print nothing but the output path")
     s = sub.add_parser("solver", parents=[common], help="pair rate, step rate, stages, memory (default)")
     s.add_argument("--n", type=_positive_int, default=30000, help="particles in the block (default 30000)")
@@ -672,6 +694,9 @@ def _parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str]) -> int:
     argv = list(argv)
+    if argv and argv[0] == "scaling":  # multi-rank runs as subprocesses: mpisph.bench_scaling
+        from .bench_scaling import main as scaling_main
+        return scaling_main(argv[1:])
     if not argv or argv[0].startswith("-") and argv[0] not in ("-h", "--help"):
         argv = ["solver"] + argv
     args = _parser().parse_args(argv)

@@ -13,10 +13,14 @@ leapfrog (drift-kick-drift, 1 full rate evaluation and 1 strain-rate pass per st
   t_{n+1} + dt/2; the first step starts them there with a half step from the initial rates. The strain pass
   reuses the neighbour lists of x*; it does not repeat the EOS, the momentum sum or the neighbour search.
   The time step comes from the previous evaluation.
+
+Both finish a step of every rigid body with an exact rigid motion (`mpisph.rigid.rigidify`).
 """
 from __future__ import annotations
 
 import time
+
+from .rigid import rigidify
 
 
 def _saved(q, names):
@@ -40,6 +44,8 @@ def predictor_corrector(sim) -> float:
     k2 = sim.evaluate(q)
     for f in names:
         q.arrays[f][:n] = y0[f] + dt * _rate_of(k2, f)
+    if sim.pl.rigid_bodies:
+        rigidify(q, y0["x"], sim.domain, sim.pl.rigid_bodies)
     sim.commit(q, k2)
     return dt
 
@@ -57,6 +63,7 @@ def leapfrog(sim) -> float:
         sim.refresh(q, ("rho", "S") if solid else ("rho",))
     dt = sim.dt_next
     v0 = q.v[:n].copy()
+    x0 = q.x[:n].copy()
     q.x[:n] += 0.5 * dt * v0
     sim.refresh(q, ("x",))
     k = sim.evaluate(q)
@@ -69,6 +76,8 @@ def leapfrog(sim) -> float:
     if solid:
         q.S[:n] += dt * dS
     q.x[:n] += 0.5 * dt * (k.dxdt - v0 + q.v[:n])
+    if sim.pl.rigid_bodies:
+        rigidify(q, x0, sim.domain, sim.pl.rigid_bodies)
     sim.dt_next = sim.time_step(q, k)
     sim.commit(q, k)
     return dt

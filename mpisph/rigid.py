@@ -5,6 +5,13 @@ tau = sum m_i r_i x a_i about its centre of mass; its particles then get the rig
 a_i = A + alpha x r_i + omega x (omega x r_i), with A = F/M, omega = I^-1 L, alpha = I^-1 (tau - omega x I omega).
 All sums are taken in ascending global id over all ranks (`Domain.ordered_sum`), so they are bitwise
 identical on any rank count. A rigid particle's density and stress do not evolve.
+
+Integrating each particle with these accelerations keeps the body rigid only to the integrator's truncation
+error (pair distances drift by ~1e-6 over a collision). `rigidify` therefore ends every step with an exact
+isometry: the body's new centre of mass c1, momentum P1 and angular momentum L1 are taken from the integrated
+particles, the rotation R over the step is the best fit (Kabsch) of the integrated positions to the old ones,
+and the particles are placed at x = c1 + R (x_old - c_old) with v = P1/M + omega1 x (x - c1), omega1 = I1^-1 L1.
+Distances stay constant to round-off; M, P1 and L1 are kept exactly.
 """
 from __future__ import annotations
 
@@ -66,3 +73,63 @@ def rigid_accelerations(p, dvdt: np.ndarray, domain, bodies) -> None:
             al = Iinv @ (T - np.cross(om, I @ om))
             acc = F / M + np.cross(al, r) + np.cross(om, np.cross(om, r))
         dvdt[sel] = acc
+
+
+def _moments(domain, gid, m, x, v, dim):
+    """Ordered global sums over one body: M, sum m x, sum m v (all ranks, gid order)."""
+    ns = len(m)
+    vals = np.concatenate([m[:, None], m[:, None] * x, m[:, None] * v], axis=1).reshape(ns, 1 + 2 * dim)
+    tot = domain.ordered_sum(gid, vals)
+    return tot[0], tot[1:1 + dim], tot[1 + dim:1 + 2 * dim]
+
+
+def rigidify(p, x_old: np.ndarray, domain, bodies) -> None:
+    """Make the step of every rigid body an exact rigid motion (owned rows of `p`, in place).
+
+    `x_old` holds the owned positions at the start of the step (the body was rigid there); `p.x`, `p.v` hold
+    the integrated positions and velocities. See the module docstring.
+    """
+    n = p.n_local
+    dim = p.dim
+    nr = 1 if dim == 2 else 3
+    body = p.body[:n]
+    for b in bodies:
+        sel = np.nonzero(body == b)[0]
+        ns = len(sel)
+        gid = p.gid[sel]
+        m = p.m[sel]
+        x0, x1, v1 = x_old[sel], p.x[sel], p.v[sel]
+        M, mx0, _ = _moments(domain, gid, m, x0, v1, dim)
+        if M == 0.0:
+            continue
+        _, mx1, P1 = _moments(domain, gid, m, x1, v1, dim)
+        c0, c1, V1 = mx0 / M, mx1 / M, P1 / M
+        r0 = x0 - c0
+        H = domain.ordered_sum(gid, (m[:, None, None] * r0[:, :, None] * (x1 - c1)[:, None, :]).reshape(ns, dim * dim))
+        H = H.reshape(dim, dim)  # sum m r0 (x) r1
+        if dim == 2:
+            ang = np.arctan2(H[0, 1] - H[1, 0], H[0, 0] + H[1, 1])
+            cs, sn = np.cos(ang), np.sin(ang)
+            R = np.array([[cs, -sn], [sn, cs]])
+        else:
+            u, _, vt = np.linalg.svd(H)
+            dfix = np.diag([1.0, 1.0, np.sign(np.linalg.det(vt.T @ u.T))])
+            R = vt.T @ dfix @ u.T
+        r1 = r0 @ R.T
+        x_new = c1 + r1
+        rel_v = v1 - V1
+        L1 = domain.ordered_sum(gid, (m[:, None] * np.asarray(_cross(r1, rel_v, dim)).reshape(ns, nr)))
+        X2 = domain.ordered_sum(gid, (m[:, None, None] * r1[:, :, None] * r1[:, None, :]).reshape(ns, dim * dim))
+        X2 = X2.reshape(dim, dim)
+        if dim == 2:
+            inertia = np.trace(X2)
+            om = L1[0] / inertia if inertia > 0 else 0.0
+            v_new = V1 + om * np.column_stack([-r1[:, 1], r1[:, 0]])
+        else:
+            om = np.linalg.pinv(np.trace(X2) * np.eye(3) - X2) @ L1
+            v_new = V1 + np.cross(om, r1)
+        # sum m (omega x r1) is zero only to the round-off of the centre of mass (~1e-18 M |x|); taking that
+        # residue out keeps the body's momentum at P1 step after step instead of letting it random-walk
+        _, _, P_new = _moments(domain, gid, m, x_new, v_new, dim)
+        p.x[sel] = x_new
+        p.v[sel] = v_new + (P1 - P_new) / M

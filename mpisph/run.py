@@ -151,6 +151,10 @@ def run_scene(scene: dict | None, out_dir: str | Path, comm=None, max_steps: int
                        "correction_resets": int(domain.sum(float(sim.solver.counters[0]))),
                        "von_mises_limited": int(domain.sum(float(sim.n_limited)))},
         "timings_s": {k: domain.max(v) for k, v in sim.timings.items()},
+        "domain_timings_s": {k: domain.max(v) for k, v in sorted(getattr(domain, "timings", {}).items())},
+        "imbalance": getattr(domain, "last_imbalance", None),
+        "rebalances": getattr(domain, "n_rebalances", None),
+        "ghosts_per_rank": domain.sum(sim.n_ghost_rows / max(sim.n_halo_builds, 1)) / domain.size,
     }
     if diag is not None:
         summary["diagnostics"] = diag.result(sim)

@@ -70,6 +70,8 @@ class Simulation:
         self.n_pairs = 0
         self.timings = {"rates": 0.0, "halo": 0.0, "commit": 0.0}
         self.last_rates = None
+        self.n_ghost_rows = 0  # summed over halo builds (halo ghosts + wall mirrors)
+        self.n_halo_builds = 0
 
     # ---- pieces the integrators call ---------------------------------------------------------------------
     def halo(self) -> Particles:
@@ -78,6 +80,8 @@ class Simulation:
         q = self.domain.build_halo(self.p, self.reach)
         if self.walls:
             q = self.walls.add(q, self.reach)
+        self.n_ghost_rows += len(q) - q.n_local
+        self.n_halo_builds += 1
         self.timings["halo"] += time.perf_counter() - t0
         return q
 

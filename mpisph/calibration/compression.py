@@ -168,8 +168,9 @@ def run_compression(scene: dict, mode: str = "isotropic", strain_rate: float | N
 
     strain_rate: edot (1/s); None takes `default_strain_rate(sim, mode, mach)`. Recorded every `record_every`
     steps: t (s), phi, phi_kinematic (from the deformation of the initially interior particles), p_mean,
-    p_min, p_max (Pa), sigma_of_mean_phi (Pa, the material's Sigma at the mean phi), axial, deviatoric (Pa),
-    vm_over_y_max (largest sqrt(3 J2)/Y of all particles), n_interior.
+    p_min, p_max (Pa), sigma_of_mean_phi (Pa, the material's Sigma at the mean phi), axial, deviatoric,
+    szz_max (largest interior S_zz), y_of_mean_phi (Pa), vm_over_y_max (largest sqrt(3 J2)/Y of all particles),
+    vm_over_y_interior_min, n_interior.
     """
     if mode not in MODES:
         raise ConfigError(f"mode = {mode!r}: allowed {', '.join(MODES)}")
@@ -220,7 +221,7 @@ def run_compression(scene: dict, mode: str = "isotropic", strain_rate: float | N
                 p_max=float(pr[inner].max()),
                 sigma_of_mean_phi=float(compressive_strength(phi, table[q.mat[0]])),
                 axial=float(np.sum(vol * (pr[inner] - szz)) / np.sum(vol)),
-                deviatoric=float(np.sum(vol * -szz) / np.sum(vol)),
+                deviatoric=float(np.sum(vol * -szz) / np.sum(vol)), szz_max=float(szz.max()),
                 y_of_mean_phi=float(shear_strength(phi, table[q.mat[0]])),
                 vm_over_y_max=float(ratio.max()), vm_over_y_interior_min=float(ratio[inner].min()),
                 n_interior=int(inner.sum()))

@@ -49,7 +49,7 @@ class TensionResult:
 
     strain_rate: float  # nominal edot, 1/s
     n_particles: int
-    area0: float  # m^2 (m in 2D)
+    area0: float  # m^2, initial lattice cross-section n_cross dx^2
     phi0: float
     prediction: dict[str, float]
     columns: dict[str, list] = field(default_factory=dict)
@@ -89,6 +89,9 @@ def run_tension(scene: dict, strain_rate: float = 100.0, grip_layers: int = 2, s
     phi_min, phi_mid (filling factors), necking (narrowest lateral extent / initial).
     """
     _, mat = check_box_scene(scene)
+    if scene["scene"]["dim"] != 3:
+        raise ConfigError(f"scene.dim = {scene['scene']['dim']!r}: the tension bar is 3D (its failure prediction "
+                          "min(Y, 3|T|) is the 3D uniaxial-stress one)")
     if not scene["effects"]["solid_stress"]:
         raise ConfigError("effects.solid_stress = false: a tension bar needs solid stress")
     if not isinstance(grip_layers, int) or grip_layers < 1:
@@ -117,7 +120,7 @@ def run_tension(scene: dict, strain_rate: float = 100.0, grip_layers: int = 2, s
     width0 = np.ptp(p.x[:, :-1], axis=0)
     K0 = float(p.K[0])
     mu0 = K0 * mat["mu_ratio"]
-    nu = poisson_ratio(K0, mu0) if dim == 3 else (K0 - mu0) / (K0 + mu0)  # 2D plane strain-free: (K-mu)/(K+mu)
+    nu = poisson_ratio(K0, mu0)
     phi0 = float(p.rho[0]) / rho_s
     res = TensionResult(strain_rate, len(p), area0, phi0, bar_prediction(row, phi0), safeguards=sim.safeguards)
     p.v[:, :-1] = -nu * strain_rate * (p.x[:, :-1] - x_c[:-1])

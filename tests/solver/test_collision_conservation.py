@@ -2,7 +2,9 @@
 
 Linear momentum: every pair term of the momentum equation is antisymmetric to the last bit (grad W_ji =
 -grad W_ij, symmetric pair means), so sum m v changes by round-off only. Energy: kinetic + elastic energy
-E = sum m v^2/2 + sum V (p^2/(2K) + S:S/(4 mu)) is conserved up to the discretisation (see the test).
+E = sum m v^2/2 + sum V (p^2/(2K) + S:S/(4 mu)) is conserved up to the time discretisation (see the test).
+Angular momentum is not checked here: deviatoric pair forces are not central, and at the sliding contact of an
+oblique impact their torque is large (measured: L of this 2D collision changes by ~14 %).
 """
 import numpy as np
 import pytest
@@ -66,11 +68,13 @@ def test_collision_conserves_momentum_and_energy(dim, integrator):
     assert separated  # the bodies met and came apart again (~580 steps in 2D, ~690 in 3D)
     va = np.average(sim.p.v[in_a, 0], weights=sim.p.m[in_a])
     assert va < 0  # body a bounced back
-    # round-off: ~1e-16 per step relative to sum m |v| (measured 7e-16 in 2D, 3e-15 in 3D after ~700 steps)
+    # round-off: ~1e-16 per step relative to sum m |v| (measured 8e-16 in 2D, 3e-15 in 3D after 570-690 steps)
     assert worst_p < 1e-13
-    # The SPH energy is not exactly this E: the seed's continuity rho_i sum V_j v_ij . grad W is not the
-    # energy conjugate of the momentum form (sigma_i/rho_i^2 + sigma_j/rho_j^2) (that is sum m_j v_ij . grad W;
-    # swapping it in halves the deviation), and the deviatoric strain rate has the same O(strain) mismatch.
-    # The deviation peaks at maximum compression, where the elastic energy is ~90 % of E, and is reversible:
-    # measured peaks 1.7-2.2 % for both integrators, independent of the time step (courant 0.3 or 0.15).
-    assert worst_e < 0.04
+    # The momentum form (sigma_i + sigma_j)/(rho_i rho_j) is the energy conjugate of the continuity and velocity
+    # gradient sums, so the semi-discrete SPH conserves this E up to its quadratic (small-strain) form; what is
+    # left is time discretisation, largest at the impact transient: measured peak deviations 0.9 % (2D) and
+    # 0.4 % (3D) with the predictor-corrector, halved at courant 0.15. The leapfrog's rho and S are half a step
+    # ahead of v (staggered), which offsets E by O(dt) dE_el/dt: 1.8 % and 2.2 %, also halved at courant 0.15.
+    # (With the sigma/rho^2 form the seed's volume continuity is not conjugate and the peak reached 2.1 %.)
+    limit = 0.02 if integrator == "predictor_corrector" else 0.04
+    assert worst_e < limit

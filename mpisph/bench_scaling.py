@@ -1,0 +1,122 @@
+"""`python -m mpisph bench scaling`: strong scaling at 1 and 2 ranks against the machine's own ceiling, and a
+weak-scaling model to 64 and 1,024 ranks from the measured per-particle and per-ghost costs.
+
+Runs the bouncing aggregate (jobs/bouncing_aggregate.toml, ~33,400 particles; `--set` to reduce) for a fixed
+number of steps: one rank; two ranks with ORB and with slab; and two independent one-rank copies at once,
+whose throughput ratio is the ceiling of these VMs (two vCPUs do not give 2x even for independent processes).
+Reports the time split into compute, halo exchange, migration and waiting, the 2-rank speed-up as a fraction of
+the ceiling, and writes everything to a JSON file. Figures only: nothing here is a test.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+
+def _mpiexec() -> str:
+    here = Path(sys.executable).parent / "mpiexec"
+    return str(here) if here.exists() else "mpiexec"
+
+
+def _run(ranks: int | None, job: str, steps: int, sets: list[str], out: Path) -> subprocess.Popen:
+    cmd = [sys.executable, "-m", "mpisph", "run", job, "--max-steps", str(steps), "--quiet", "--out", str(out),
+           "--set", "output.every_time=0", "--set", "output.every_steps=0", *sum((["--set", s] for s in sets), [])]
+    if ranks is not None:
+        cmd = [_mpiexec(), "-n", str(ranks), *cmd]
+    env = {**os.environ, "NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
+    return subprocess.Popen(cmd, env=env, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+
+
+def _wait(procs, outs) -> list[dict]:
+    res = []
+    for pr, out in zip(procs, outs):
+        _, err = pr.communicate(timeout=3600)
+        if pr.returncode != 0:
+            raise RuntimeError(f"benchmark run failed: {err.strip().splitlines()[-1] if err.strip() else pr.returncode}")
+        res.append(json.loads((out / "summary.json").read_text()))
+    return res
+
+
+def _per_step(s: dict) -> float:
+    return (s["wall_time_s"] - s["first_step_s"]) / max(s["steps"] - 1, 1)
+
+
+def weak_scaling_model(per_particle_s: float, per_ghost_s: float, n_per_rank: int, reach_over_dx: float,
+                       latency_s: float = 2e-6, bandwidth_B_s: float = 1e10, bytes_per_ghost: float = 172.0,
+                       exchanges_per_step: int = 3, reductions_per_step: int = 6) -> dict:
+    """Fraction of a step spent on halo traffic when every rank holds `n_per_rank` particles in a cube.
+
+    Ghosts of a cube of side L = n^(1/3) dx: (L + 2 reach)^3 - L^3; each exchange costs 26 messages of latency,
+    the bytes over the bandwidth, and the measured packing cost per ghost; reductions cost log2(P) latencies.
+    """
+    side = n_per_rank ** (1 / 3)
+    ghosts = (side + 2 * reach_over_dx) ** 3 - side ** 3
+    compute = per_particle_s * n_per_rank
+    out = {"n_per_rank": n_per_rank, "ghosts_per_rank": ghosts, "compute_s": compute}
+    for ranks in (64, 1024):
+        import math
+        halo = exchanges_per_step * (26 * latency_s + ghosts * bytes_per_ghost / bandwidth_B_s + ghosts * per_ghost_s)
+        red = reductions_per_step * math.ceil(math.log2(ranks)) * latency_s
+        out[f"ranks_{ranks}"] = {"halo_s": halo, "reductions_s": red,
+                                 "halo_fraction_of_step": (halo + red) / (compute + halo + red)}
+    return out
+
+
+def main(argv: list[str]) -> int:
+    ap = argparse.ArgumentParser(prog="python -m mpisph bench scaling")
+    ap.add_argument("--job", default="jobs/bouncing_aggregate.toml")
+    ap.add_argument("--steps", type=int, default=6)
+    ap.add_argument("--set", dest="sets", action="append", default=[])
+    ap.add_argument("--out", default="runs/bench/scaling.json")
+    args = ap.parse_args(argv)
+    tmp = Path(tempfile.mkdtemp(prefix="mpisph-scaling-"))
+    # warm the numba cache once so that no case pays the compile
+    _wait([_run(None, args.job, 1, args.sets, tmp / "warm")], [tmp / "warm"])
+    t0 = time.perf_counter()
+    one, = _wait([_run(None, args.job, args.steps, args.sets, tmp / "one")], [tmp / "one"])
+    orb, = _wait([_run(2, args.job, args.steps, args.sets + ["decomposition.method=orb"], tmp / "orb")], [tmp / "orb"])
+    slab, = _wait([_run(2, args.job, args.steps, args.sets + ["decomposition.method=slab"], tmp / "slab")],
+                  [tmp / "slab"])
+    pair = _wait([_run(None, args.job, args.steps, args.sets, tmp / "c1"), _run(None, args.job, args.steps, args.sets,
+                                                                               tmp / "c2")], [tmp / "c1", tmp / "c2"])
+    t1 = _per_step(one)
+    t_pair = max(_per_step(s) for s in pair)
+    ceiling = 2 * t1 / t_pair
+    res = {"job": args.job, "sets": args.sets, "particles": one["particles"], "steps": args.steps,
+           "one_rank_s_per_step": t1, "two_copies_s_per_step": t_pair, "ceiling_speedup": ceiling, "cases": {}}
+    for name, s in (("orb", orb), ("slab", slab)):
+        t2 = _per_step(s)
+        res["cases"][name] = {"s_per_step": t2, "speedup": t1 / t2, "fraction_of_ceiling": t1 / t2 / ceiling,
+                              "timings_s": s["timings_s"], "domain_timings_s": s.get("domain_timings_s"),
+                              "imbalance": s.get("imbalance")}
+    n = one["particles"]
+    steps = max(one["steps"] - 1, 1)
+    rates = one["timings_s"].get("rates", 0.0)
+    per_particle = t1 / n
+    dom = orb.get("domain_timings_s") or {}
+    ghosts = orb.get("ghosts_per_rank") or 1.0
+    per_ghost = (dom.get("halo", 0.0) / max(orb["steps"], 1)) / max(ghosts, 1.0) / 3
+    res["weak_scaling_model"] = weak_scaling_model(per_particle, per_ghost, 30000, 2.73)
+    res["compute_share_one_rank"] = rates / steps / t1 if t1 > 0 else None
+    res["bench_wall_s"] = time.perf_counter() - t0
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(res, indent=2, default=float))
+    print(f"{n} particles, {args.steps} steps: 1 rank {t1:.3f} s/step; two independent copies {t_pair:.3f} s/step "
+          f"-> ceiling {ceiling:.2f}x")
+    for name, c in res["cases"].items():
+        print(f"  2 ranks {name:4s}: {c['s_per_step']:.3f} s/step, speed-up {c['speedup']:.2f}x = "
+              f"{c['fraction_of_ceiling']:.2f} of the ceiling; imbalance {c['imbalance']}")
+    m = res["weak_scaling_model"]
+    print(f"  weak-scaling model, 30,000 particles per rank ({m['ghosts_per_rank']:.0f} ghosts): halo share "
+          f"{m['ranks_64']['halo_fraction_of_step']:.3f} at 64 ranks, {m['ranks_1024']['halo_fraction_of_step']:.3f} "
+          f"at 1,024 ranks")
+    print(f"written: {out}")
+    return 0

@@ -1,0 +1,67 @@
+"""Smoke test of `python -m mpisph bench solver`: it runs, writes its JSON, and counts what it claims to count.
+
+No timing thresholds: the figures only have to be positive and finite. The pair count is checked exactly against
+the cubic lattice (the block barely moves in two steps, and no lattice distance lies near the support 2.6 dx).
+"""
+import json
+import math
+import os
+import subprocess
+import sys
+from itertools import product
+from pathlib import Path
+
+import numpy as np
+
+from mpisph import pipeline
+from mpisph.bench import STAGES, block_scene
+from mpisph.particles import FIELDS, field_shape
+
+N = 2000  # requested; the block is the nearest odd cube, 13^3 = 2197
+SIDE = 13
+H_OVER_DX = 1.3
+
+
+def lattice_pairs_per_particle(side: int, support: float) -> float:
+    """Directed pairs |x_i - x_j| < support (in dx) of a side^3 cubic lattice, per particle (exact count)."""
+    k = int(support)
+    total = 0
+    for d in product(range(-k, k + 1), repeat=3):
+        if 0 < sum(a * a for a in d) < support * support:
+            total += math.prod(side - abs(a) for a in d)
+    return total / side ** 3
+
+
+def run_bench(out: Path) -> dict:
+    env = {**os.environ, "NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
+    proc = subprocess.run([sys.executable, "-m", "mpisph", "bench", "solver", "--n", str(N), "--steps", "1",
+                           "--repeats", "1", "--out", str(out)], stdin=subprocess.DEVNULL, capture_output=True,
+                          text=True, timeout=600, env=env, cwd=out.parent)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    return json.loads(out.read_text())["solver"]
+
+
+def test_bench_solver_smoke(tmp_path):
+    rec = run_bench(tmp_path / "bench.json")
+    res = rec["results"]
+    for key in ("fused_rates_pairs_per_cpu_s", "fused_rates_pairs_per_s", "fused_rates_pairs_per_s_in_steps",
+                "reference_minimal_pair_pairs_per_cpu_s", "reference_gather_pairs_per_cpu_s",
+                "neighbour_search_pairs_per_cpu_s", "particle_steps_per_s", "particle_steps_per_cpu_s", "step_s",
+                "memory_bytes_per_particle", "memory_neighbour_lists_bytes_per_particle", "ru_maxrss_bytes"):
+        assert isinstance(res[key], float) and math.isfinite(res[key]) and res[key] > 0, (key, res[key])
+    assert set(res["stages_s_per_step"]) == set(STAGES) == set(res["stages_cpu_s_per_step"])
+    assert all(math.isfinite(v) and v >= 0 for v in res["stages_cpu_s_per_step"].values())
+    assert res["stages_cpu_s_per_step"]["fused_rates"] > 0 and res["stages_cpu_s_per_step"]["neighbours"] > 0
+    assert res["particles"] == SIDE ** 3
+    # predictor-corrector evaluates the rates twice per step
+    assert res["rates_evaluations_per_step"] == 2
+    # the pair accounting is the lattice's exact count (support 2 h = 2.6 dx)
+    expected = lattice_pairs_per_particle(SIDE, 2 * H_OVER_DX)
+    assert abs(res["pairs_per_particle"] - expected) < 1e-9 * expected, (res["pairs_per_particle"], expected)
+    # memory: the particle arrays are exactly the scene's fields; the neighbour lists hold >= one int64 per pair
+    pl = pipeline.build(block_scene(N))
+    per_particle = sum(int(np.prod(field_shape(f, 1, 3))) * np.dtype(FIELDS[f].dtype).itemsize for f in pl.fields)
+    assert res["memory_particle_arrays_bytes_per_particle"] == per_particle
+    assert res["memory_neighbour_lists_bytes_per_particle"] >= 8 * res["pairs_per_particle"]
+    assert res["memory_bytes_per_particle"] >= per_particle + res["memory_neighbour_lists_bytes_per_particle"]
+    assert rec["machine"]["cores"] >= 1 and rec["config"]["steps"] == 1
