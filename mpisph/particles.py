@@ -41,6 +41,7 @@ _SPECS = [
     FieldSpec("boundary", "scalar", "int8", "1", "1 for boundary particles whose acceleration is zeroed"),
     FieldSpec("body", "scalar", "int32", "1", "rigid-body index, -1 for deformable particles"),
     FieldSpec("alpha", "scalar", "float64", "1", "artificial viscosity alpha from the contact rule (seed 4.1)"),
+    FieldSpec("work", "scalar", "float64", "1", "neighbour count of the last evaluation (load-balance weight)"),
     FieldSpec("rank", "scalar", "int32", "1", "owning MPI rank (output only)"),
     FieldSpec("p", "scalar", "float64", "Pa", "pressure (output only; compression positive)"),
 ]

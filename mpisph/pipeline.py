@@ -74,6 +74,8 @@ def build(scene: dict) -> Pipeline:
         stages.append("viscosity")
     if opts.boundary:
         fields.append("boundary")
+    if scene["decomposition"]["weights"] == "neighbours":
+        fields.append("work")  # migrates with its particle, so the ORB/slab cuts can weigh by work
     if rigid_ids:
         fields.append("body")
         stages.append("rigid")

@@ -13,7 +13,9 @@ import numpy as np
 
 from . import __version__
 from .scene import to_toml
-from .simulation import Simulation
+from .neighbours import NeighbourError
+from .simulation import NonFiniteError, Simulation
+from .timestep import StepCollapse
 
 
 def make_domain(scene: dict, comm=None):
@@ -24,7 +26,15 @@ def make_domain(scene: dict, comm=None):
     from .decomposition.domain import MPIDomain
     dec = scene["decomposition"]
     axis = dec["axis"] if dec["axis"] == "auto" else "xyz".index(dec["axis"])
-    return MPIDomain(comm, method=dec["method"], axis=axis, rebalance_threshold=dec["rebalance_threshold"])
+    weights = _work_weights if dec["weights"] == "neighbours" else None
+    return MPIDomain(comm, method=dec["method"], axis=axis, rebalance_threshold=dec["rebalance_threshold"],
+                     weights_fn=weights)
+
+
+def _work_weights(p):
+    """Each particle's work: its neighbour count in the last evaluation (1 before the first one)."""
+    w = p.work[: p.n_local]
+    return np.where(w > 0, w, 1.0)
 
 
 class Progress:
@@ -120,13 +130,24 @@ def run_scene(scene: dict | None, out_dir: str | Path, comm=None, max_steps: int
     # the first step compiles the scene's kernels (numba, cached on disk): timed apart from the rest
     t_first = time.perf_counter()
     first_steps = 0
-    if sim.t < t_end * (1 - 1e-12) and sim.step < max_steps:
-        sim.advance()
-        callback(sim)
-        first_steps = 1
-    t0 = time.perf_counter()
+    t0 = None
+    try:
+        if sim.t < t_end * (1 - 1e-12) and sim.step < max_steps:
+            sim.advance()
+            callback(sim)
+            first_steps = 1
+        t0 = time.perf_counter()
+        sim.run(t_end=t_end, max_steps=max_steps, callback=callback)
+    except (NonFiniteError, StepCollapse):  # raised on every rank together: a collective last snapshot
+        if writer is not None:
+            writer(sim, force=True)
+        else:
+            _dump_rank(sim, out, domain)
+        raise
+    except NeighbourError:  # raised on one rank: keep what that rank has, the entry point aborts the rest
+        _dump_rank(sim, out, domain)
+        raise
     t_first = t0 - t_first
-    sim.run(t_end=t_end, max_steps=max_steps, callback=callback)
     wall = time.perf_counter() - t0
     timed_steps = max(sim.step - (int(meta["step"]) if meta is not None else 0) - first_steps, 0)
     progress.close()
@@ -166,6 +187,14 @@ def run_scene(scene: dict | None, out_dir: str | Path, comm=None, max_steps: int
                   flush=True)
     summary["_simulation"] = sim
     return summary
+
+
+def _dump_rank(sim, out: Path, domain) -> None:
+    """This rank's owned particles at the failing step, as out/failed_step_N_rank_R.npz (arrays in SI units)."""
+    out.mkdir(parents=True, exist_ok=True)
+    p = sim.p
+    np.savez(out / f"failed_step_{sim.step}_rank_{domain.rank}.npz", t=sim.t, step=sim.step,
+             **{k: a[: p.n_local] for k, a in p.arrays.items()})
 
 
 def _snapshot_writer(scene: dict, out: Path, domain, resumed: dict | None = None):

@@ -26,7 +26,7 @@ SCHEMA: dict[str, dict] = {
     "artificial_stress": {"epsilon": 0.3, "exponent": 4.0},
     "xsph": {"epsilon": 0.5},
     "output": {"dir": "", "every_time": 0.0, "every_steps": 0, "log_every": 100},
-    "decomposition": {"method": "orb", "axis": "auto", "rebalance_threshold": 1.1},
+    "decomposition": {"method": "orb", "axis": "auto", "rebalance_threshold": 1.1, "weights": "neighbours"},
     "diagnostics": {"kind": "none", "target": "", "projectile": "", "wall_axis": -1, "wall_position": 0.0},
 }
 BODY_SCHEMA = {"name": "", "shape": "", "material": "", "center": None, "radius": 0.0, "inner_radius": 0.0,
@@ -41,6 +41,7 @@ CHOICES = {
     ("effects", "viscosity"): ("off", "all", "contact"),
     ("decomposition", "method"): ("orb", "slab"),
     ("decomposition", "axis"): ("auto", "x", "y", "z"),
+    ("decomposition", "weights"): ("neighbours", "count"),
     ("diagnostics", "kind"): ("none", "bounce", "penetration", "fragmentation", "wave", "rings"),
 }
 POSITIVE = {("scene", "t_end"), ("numerics", "h_over_dx"), ("numerics", "courant"), ("numerics", "accel_factor"),

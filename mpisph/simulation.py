@@ -13,6 +13,7 @@ import numpy as np
 from . import geometry, kernels, pipeline
 from .domain import SerialDomain
 from .integrators import INTEGRATORS
+from .neighbours import NeighbourError
 from .particles import Particles
 from .physics import plasticity, sirono
 from .solver import LocalSolver
@@ -94,7 +95,13 @@ class Simulation:
 
     def evaluate(self, q: Particles):
         t0 = time.perf_counter()
-        k = self.solver.rates(q, self.domain, self.walls)
+        try:
+            k = self.solver.rates(q, self.domain, self.walls)
+        except NeighbourError as e:
+            raise NeighbourError(f"step {self.step}: {e}") from None
+        if "work" in q:
+            off = self.solver.nb[0]
+            q.work[: q.n_local] = np.diff(off)
         self.n_pairs += k.n_pairs
         self.timings["rates"] += time.perf_counter() - t0
         self.last_rates = k

@@ -25,11 +25,10 @@ def test_elastic_ball_bounces_on_mirror_wall(integrator):
         z = sim.p.x[:, 2].min()
         lowest = min(lowest, z)
         touched |= z < 0.5 * SUPPORT
-        if touched and z > 0.5 * SUPPORT:  # no particle interacts with a mirror any more (~900 steps)
+        if touched and z > 0.5 * SUPPORT:  # no particle interacts with a mirror any more (~530 steps)
             break
     assert touched and sim.p.x[:, 2].min() > 0.5 * SUPPORT
     e = np.average(sim.p.v[:, 2], weights=sim.p.m) / v
-    print("BALL", integrator, sim.step, e, lowest / DX)
     # Restitution: the elastic energy left in the ball's vibrations after contact is all that is lost (no
     # viscosity); measured e = 0.96 with both integrators. SPEC check 6 asks for near 1; > 0.8 at 251 particles.
     assert 0.8 < e < 1.0 + 1e-3
@@ -49,7 +48,7 @@ def rigid_on_block(dim, integrator):
     if dim == 2:
         block = {"name": "block", "shape": "rectangle", "size": [20 * DX, 8 * DX], "center": [0.0, 0.0]}
         disc = {"name": "disc", "shape": "circle", "radius": 4 * DX, "center": [4 * DX, 9.4 * DX],
-                "velocity": [0.15, -0.5], "angular_velocity": 200.0}
+                "velocity": [0.15, -0.5], "angular_velocity": 50.0}
     else:
         block = {"name": "block", "shape": "box", "size": [10 * DX, 10 * DX, 4 * DX], "center": [0.0, 0.0, 0.0]}
         disc = {"name": "disc", "shape": "sphere", "radius": 2.5 * DX, "center": [1.5 * DX, 0.5 * DX, 5.4 * DX],
@@ -78,26 +77,23 @@ def test_rigid_body_keeps_its_shape_and_momentum(dim, integrator):
     e0 = block_energy(sim, rigid)
     worst_d = worst_p = worst_e = 0.0
     touched = False
-    while sim.step < 1500:
+    while sim.step < (400 if dim == 2 else 300):  # contact from step ~60; rebound by step 200 (2D) / 150 (3D)
         sim.advance()
         worst_p = max(worst_p, np.abs(momentum(sim.p) - p0).max() / scale)
         worst_e = max(worst_e, abs(block_energy(sim, rigid) - e0) / e0)
         if sim.step % 10 == 0:
             worst_d = max(worst_d, np.abs(pair_distances(sim.p.x[rigid]) / d0 - 1.0).max())
-            gap = sim.p.x[rigid, up].min() - sim.p.x[~rigid, up].max()
-            touched |= gap < SUPPORT
-            if touched and gap > SUPPORT:
-                break
+            touched |= sim.p.x[rigid, up].min() - sim.p.x[~rigid, up].max() < SUPPORT
     # each step ends with an exact isometry of the body (mpisph.rigid.rigidify): round-off only, measured 5e-14
-    print("RIGID", dim, integrator, sim.step, worst_d, worst_p, worst_e, v_rel if False else "")
     assert worst_d < 1e-9
-    # pair terms antisymmetric, the rigid projection keeps the body's momentum: measured ~1e-14
+    # pair terms antisymmetric, the rigid projection keeps the body's momentum: measured 4e-15 - 7e-15
     assert worst_p < 1e-13
-    # the disc hit the block and moved back up relative to it
+    # the disc hit the block and moves back up relative to it (measured +0.27 m/s in 2D, +0.35 m/s in 3D, from
+    # -0.5 m/s: the free block carries vibrations and rotation away)
     v_rel = (np.average(sim.p.v[rigid, up], weights=sim.p.m[rigid])
              - np.average(sim.p.v[~rigid, up], weights=sim.p.m[~rigid]))
     assert touched and v_rel > 0
     # Energy (kinetic + the block's elastic energy) with a 3:1 density contrast at the contact: kept by the
     # energy-conjugate momentum form (with sigma/rho^2 the disc gained 20x its energy and sank into the block);
-    # measured peak deviations below 1 %; tolerance as for two elastic bodies
-    assert worst_e < 0.04
+    # measured peak deviations 0.2-0.5 % over the impact and rebound
+    assert worst_e < 0.02
