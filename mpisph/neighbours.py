@@ -93,7 +93,7 @@ def _make_query(dim: int):
             if count - start_i > max_nb:
                 return offsets, index[:count], i
             offsets[i + 1] = count
-        return offsets, index[:count], -1
+        return offsets, index[:count].copy(), -1  # exact size: the growth buffer is freed
 
     return _query
 

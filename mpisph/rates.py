@@ -84,7 +84,7 @@ def _source_key() -> int:
 SOURCE_KEY = _source_key()
 
 
-@njit(cache=True)
+@njit  # not cached on its own: compiled into the cached kernels, so it follows their source key
 def correction_matrix(i, offsets, index, x, m, h, rho, dim, kind, Mm, Cm):
     """C_i = (M_i^T)^-1 of the linear-consistency correction into Cm; returns True when the safeguard reset it."""
     for a in range(dim):
@@ -106,7 +106,7 @@ def correction_matrix(i, offsets, index, x, m, h, rho, dim, kind, Mm, Cm):
     return safeguarded_inverse_transpose(Mm, dim, Cm)
 
 
-@njit(cache=True)
+@njit  # see correction_matrix
 def stress_rate(i, G, mu_i, Slim, dS, dim):
     """dS_i = 2 mu (eps - tr(eps)/d I) + Omega S - S Omega, eps = (G + G^T)/2, Omega = (G - G^T)/2 (seed eq. 4-6).
 

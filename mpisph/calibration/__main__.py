@@ -21,7 +21,7 @@ KINDS = ("isotropic", "uniaxial", "tension")
 def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="python -m mpisph.calibration", description=__doc__.split("\n\n")[1])
     ap.add_argument("kind", choices=KINDS)
-    ap.add_argument("job", help="scene file (TOML)")
+    ap.add_argument("job", help="scene file (TOML), or the name of a shipped scene in jobs/")
     ap.add_argument("--out", required=True, help="output folder")
     ap.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
                     help="override a scene key; repeatable")
@@ -123,7 +123,14 @@ def main(argv: list[str] | None = None) -> int:
     from ..materials import ConfigError
     from ..scene import load, to_toml
     try:
-        scene = load(args.job, args.overrides)
+        job = Path(args.job)
+        if not job.is_file() and "/" not in args.job:  # the name of a shipped scene, as for `mpisph run`
+            from .. import jobs
+            try:
+                job = jobs.path(args.job)
+            except FileNotFoundError:
+                pass
+        scene = load(job, args.overrides)
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
         (out / "scene.toml").write_text(to_toml(scene))

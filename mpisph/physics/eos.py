@@ -3,6 +3,10 @@
 linear elastic: p = K0 (rho/rho0 - 1); Murnaghan (seed eq. 14): p = (K0/n) ((rho/rho0)^n - 1);
 Sirono (seed eq. 7): the clipped elastic branch of `sirono.stage_pressure`. Pressure in Pa, compression positive.
 The bulk stiffness rho dp/drho sets the P-wave speed c_P = sqrt((K + 2 mu (1 - 1/d))/rho) (SPEC section 5).
+
+These small functions are not cached on their own (`@njit` without cache): numba keys a cached function on its
+own file only, so a cached copy here would keep a stale Sirono or strength law after an edit of those modules.
+They are compiled into the cached kernels that call them (mpisph.rates keys those on all these sources).
 """
 import math
 
@@ -13,7 +17,7 @@ from .sirono import stage_pressure
 from .strength import shear_modulus
 
 
-@njit(cache=True)
+@njit
 def pressure(rho, rho0p, K, row):
     """Pressure (Pa) of a particle of material `row`; rho0p, K are the Sirono state (ignored otherwise)."""
     kind = row[M.EOS]
@@ -25,7 +29,7 @@ def pressure(rho, rho0p, K, row):
     return stage_pressure(rho, rho0p, K, row)
 
 
-@njit(cache=True)
+@njit
 def bulk_stiffness(rho, K, row):
     """rho dp/drho (Pa) on the elastic branch: K0, K0 (rho/rho0)^n, or the stored Sirono K."""
     kind = row[M.EOS]
@@ -36,7 +40,7 @@ def bulk_stiffness(rho, K, row):
     return K
 
 
-@njit(cache=True)
+@njit
 def p_wave_speed(rho, K, row, dim, solid):
     """c_P = sqrt((K + 2 mu (1 - 1/d)) / rho) in m/s; mu = 0 unless `solid` (SPEC section 5)."""
     kb = bulk_stiffness(rho, K, row)

@@ -59,7 +59,7 @@ def test_uniaxial_strain_axial_stress_and_yield_bound(limiter):
     assert phi[-1] >= 0.3
     yielded = phi >= 0.16
     # confined compression shortens z only: S_zz <= 0 in every interior particle, so p - S_zz >= p
-    assert res.array("szz_max").max() <= 0.0
+    assert np.all(res.array("szz_max")[yielded] < 0.0)
     assert np.all(axial >= p)
     assert np.all(axial[yielded] > p[yielded])  # and the deviator carries part of the load after yield
     # von Mises bound after every committed step, all particles (limiters leave sqrt(3 J2) <= Y up to round-off)
