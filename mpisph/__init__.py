@@ -4,3 +4,17 @@ The local solver (this package's core modules) uses numpy and numba only; the do
 `mpisph.decomposition` (mpi4py), snapshots in `mpisph.io` (h5py, meshio).
 """
 __version__ = "0.1.0"
+
+import hashlib as _hashlib
+import os as _os
+from pathlib import Path as _Path
+
+if "NUMBA_CACHE_DIR" not in _os.environ:
+    # numba keys a cached function on its own file only: an edit to a module it calls would leave stale
+    # machine code. One cache folder per version of the package's sources avoids that.
+    import numba as _numba
+
+    _root = _Path(__file__).resolve().parent
+    _src = sorted([*_root.rglob("*.py"), *_root.parent.joinpath("decomposition").glob("*.py")])
+    _key = _hashlib.sha256(b"".join(p.read_bytes() for p in _src)).hexdigest()[:16]
+    _numba.config.CACHE_DIR = str(_Path.home() / ".cache" / "mpisph-numba" / _key)

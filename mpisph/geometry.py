@@ -39,7 +39,9 @@ def lattice_points(body: dict, dim: int) -> tuple[np.ndarray, float]:
         pts = np.column_stack([g.ravel() for g in grids])
         cell = dx ** dim
     if shape in ("sphere", "circle"):
-        keep = np.einsum("ij,ij->i", pts, pts) <= (body["radius"] * (1 + 1e-9)) ** 2
+        # strictly inside: a sphere carved at an integer radius would otherwise keep a lone particle at each
+        # pole, which a mirror wall pushes through itself (its kernel gradient vanishes at the wall)
+        keep = np.einsum("ij,ij->i", pts, pts) < (body["radius"] * (1 - 1e-9)) ** 2
     elif shape == "ring":
         r2 = np.einsum("ij,ij->i", pts, pts)
         keep = (r2 <= body["radius"] ** 2 * (1 + 1e-9)) & (r2 >= body["inner_radius"] ** 2 * (1 - 1e-9))

@@ -53,3 +53,17 @@ def dw_dr(r, h, dim, kind):
         return -s * 0.75 * t * t
     t = 1.0 - 0.5 * q
     return -s * 5.0 * q * t * t * t
+
+
+@njit(cache=True)
+def dw_shape(q, kind):
+    """Dimensionless dW/dq of the kernel shape (dW/dr = norm(h)/h * dw_shape(r/h)); 0 for q >= 2."""
+    if q >= 2.0:
+        return 0.0
+    if kind == CUBIC:
+        if q < 1.0:
+            return -3.0 * q + 2.25 * q * q
+        t = 2.0 - q
+        return -0.75 * t * t
+    t = 1.0 - 0.5 * q
+    return -5.0 * q * t * t * t

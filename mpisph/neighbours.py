@@ -39,7 +39,7 @@ def _make_query(dim: int):
     DIM = dim
 
     @njit(cache=True)
-    def _query(x, h, n_query, cell_key, sorted_keys, order, strides, max_nb):
+    def _query(x, h, n_query, cell_key, sorted_keys, order, strides, max_nb, pad):
         n_off = 3 ** DIM
         offs = np.empty(n_off, dtype=np.int64)
         for c in range(n_off):  # fixed visiting order of the 3^d cells around i
@@ -82,7 +82,7 @@ def _make_query(dim: int):
                     if DIM == 3:
                         d2 = x2 - xs[p, 2]
                         r2 += d2 * d2
-                    s = SUPPORT * 0.5 * (hi + hs[p])
+                    s = SUPPORT * 0.5 * (hi + hs[p]) + pad
                     q = p
                     p += 1
                     if r2 < s * s:
@@ -112,22 +112,25 @@ def cell_keys(x: np.ndarray, cell_size: float):
 
 
 def build(x: np.ndarray, h: np.ndarray, gid: np.ndarray, n_query: int, max_neighbours: int = 1000,
-          cell_size: float | None = None):
+          cell_size: float | None = None, pad: float = 0.0):
     """Neighbour lists of rows 0..n_query-1 among all rows of `x` (m); returns (offsets, index).
 
     `cell_size` must be at least 2 max(h); pass the same global value on every rank for rank-independent order
-    (it does not change the result, only the cost). Raises NeighbourError naming the particle's gid when a
+    (it does not change the result, only the cost). `pad` (m) widens the search to |x_i - x_j| < 2 h_ij + pad,
+    so that one list serves every stage of a step while particles move less than pad relative to each other;
+    the pair loops skip the pairs beyond 2 h_ij. Raises NeighbourError naming the particle's gid when a
     particle has more than `max_neighbours` neighbours.
     """
     n = len(x)
     if n == 0:
         return np.zeros(n_query + 1, dtype=np.int64), np.zeros(0, dtype=np.int64)
     if cell_size is None:
-        cell_size = SUPPORT * float(h.max())
+        cell_size = SUPPORT * float(h.max()) + pad
     key, strides = cell_keys(x, cell_size)
     order = np.lexsort((gid, key)).astype(np.int64)
     query = _make_query(x.shape[1])
-    offsets, index, bad = query(np.ascontiguousarray(x), h, n_query, key, key[order], order, strides, max_neighbours)
+    offsets, index, bad = query(np.ascontiguousarray(x), h, n_query, key, key[order], order, strides, max_neighbours,
+                                float(pad))
     if bad >= 0:
         raise NeighbourError(f"particle gid {int(gid[bad])} has more than {max_neighbours} neighbours "
                              f"(numerics.max_neighbours = {max_neighbours}): particles are clumping or h is too large")

@@ -36,7 +36,7 @@ import numpy as np
 from numba import njit
 
 from . import materials as M
-from .kernels import dw_dr, w
+from .kernels import SUPPORT, dw_dr, dw_shape, norm, w
 from .physics.artificial_stress import artificial_stress_tensor
 from .physics.correction import safeguarded_inverse_transpose
 from .physics.eos import bulk_stiffness, p_wave_speed, pressure
@@ -96,9 +96,10 @@ def correction_matrix(i, offsets, index, x, m, h, rho, dim, kind, Mm, Cm):
         for a in range(dim):
             r2 += (x[i, a] - x[j, a]) ** 2
         r = math.sqrt(r2)
-        if r == 0.0:
+        hij = 0.5 * (h[i] + h[j])
+        if r == 0.0 or r >= SUPPORT * hij:  # lists may be padded beyond the support
             continue
-        f = dw_dr(r, 0.5 * (h[i] + h[j]), dim, kind) / r
+        f = dw_dr(r, hij, dim, kind) / r
         vj = m[j] / rho[j]
         for a in range(dim):
             for b in range(dim):
@@ -176,7 +177,7 @@ def make_kernels(opts: Options):
                 artificial_stress_tensor(sig, as_eps, DIM, R[i])
 
     @njit(cache=True)
-    def contact_alpha(n_own, offsets, index, mat, table, alpha):
+    def contact_alpha(n_own, offsets, index, x, h, mat, table, alpha):
         """alpha_i = alpha of its material, or the largest alpha of a neighbour of another material."""
         if SRC < 0:
             return
@@ -185,7 +186,11 @@ def make_kernels(opts: Options):
             if ai == 0.0:
                 for k in range(offsets[i], offsets[i + 1]):
                     j = index[k]
-                    if mat[j] != mat[i]:
+                    r2 = 0.0
+                    for a in range(DIM):
+                        r2 += (x[i, a] - x[j, a]) ** 2
+                    s = SUPPORT * 0.5 * (h[i] + h[j])
+                    if mat[j] != mat[i] and r2 < s * s:
                         ai = max(ai, table[mat[j], M.ALPHA])
             alpha[i] = ai
 
@@ -202,9 +207,19 @@ def make_kernels(opts: Options):
         cg = np.zeros(DIM)
         acc = np.zeros(DIM)
         xs = np.zeros(DIM)
+        dv = np.zeros(DIM)
+        dx = np.zeros(DIM)
+        n_all = m.shape[0]
+        irho = np.empty(n_all)  # 1/rho and V = m/rho once per row instead of once per pair
+        vol = np.empty(n_all)
+        for j in range(n_all):
+            irho[j] = 1.0 / rho[j]
+            vol[j] = m[j] * irho[j]
         for i in range(n_own):
             rho_i = rho[i]
             hi = h[i]
+            inv_hi = 1.0 / hi
+            fac_i = norm(hi, DIM, KIND) * inv_hi  # dW/dr = fac * dw_shape(q) for pairs of equal h
             if TCORR:
                 if correction_matrix(i, offsets, index, x, m, h, rho, DIM, KIND, Mm, Cm):
                     counters[0] += 1
@@ -219,14 +234,19 @@ def make_kernels(opts: Options):
                 j = index[k]
                 r2 = 0.0
                 for a in range(DIM):
-                    r2 += (x[i, a] - x[j, a]) ** 2
+                    dx[a] = x[i, a] - x[j, a]
+                    r2 += dx[a] * dx[a]
                 r = math.sqrt(r2)
-                if r == 0.0:
-                    continue
                 hij = 0.5 * (hi + h[j])
-                f = dw_dr(r, hij, DIM, KIND) / r
+                if r == 0.0 or r >= SUPPORT * hij:  # lists may be padded beyond the support
+                    continue
+                if h[j] == hi:
+                    f = fac_i * dw_shape(r * inv_hi, KIND) / r
+                else:
+                    f = dw_dr(r, hij, DIM, KIND) / r
                 for a in range(DIM):
-                    gw[a] = f * (x[i, a] - x[j, a])
+                    gw[a] = f * dx[a]
+                    dv[a] = v[i, a] - v[j, a]
                 if TCORR:
                     for a in range(DIM):
                         s = 0.0
@@ -236,21 +256,21 @@ def make_kernels(opts: Options):
                 else:
                     for a in range(DIM):
                         cg[a] = gw[a]
-                vol_j = m[j] / rho[j]
+                vol_j = vol[j]
                 vdotg = 0.0
                 for a in range(DIM):
-                    vdotg += (v[i, a] - v[j, a]) * cg[a]
+                    vdotg += dv[a] * cg[a]
                 dr += vol_j * vdotg
                 if SOLID:
                     for a in range(DIM):
                         for b in range(DIM):
-                            G[a, b] -= vol_j * (v[i, a] - v[j, a]) * cg[b]
-                inv_rr = 1.0 / (rho_i * rho[j])  # symmetric in i, j: pair terms stay antisymmetric to the bit
+                            G[a, b] -= vol_j * dv[a] * cg[b]
+                inv_rr = irho[i] * irho[j]  # symmetric in i, j: pair terms stay antisymmetric to the bit
                 pterm = -(p[i] + p[j]) * inv_rr
                 if AV != AV_OFF:
                     vr = 0.0
                     for a in range(DIM):
-                        vr += (v[i, a] - v[j, a]) * (x[i, a] - x[j, a])
+                        vr += dv[a] * dx[a]
                     if vr < 0.0:
                         mu = hij * vr / (r2 + 0.01 * hij * hij)
                         if AV == AV_CONTACT:
@@ -279,7 +299,7 @@ def make_kernels(opts: Options):
                 if XSPH:
                     wij = w(r, hij, DIM, KIND) * m[j] / (0.5 * (rho_i + rho[j]))
                     for a in range(DIM):
-                        xs[a] += wij * (v[j, a] - v[i, a])
+                        xs[a] -= wij * dv[a]
             drho[i] = rho_i * dr
             mu_max[i] = mumax
             fixed = BOUND and boundary[i] != 0
@@ -320,9 +340,10 @@ def make_kernels(opts: Options):
                 for a in range(DIM):
                     r2 += (x[i, a] - x[j, a]) ** 2
                 r = math.sqrt(r2)
-                if r == 0.0:
+                hij = 0.5 * (h[i] + h[j])
+                if r == 0.0 or r >= SUPPORT * hij:  # lists may be padded beyond the support
                     continue
-                f = dw_dr(r, 0.5 * (h[i] + h[j]), DIM, KIND) / r
+                f = dw_dr(r, hij, DIM, KIND) / r
                 for a in range(DIM):
                     gw[a] = f * (x[i, a] - x[j, a])
                 for a in range(DIM):

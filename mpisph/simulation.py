@@ -59,7 +59,7 @@ class Simulation:
             particles = initial_particles(scene, self.pl, self.domain.rank, self.domain.size)
         self.p = self.domain.decompose(particles)
         self.h_max = self.domain.max(float(self.p.h.max()) if len(self.p) else 0.0)
-        self.solver.cell_size = kernels.SUPPORT * self.h_max
+        self.solver.cell_size = (kernels.SUPPORT + self.numerics["skin"]) * self.h_max  # >= padded search radius
         self.skin = self.numerics["skin"]
         self.reach = kernels.SUPPORT * self.h_max + self.skin * self.h_max
         self.t = 0.0
@@ -81,6 +81,10 @@ class Simulation:
         q = self.domain.build_halo(self.p, self.reach)
         if self.walls:
             q = self.walls.add(q, self.reach)
+        try:
+            self.solver.begin_step(q, self.skin * self.h_max)  # one list per step: the halo skin covers the motion
+        except NeighbourError as e:
+            raise NeighbourError(f"step {self.step}: {e}") from None
         self.n_ghost_rows += len(q) - q.n_local
         self.n_halo_builds += 1
         self.timings["halo"] += time.perf_counter() - t0

@@ -42,17 +42,26 @@ class LocalSolver:
         self.counters = np.zeros(1, dtype=np.int64)  # [correction-matrix resets]
         self.cell_size = None  # set by the driver from the global largest h
         self.nb = None
+        self.step_nb = False  # True while begin_step's lists are in use
 
-    def neighbours(self, p):
-        """CSR neighbour lists of the owned rows among all rows."""
-        return neighbours.build(p.x, p.h, p.gid, p.n_local, self.pl.max_neighbours, self.cell_size)
+    def neighbours(self, p, pad: float = 0.0):
+        """CSR neighbour lists of the owned rows among all rows, padded by `pad` (m)."""
+        return neighbours.build(p.x, p.h, p.gid, p.n_local, self.pl.max_neighbours, self.cell_size, pad)
+
+    def begin_step(self, p, pad: float) -> None:
+        """Build the step's neighbour lists once, padded so they hold for every stage of the step."""
+        self.nb = None
+        self.nb = self.neighbours(p, pad)
+        self.step_nb = True
 
     def rates(self, p, domain, walls=None) -> Rates:
         opts = self.opts
         n_all, n = len(p), p.n_local
         dim = p.dim
-        offsets, index = self.neighbours(p)
-        self.nb = (offsets, index)
+        if not self.step_nb:
+            self.nb = None  # free the old lists before building new ones
+            self.nb = self.neighbours(p)
+        offsets, index = self.nb
         S = p.S if opts.solid_stress else np.zeros((0, dim, dim))
         rho0p = p.rho0p if opts.porosity else np.zeros(0)
         K = p.K if opts.porosity else np.zeros(0)
@@ -66,7 +75,7 @@ class LocalSolver:
         alpha = None
         if opts.viscosity == AV_CONTACT:
             alpha = p.alpha
-            self.contact_alpha(n, offsets, index, p.mat, self.table, alpha)
+            self.contact_alpha(n, offsets, index, p.x, p.h, p.mat, self.table, alpha)
             domain.refresh(p, ("alpha",))
             if walls:
                 walls.refresh(p, ("alpha",))

@@ -1,8 +1,7 @@
 """Head-on collision of two porous aggregates (jobs/porous_collision.toml, 0.5 m/s each) with the full solver.
 
-Run at a coarser spacing (3 lattice spacings per radius, 123 particles per sphere) and with the spheres moved
-apart so that their surfaces start 1.6 spacings apart (inside the kernel support: contact from the first step,
-no overlap), until the collision has completed: the relative velocity of the two bodies' centres of mass has
+Run at a coarser spacing (3 lattice spacings per radius, 93 particles per sphere) and with the spheres moved
+apart so that their surfaces start 3.4 spacings apart (just outside the kernel support), until the collision has completed: the relative velocity of the two bodies' centres of mass has
 reversed (rebound) or fallen below 2 % of the impact speed (the aggregates stick; measured 1.3 % at 0.65 ms).
 Checks at every step: total mass exact, linear momentum to round-off, filling factor within
 [density floor, phi2], all fields finite (the simulation itself raises on non-finite values).
@@ -26,7 +25,8 @@ def test_porous_collision_conserves_and_completes():
     rho_s, phi2, floor = mat["rho_s"], mat["phi2"], mat["density_floor"]
     p = sim.p
     left_gids = np.sort(p.gid[p.x[:, 0] < 0])
-    assert len(left_gids) == len(p) // 2 == 123
+    inside = sum(1 for i in range(-3, 4) for j in range(-3, 4) for k in range(-3, 4) if i * i + j * j + k * k < 9)
+    assert len(left_gids) == len(p) // 2 == inside  # lattice points strictly inside 3 spacings: 93
 
     def relative_velocity(q):
         left = np.isin(q.gid, left_gids)
