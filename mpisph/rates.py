@@ -47,6 +47,10 @@ from .physics import artificial_stress as _astress, correction as _corr, eos as 
 from .physics import sirono as _sirono, strength as _strength
 
 AV_OFF, AV_ALL, AV_CONTACT = 0, 1, 2
+#: LLVM flags for the fused loop: fused multiply-add and reciprocal multiplication only (no NaN/inf
+#: assumptions: Sigma is +inf at phi2 and non-finite values must stay detectable). The code is the same on
+#: every rank, so results stay rank-count independent.
+FAST = {"contract", "arcp"}
 
 
 @dataclass(frozen=True)
@@ -194,7 +198,7 @@ def make_kernels(opts: Options):
                         ai = max(ai, table[mat[j], M.ALPHA])
             alpha[i] = ai
 
-    @njit(cache=True)
+    @njit(cache=True, fastmath=FAST)
     def rates(n_own, offsets, index, x, v, m, h, rho, K, mat, p, Slim, c, R, alpha, table, g, boundary, dp,
               xsph_eps, dxdt, dvdt, drho, dS, mu_max, counters):
         """Fill dxdt, dvdt (m/s^2), drho (kg/m^3/s), dS (Pa/s) and mu_max (m/s) for owned rows."""
