@@ -11,7 +11,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import kernels, neighbours
+from . import neighbours
+from .materials import RIGID as _RIGID
 from .rates import AV_CONTACT, AV_OFF, make_kernels
 from .rigid import rigid_accelerations
 
@@ -129,6 +130,3 @@ class LocalSolver:
         if self.opts.solid_stress:
             dS[rig] = 0.0
 
-
-from .materials import RIGID as _RIGID  # noqa: E402  (column index, after the class for readability)
-del kernels
