@@ -114,18 +114,6 @@ class Particles:
         """A copy of rows `idx` (all become owned)."""
         return Particles(self.dim, {k: a[idx].copy() for k, a in self.arrays.items()})
 
-    def with_ghosts(self, ghosts: "Particles") -> "Particles":
-        """Owned rows of self followed by the rows of `ghosts` (same fields)."""
-        arrays = {k: np.concatenate([a[: self.n_local], ghosts.arrays[k]]) for k, a in self.arrays.items()}
-        return Particles(self.dim, arrays, self.n_local)
-
-    @staticmethod
-    def concatenate(parts: list["Particles"]) -> "Particles":
-        """Owned rows of several particle sets in order."""
-        dim = parts[0].dim
-        names = parts[0].names
-        return Particles(dim, {k: np.concatenate([p.arrays[k][: p.n_local] for p in parts]) for k in names})
-
     def sorted_by_gid(self) -> "Particles":
         """Owned rows reordered by global id (for comparisons across rank counts)."""
         order = np.argsort(self.gid[: self.n_local], kind="stable")

@@ -89,6 +89,19 @@ SOURCE_KEY = _source_key()
 
 
 @njit  # not cached on its own: compiled into the cached kernels, so it follows their source key
+def pair_factor(i, j, x, h, dim, kind):
+    """(r, f) of pair (i, j) with grad_i W_ij = f (x_i - x_j); f = 0 for r = 0 or r >= 2 h_ij (padded lists)."""
+    r2 = 0.0
+    for a in range(dim):
+        r2 += (x[i, a] - x[j, a]) ** 2
+    r = math.sqrt(r2)
+    hij = 0.5 * (h[i] + h[j])
+    if r == 0.0 or r >= SUPPORT * hij:
+        return r, 0.0
+    return r, dw_dr(r, hij, dim, kind) / r
+
+
+@njit  # not cached on its own: compiled into the cached kernels, so it follows their source key
 def correction_matrix(i, offsets, index, x, m, h, rho, dim, kind, Mm, Cm):
     """C_i = (M_i^T)^-1 of the linear-consistency correction into Cm; returns True when the safeguard reset it."""
     for a in range(dim):
@@ -96,14 +109,9 @@ def correction_matrix(i, offsets, index, x, m, h, rho, dim, kind, Mm, Cm):
             Mm[a, b] = 0.0
     for k in range(offsets[i], offsets[i + 1]):
         j = index[k]
-        r2 = 0.0
-        for a in range(dim):
-            r2 += (x[i, a] - x[j, a]) ** 2
-        r = math.sqrt(r2)
-        hij = 0.5 * (h[i] + h[j])
-        if r == 0.0 or r >= SUPPORT * hij:  # lists may be padded beyond the support
+        r, f = pair_factor(i, j, x, h, dim, kind)
+        if f == 0.0:
             continue
-        f = dw_dr(r, hij, dim, kind) / r
         vj = m[j] / rho[j]
         for a in range(dim):
             for b in range(dim):
@@ -340,14 +348,9 @@ def make_kernels(opts: Options):
             dr = 0.0
             for k in range(offsets[i], offsets[i + 1]):
                 j = index[k]
-                r2 = 0.0
-                for a in range(DIM):
-                    r2 += (x[i, a] - x[j, a]) ** 2
-                r = math.sqrt(r2)
-                hij = 0.5 * (h[i] + h[j])
-                if r == 0.0 or r >= SUPPORT * hij:  # lists may be padded beyond the support
+                r, f = pair_factor(i, j, x, h, DIM, KIND)
+                if f == 0.0:
                     continue
-                f = dw_dr(r, hij, DIM, KIND) / r
                 for a in range(DIM):
                     gw[a] = f * (x[i, a] - x[j, a])
                 for a in range(DIM):

@@ -62,12 +62,7 @@ def plot_compression(path: str | Path, series: Sequence[tuple[str, np.ndarray, n
     ax.set_xlim(0.1, 0.6)
     ax.set_ylim(lo, hi)
     ax.legend(fontsize=7, loc="upper left")
-    if title:
-        ax.set_title(title, fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=150)
-    plt.close(fig)
-    return Path(path)
+    return _finish(plt, fig, ax, path, title)
 
 
 def plot_tension(path: str | Path, series: Sequence[tuple[str, np.ndarray, np.ndarray]], t_abs: float,
@@ -83,6 +78,11 @@ def plot_tension(path: str | Path, series: Sequence[tuple[str, np.ndarray, np.nd
     ax.set_xlabel("engineering strain (%)")
     ax.set_ylabel("engineering stress (Pa)")
     ax.legend(fontsize=7)
+    return _finish(plt, fig, ax, path, title)
+
+
+def _finish(plt, fig, ax, path: str | Path, title: str) -> Path:
+    """Title, layout, save as PNG (150 dpi) and close."""
     if title:
         ax.set_title(title, fontsize=9)
     fig.tight_layout()
