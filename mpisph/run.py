@@ -181,6 +181,8 @@ def run_scene(scene: dict | None, out_dir: str | Path, comm=None, max_steps: int
         summary["diagnostics"] = diag.result(sim)
     if domain.is_root:
         (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
+        if diag is not None and hasattr(diag, "write_outputs"):  # time series CSV and comparison PNGs, beside the data
+            diag.write_outputs(sim, out, summary["diagnostics"])
         if not quiet:
             print(f"done: {sim.step} steps to t = {sim.t:.4e} s in {wall + t_first:.1f} s "
                   f"({summary['particle_steps_per_s'] or 0:.3g} particle-steps/s); summary: {out / 'summary.json'}",

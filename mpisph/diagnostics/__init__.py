@@ -1,0 +1,26 @@
+"""Scene diagnostics, sampled after every step on all ranks (collective sums in gid order) and summarised in
+`summary.json` with units in the key names.
+
+- `bounce` (seed 5.1.1): projectile centre-of-mass velocity along the wall normal; contact while any of its
+  particles is within 2 h of the wall plane; coefficient of restitution e = -v_n(after) / v_n(before);
+  contact time; largest filling factor reached.
+- `penetration` (seed 4.1-4.3, eq. 11-13): the projectile's lowest point against the target's initial top surface;
+  intrusion depth D = largest depth of the projectile centre of mass below its position at first contact,
+  stopping time T = time from first contact to the first moment the centre-of-mass velocity turns upward (or
+  the end of the run); the normalised deceleration curve h'(t') is recorded for comparison with -sin(t' pi/2).
+- `fragmentation` (seed 5.1.2): at the end, the projectile mass within 2 h of the target (stuck) and the mass
+  distribution of fragments (connected sets of projectile particles within kernel support of each other).
+"""
+from __future__ import annotations
+
+from .bodies import Body, gid_range  # noqa: F401
+from .bounce import Bounce
+from .fragmentation import Fragmentation
+from .penetration import Penetration
+
+KINDS = {"bounce": Bounce, "penetration": Penetration, "fragmentation": Fragmentation}
+
+
+def for_scene(scene: dict):
+    """The diagnostics factory of the scene's [diagnostics] kind, or None."""
+    return KINDS.get(scene["diagnostics"]["kind"])

@@ -1,0 +1,43 @@
+"""Per-body collective quantities shared by the diagnostics (sums in gid order: rank independent)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+class Body:
+    """Centre of mass (m) and velocity (m/s) of one body, summed in gid order over all ranks."""
+
+    def __init__(self, sim, name: str):
+        names = [b["name"] for b in sim.scene["bodies"]]
+        if name and name not in names:
+            from ..materials import ConfigError
+            raise ConfigError(f"diagnostics: body {name!r} not in the scene (have {', '.join(names)})")
+        self.index = names.index(name) if name else 0
+        self.first_gid, self.stop_gid = gid_range(sim.scene, self.index)
+
+    def mask(self, p):
+        g = p.gid[: p.n_local]
+        return (g >= self.first_gid) & (g < self.stop_gid)
+
+    def state(self, sim):
+        p = sim.p
+        sel = self.mask(p)
+        m = p.m[: p.n_local][sel]
+        vals = np.column_stack([m, m[:, None] * p.x[: p.n_local][sel], m[:, None] * p.v[: p.n_local][sel]])
+        tot = sim.domain.ordered_sum(p.gid[: p.n_local][sel], vals)
+        d = p.dim
+        return tot[1:1 + d] / tot[0], tot[1 + d:1 + 2 * d] / tot[0]
+
+
+def gid_range(scene: dict, index: int) -> tuple[int, int]:
+    from ..geometry import lattice_points
+    start = 0
+    for i, b in enumerate(scene["bodies"]):
+        n = len(lattice_points(b, scene["scene"]["dim"])[0])
+        if i == index:
+            return start, start + n
+        start += n
+    raise IndexError(index)
+
+
