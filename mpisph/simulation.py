@@ -139,7 +139,8 @@ class Simulation:
         bad_gid = np.inf
         bad_field = ""
         for name in self.pl.integrated + (("rho0p", "K") if self.pl.options.porosity else ()):
-            a = p.arrays[name].reshape(len(p), -1)
+            arr = p.arrays[name]
+            a = arr.reshape(len(p), int(np.prod(arr.shape[1:])))  # not -1: a rank may own no particle
             ok = np.isfinite(a).all(axis=1)
             if not ok.all():
                 g = float(p.gid[~ok].min())

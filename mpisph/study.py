@@ -89,6 +89,8 @@ def main(argv: list[str], comm=None) -> int:
     from . import scene as scene_mod
     from .cli import _scene_path
     from .run import default_out_dir, run_scene
+    from .simulation import NonFiniteError
+    from .timestep import StepCollapse
     path = _scene_path(args.job)
     vary = parse_vary(args.vary)
     grid = cases(vary)
@@ -111,7 +113,11 @@ def main(argv: list[str], comm=None) -> int:
     mine = []
     for k in range(color, len(grid), n_groups):
         sc = scene_mod.load(path, args.overrides + grid[k])
-        s = run_scene(sc, out / f"case_{k:03d}", comm=sub, max_steps=args.max_steps, quiet=True)
+        try:
+            s = run_scene(sc, out / f"case_{k:03d}", comm=sub, max_steps=args.max_steps, quiet=True)
+        except (NonFiniteError, StepCollapse) as e:  # collective on the case's ranks: record it, go on
+            s = {"failed": str(e).splitlines()[0], "wall_time_s": float("nan"), "first_step_s": 0.0,
+                 "particle_steps_per_s": None, "particles": None, "steps": None}
         s.pop("_simulation", None)
         if sub is None or sub.rank == 0:
             mine.append((k, s))
@@ -122,6 +128,8 @@ def main(argv: list[str], comm=None) -> int:
     ref_k = len(grid) - 1 if args.reference is None else args.reference
     if not 0 <= ref_k < len(grid):
         raise ConfigError(f"--reference = {args.reference}: allowed 0..{len(grid) - 1}")
+    if "failed" in results[ref_k]:
+        print(f"study: the reference case {ref_k} failed ({results[ref_k]['failed']}); deviations are not computed")
     ref = numeric_leaves(results[ref_k].get("diagnostics", {}))
     rows = []
     for k, c in enumerate(grid):
@@ -129,7 +137,7 @@ def main(argv: list[str], comm=None) -> int:
         diag = numeric_leaves(s.get("diagnostics", {}))
         row = {"case": k, **{kv.split("=", 1)[0]: kv.split("=", 1)[1] for kv in c},
                "wall_time_s": s["wall_time_s"] - s["first_step_s"], "particle_steps_per_s": s["particle_steps_per_s"],
-               "particles": s["particles"], "steps": s["steps"]}
+               "particles": s["particles"], "steps": s["steps"], "failed": s.get("failed", "")}
         for key, val in diag.items():
             row[key] = val
             if key in ref and ref[key] != 0:

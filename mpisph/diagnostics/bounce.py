@@ -1,6 +1,8 @@
 """Bounce of a projectile off a wall (seed 5.1.1): restitution, contact time, largest filling factor."""
 from __future__ import annotations
 
+import numpy as np
+
 from .. import kernels
 from .bodies import Body
 
@@ -16,11 +18,16 @@ class Bounce:
         self.axis = "xyz".index(w["axis"])
         self.plane = w["position"]
         self.sign = 1.0 if w["side"] == "below" else -1.0
-        self.reach = kernels.SUPPORT * sim.h_max
+        self.reach = 0.5 * kernels.SUPPORT * sim.h_max  # a particle feels its mirror image once 2 d < 2 h
         self.v0 = self.body.state(sim)[1][self.axis] * self.sign
         self.contact_start = self.contact_end = None
         self.t, self.vn = [], []
         self.phi_max = 0.0
+        p = sim.p
+        sel = self.body.mask(p)
+        phi = p.rho[: p.n_local][sel] / sim.pl.table[p.mat[: p.n_local][sel], 1]
+        self.phi_start = sim.domain.min(float(phi.min()) if len(phi) else 1.0)  # initial filling factor
+        self.final = (np.zeros((0, p.dim)), np.zeros(0), np.zeros(0))
 
     def update(self, sim):
         p = sim.p
@@ -43,6 +50,18 @@ class Bounce:
     def result(self, sim) -> dict:
         phi_max = sim.domain.max(self.phi_max)
         vn_end = self.vn[-1] if self.vn else self.v0
+        g = sim.gather()  # collective; the root keeps the final state for the compaction map
+        out = None
+        if g is not None:
+            sel = (g.gid >= self.body.first_gid) & (g.gid < self.body.stop_gid)
+            phi = g.rho[sel] / sim.pl.table[g.mat[sel], 1]
+            self.final = (g.x[sel], phi, g.h[sel])
+            phi0 = float(phi.min()) if len(phi) else 0.0
+            out = {"mean_filling_factor_end": float(np.sum(g.m[sel] * phi) / np.sum(g.m[sel])),
+                   "compacted_mass_fraction": float(np.sum(g.m[sel][phi > 1.05 * self.phi_start])
+                                                    / np.sum(g.m[sel])),
+                   "min_filling_factor_end": phi0}
+        out = sim.domain.bcast(out)
         return {
             "impact_velocity_m_s": -self.v0,
             "rebound_velocity_m_s": vn_end,
@@ -51,5 +70,52 @@ class Bounce:
             "contact_time_s": (self.contact_end - self.contact_start) if self.contact_end is not None
             and self.contact_start is not None else None,
             "separated": self.contact_end is not None,
+            "initial_filling_factor": self.phi_start,
             "max_filling_factor": phi_max,
+            **out,
         }
+
+    def write_outputs(self, sim, out, res: dict) -> None:
+        """bounce.csv (t, normal velocity of the centre of mass) and two PNGs: v_n(t)/v0 against the lab
+        restitution ~0.2 (Blum & Muench 1993, seed 5.1.1), and the compaction map (filling factor on a cut
+        through the centre, normal to the first horizontal axis)."""
+        from ..calibration.plots import _pyplot, write_csv
+        write_csv(out / "bounce.csv", {"t_s": np.array(self.t), "v_normal_m_s": np.array(self.vn)},
+                  [f"scene {sim.scene['scene']['name']}: centre-of-mass velocity along the wall normal "
+                   f"(positive away from the wall)"])
+        plt = _pyplot()
+        fig, ax = plt.subplots(figsize=(6.0, 4.0))
+        ax.plot(np.array(self.t) * 1e3, np.array(self.vn) / -self.v0, "-", label="SPH")
+        ax.axhline(0.2, color="k", ls="--", lw=1, label="lab restitution ~0.2 (seed 5.1.1)")
+        if self.contact_start is not None:
+            ax.axvline(self.contact_start * 1e3, color="0.6", lw=0.8)
+        if self.contact_end is not None:
+            ax.axvline(self.contact_end * 1e3, color="0.6", lw=0.8)
+        ax.set_xlabel("t [ms]")
+        ax.set_ylabel("v_n / v0 (centre of mass)")
+        e = res.get("coefficient_of_restitution")
+        ax.set_title(f"{sim.scene['scene']['name']}: e = {e:.3f}" if e is not None else sim.scene["scene"]["name"])
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(out / "bounce_velocity.png", dpi=110)
+        plt.close(fig)
+        x, phi, h = self.final
+        if len(x) and x.shape[1] == 3:
+            cut = 0 if self.axis != 0 else 1
+            sel = np.abs(x[:, cut] - np.median(x[:, cut])) < 0.5 * h.min() / 1.3 + 1e-12
+            other = [a for a in range(3) if a not in (cut, self.axis)][0]
+            xs, zs, ph = x[sel, other], x[sel, self.axis], phi[sel]
+        else:
+            other = 0 if self.axis != 0 else 1
+            xs, zs, ph = x[:, other], x[:, self.axis], phi
+        fig, ax = plt.subplots(figsize=(5.2, 4.4))
+        sc = ax.scatter(xs * 1e3, zs * 1e3, c=ph, s=8, cmap="viridis", vmin=self.phi_start,
+                        vmax=max(self.phi_start * 1.01, float(ph.max()) if len(ph) else 1.0))
+        fig.colorbar(sc, ax=ax, label="filling factor")
+        ax.set_aspect("equal")
+        ax.set_xlabel(f"{'xyz'[other]} [mm]")
+        ax.set_ylabel(f"{'xyz'[self.axis]} [mm]")
+        ax.set_title(f"compaction at t = {sim.t * 1e3:.2f} ms (central cut)")
+        fig.tight_layout()
+        fig.savefig(out / "bounce_compaction.png", dpi=110)
+        plt.close(fig)

@@ -10,10 +10,26 @@ from .bodies import Body
 
 
 class Fragmentation:
+    """At the end of the run: projectile particles are grouped into fragments (connected sets of particles within
+    kernel support 2 h of each other). A fragment is stuck when one of its particles is within 2 h of the target
+    (the wall plane, or the top of the other bodies) and its centre of mass recedes from the target at less than
+    `RECEDE_FRACTION` of the impact speed; the rest are ejecta, with their ejection angle above the target plane.
+    """
+
+    RECEDE_FRACTION = 0.05
+
     def __init__(self, sim):
         cfg = sim.scene["diagnostics"]
         self.body = Body(sim, cfg["projectile"])
-        self.sim = sim
+        if sim.scene["walls"]:
+            w = sim.scene["walls"][0]
+            self.axis, self.plane = "xyz".index(w["axis"]), w["position"]
+            self.sign = 1.0 if w["side"] == "below" else -1.0
+        else:
+            self.axis, self.plane, self.sign = sim.p.dim - 1, None, 1.0
+        self.v0 = abs(float(self.body.state(sim)[1][self.axis]))
+        self.fragments = np.zeros(0)
+        self.angles = []
 
     def update(self, sim):
         return None
@@ -27,34 +43,61 @@ class Fragmentation:
         off, idx = neighbours.build(x, h, g.gid[sel], len(x))
         labels = _components(len(x), off, idx)
         frags = np.bincount(labels, weights=m)
-        up = g.dim - 1
-        near = np.zeros(len(x), dtype=bool)
-        if sim.scene["walls"]:
-            w = sim.scene["walls"][0]
-            a = "xyz".index(w["axis"])
-            near = np.abs(x[:, a] - w["position"]) < kernels.SUPPORT * h
+        mom = np.stack([np.bincount(labels, weights=m * v[:, a]) for a in range(g.dim)], axis=1)
+        vcm = mom / frags[:, None]
+        if self.plane is not None:
+            dist = (x[:, self.axis] - self.plane) * self.sign
         else:
             other = ~sel
-            if other.any():
-                top = g.x[other, up].max()
-                near = x[:, up] < top + kernels.SUPPORT * h
-        stuck_labels = np.unique(labels[near])
-        stuck = frags[stuck_labels].sum() / m.sum()
-        fm = np.sort(frags)[::-1] / m.sum()
+            top = g.x[other, self.axis].max() if other.any() else -np.inf
+            dist = x[:, self.axis] - top
+        touching = np.zeros(len(frags), dtype=bool)
+        touching[np.unique(labels[dist < kernels.SUPPORT * h])] = True
+        receding = vcm[:, self.axis] * self.sign
+        stuck = touching & (receding < self.RECEDE_FRACTION * self.v0)
+        total = m.sum()
+        ejecta = np.flatnonzero(~stuck)
         angles = []
-        for lab in range(len(frags)):
-            if lab in stuck_labels:
-                continue
-            mm = m[labels == lab]
-            vv = (mm[:, None] * v[labels == lab]).sum(0) / mm.sum()
-            speed = np.linalg.norm(vv)
+        for lab in ejecta:
+            speed = float(np.linalg.norm(vcm[lab]))
             if speed > 0:
-                angles.append(math.degrees(math.asin(max(-1.0, min(1.0, vv[up] / speed)))))
-        res = {"sticking_mass_fraction": float(stuck), "n_fragments": int(len(frags)),
+                angles.append(math.degrees(math.asin(max(-1.0, min(1.0, receding[lab] / speed)))))
+        fm = np.sort(frags)[::-1] / total
+        self.fragments = np.sort(frags[ejecta])[::-1] / total
+        self.angles = angles
+        res = {"impact_velocity_m_s": self.v0,
+               "sticking_mass_fraction": float(frags[stuck].sum() / total), "n_fragments": int(len(frags)),
+               "n_ejected_fragments": int(len(ejecta)),
+               "ejected_single_particles": int(np.sum(np.bincount(labels)[ejecta] == 1)),
                "largest_fragment_mass_fraction": float(fm[0]),
+               "largest_ejected_mass_fraction": float(self.fragments[0]) if len(ejecta) else 0.0,
                "fragment_mass_fractions": [float(f) for f in fm[:50]],
+               "median_ejection_angle_deg": float(np.median(angles)) if angles else None,
                "ejection_angles_deg": [float(a) for a in angles[:200]]}
         return sim.domain.bcast(res)
+
+    def write_outputs(self, sim, out, res: dict) -> None:
+        """fragments.csv (ejected fragment mass fractions) and fragmentation.png: cumulative number of ejected
+        fragments above a mass against the mass (the lab reports a power law, Blum & Muench 1993) and the
+        histogram of ejection angles, with the stuck fraction against the lab ~10 % (seed 5.1.2)."""
+        from ..calibration.plots import _pyplot, write_csv
+        write_csv(out / "fragments.csv", {"ejected_mass_fraction": self.fragments},
+                  [f"scene {sim.scene['scene']['name']}: ejected fragments, largest first, in units of the "
+                   f"projectile mass; stuck fraction {res['sticking_mass_fraction']:.4f}"])
+        plt = _pyplot()
+        fig, (a1, a2) = plt.subplots(1, 2, figsize=(9.0, 3.8))
+        if len(self.fragments):
+            a1.loglog(self.fragments, np.arange(1, len(self.fragments) + 1), "o-", ms=3)
+        a1.set_xlabel("fragment mass / projectile mass")
+        a1.set_ylabel("N(> m)")
+        a1.set_title(f"stuck {res['sticking_mass_fraction']:.2f} (lab ~0.10)")
+        a2.hist(self.angles, bins=18, range=(-90, 90))
+        a2.set_xlabel("ejection angle above the target [deg]")
+        a2.set_ylabel("fragments")
+        fig.suptitle(f"{sim.scene['scene']['name']}: v0 = {self.v0:.2f} m/s")
+        fig.tight_layout()
+        fig.savefig(out / "fragmentation.png", dpi=110)
+        plt.close(fig)
 
 
 def _components(n, off, idx):
