@@ -4,6 +4,10 @@ Cubic B-spline (Monaghan & Lattanzio 1985): W = sigma_d (1 - 1.5 q^2 + 0.75 q^3)
 sigma_d 0.25 (2 - q)^3 for 1 <= q < 2, q = r/h, sigma_d = 10/(7 pi h^2) (2D), 1/(pi h^3) (3D).
 Wendland C2 (Wendland 1995; Dehnen & Aly 2012), support 2h: W = sigma_d (1 - q/2)^4 (1 + 2 q),
 sigma_d = 7/(4 pi h^2) (2D), 21/(16 pi h^3) (3D). W has units 1/m^d; dW/dr 1/m^(d+1).
+Cubic with the Thomas & Couchman (1992) gradient ("cubic_tc"): W is the cubic B-spline, but dW/dq is held at its
+extreme value -1 for q < 2/3 instead of falling to 0 at q = 0, so close pairs (and a particle and its mirror image
+at a wall) keep repelling: no pairing of compressed particles. Unchanged for q >= 2/3, i.e. at the undisturbed
+spacing h/1.3 = 0.77 h.
 """
 import math
 
@@ -11,14 +15,15 @@ from numba import njit
 
 CUBIC = 0
 WENDLAND_C2 = 1
-KERNELS = {"cubic": CUBIC, "wendland_c2": WENDLAND_C2}
+CUBIC_TC = 2
+KERNELS = {"cubic": CUBIC, "wendland_c2": WENDLAND_C2, "cubic_tc": CUBIC_TC}
 SUPPORT = 2.0  # kernel support radius in units of h
 
 
 @njit(cache=True)
 def norm(h, dim, kind):
     """Normalisation sigma_d / h^d of kernel `kind`."""
-    if kind == CUBIC:
+    if kind != WENDLAND_C2:
         return 10.0 / (7.0 * math.pi * h * h) if dim == 2 else 1.0 / (math.pi * h * h * h)
     return 7.0 / (4.0 * math.pi * h * h) if dim == 2 else 21.0 / (16.0 * math.pi * h * h * h)
 
@@ -30,7 +35,7 @@ def w(r, h, dim, kind):
     if q >= 2.0:
         return 0.0
     s = norm(h, dim, kind)
-    if kind == CUBIC:
+    if kind != WENDLAND_C2:
         if q < 1.0:
             return s * (1.0 - 1.5 * q * q + 0.75 * q * q * q)
         t = 2.0 - q
@@ -46,7 +51,9 @@ def dw_dr(r, h, dim, kind):
     if q >= 2.0:
         return 0.0
     s = norm(h, dim, kind) / h
-    if kind == CUBIC:
+    if kind != WENDLAND_C2:
+        if kind == CUBIC_TC and q < 2.0 / 3.0:
+            return -s
         if q < 1.0:
             return s * (-3.0 * q + 2.25 * q * q)
         t = 2.0 - q
@@ -60,7 +67,9 @@ def dw_shape(q, kind):
     """Dimensionless dW/dq of the kernel shape (dW/dr = norm(h)/h * dw_shape(r/h)); 0 for q >= 2."""
     if q >= 2.0:
         return 0.0
-    if kind == CUBIC:
+    if kind != WENDLAND_C2:
+        if kind == CUBIC_TC and q < 2.0 / 3.0:
+            return -1.0
         if q < 1.0:
             return -3.0 * q + 2.25 * q * q
         t = 2.0 - q

@@ -36,7 +36,7 @@ WALL_SCHEMA = {"axis": "z", "position": 0.0, "side": "below", "slip": True}
 SHAPES = {2: ("circle", "rectangle", "ring"), 3: ("sphere", "box")}
 LATTICES = {2: ("cubic", "triangular"), 3: ("cubic",)}
 CHOICES = {
-    ("numerics", "kernel"): ("cubic", "wendland_c2"),
+    ("numerics", "kernel"): ("cubic", "wendland_c2", "cubic_tc"),
     ("numerics", "integrator"): ("predictor_corrector", "leapfrog"),
     ("effects", "viscosity"): ("off", "all", "contact"),
     ("decomposition", "method"): ("orb", "slab"),

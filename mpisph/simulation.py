@@ -68,6 +68,7 @@ class Simulation:
         self.dt_next = None
         self.safeguards = np.zeros(4, dtype=np.int64)  # Sirono: compressive flow, tensile flow, density floor, phi2
         self.n_limited = 0
+        self.n_reflected = 0  # particles put back across a wall plane (Walls.keep_inside)
         self.n_pairs = 0
         self.timings = {"rates": 0.0, "halo": 0.0, "commit": 0.0}
         self.last_rates = None
@@ -122,6 +123,8 @@ class Simulation:
             sirono.commit_all(n, q.mat, q.rho, q.rho0p, q.K, q.rho_cp, q.rho_cm, self.pl.table, self.safeguards)
         if self.pl.options.plasticity:
             self.n_limited += plasticity.limit_all(n, q.mat, q.rho, q.S, self.pl.table, q.dim)
+        if self.walls:
+            self.n_reflected += self.walls.keep_inside(q, n)
         self.p = q.owned()
         self.timings["commit"] += time.perf_counter() - t0
 

@@ -36,13 +36,28 @@ class Walls:
         self.stages = []
         for k, (a, c, below, _) in enumerate(self.walls):
             d = q.x[:, a] - c if below else c - q.x[:, a]
-            src = np.nonzero(np.abs(d) < reach)[0]
+            src = np.nonzero((d >= 0.0) & (d < reach))[0]  # only particles on the wall's fluid side
             start = len(q)
             q = Particles(q.dim, {name: np.concatenate([arr, arr[src]]) for name, arr in q.arrays.items()},
                           p.n_local)
             self.stages.append((start, src))
             self._transform(q, k, start, q.names)
         return q
+
+    def keep_inside(self, p: Particles, n: int) -> int:
+        """Reflect owned rows 0..n-1 that crossed a wall plane back to its fluid side, specularly: x_a -> 2 c - x_a,
+        v_a -> -v_a (kinetic energy unchanged). The mirror force vanishes as a particle nears the plane (the
+        kernel gradient goes to 0 with r), so a fast particle can otherwise pass the wall and never come back.
+        Returns the number of reflections (reported in summary.json)."""
+        count = 0
+        for a, c, below, _ in self.walls:
+            x = p.x[:n, a]
+            crossed = np.nonzero(x < c if below else x > c)[0]
+            if len(crossed):
+                p.x[crossed, a] = 2.0 * c - p.x[crossed, a]
+                p.v[crossed, a] = -p.v[crossed, a]
+                count += len(crossed)
+        return count
 
     def refresh(self, p: Particles, names) -> None:
         """Recompute the mirror rows of the named fields from their (already refreshed) sources."""

@@ -1,10 +1,11 @@
-"""Kernel normalisation, gradient and support (cubic B-spline and Wendland C2, 2D and 3D)."""
+"""Kernel normalisation, gradient and support (cubic B-spline, Wendland C2, cubic with the Thomas-Couchman
+gradient; 2D and 3D)."""
 import math
 
 import numpy as np
 import pytest
 
-from mpisph.kernels import CUBIC, WENDLAND_C2, dw_dr, w
+from mpisph.kernels import CUBIC, CUBIC_TC, WENDLAND_C2, dw_dr, dw_shape, norm, w
 
 
 @pytest.mark.parametrize("kind", [CUBIC, WENDLAND_C2])
@@ -36,3 +37,19 @@ def test_cubic_central_value():
     h = 1.0
     assert w(0.0, h, 3, CUBIC) == pytest.approx(1.0 / math.pi)
     assert w(0.0, h, 2, CUBIC) == pytest.approx(10.0 / (7.0 * math.pi))
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_thomas_couchman_gradient(dim):
+    """Same W as the cubic; dW/dr equal to the cubic's for q >= 2/3, held at its extreme -norm/h below (so a close
+    pair repels), continuous at q = 2/3 where the cubic's |dW/dq| peaks at 1."""
+    h = 3.0e-5
+    for q in np.linspace(0.0, 1.99, 200):
+        assert w(q * h, h, dim, CUBIC_TC) == w(q * h, h, dim, CUBIC)
+        if q >= 2.0 / 3.0:
+            assert dw_dr(q * h, h, dim, CUBIC_TC) == dw_dr(q * h, h, dim, CUBIC)
+            assert dw_shape(q, CUBIC_TC) == dw_shape(q, CUBIC)
+        else:
+            assert dw_dr(q * h, h, dim, CUBIC_TC) == -norm(h, dim, CUBIC) / h
+            assert dw_dr(q * h, h, dim, CUBIC) > dw_dr(q * h, h, dim, CUBIC_TC)
+    assert dw_shape(2.0 / 3.0 - 1e-12, CUBIC) == pytest.approx(-1.0, abs=1e-9)

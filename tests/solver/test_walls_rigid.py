@@ -97,3 +97,20 @@ def test_rigid_body_keeps_its_shape_and_momentum(dim, integrator):
     # energy-conjugate momentum form (with sigma/rho^2 the disc gained 20x its energy and sank into the block);
     # measured peak deviations 0.2-0.5 % over the impact and rebound
     assert worst_e < 0.02
+
+
+def test_fast_particle_cannot_pass_a_wall():
+    """A lone particle thrown at a wall at 50 m/s (its mirror force is negligible: no pressure, and the kernel
+    gradient vanishes as it nears the plane): `Walls.keep_inside` reflects it specularly, so it ends on the fluid
+    side moving away with its speed unchanged, and the reflection is counted."""
+    v = 50.0
+    dot = {"name": "dot", "shape": "box", "material": "el", "spacing": DX, "size": [1.5 * DX, 1.5 * DX, 1.5 * DX],
+           "center": [0.0, 0.0, 2.0 * DX], "velocity": [3.0, 0.0, -v]}
+    sim = make_sim(3, [dot], walls=[{"axis": "z", "position": 0.0}], numerics={"dt_max": 2.0e-6})
+    assert sim.p.n_local == 1
+    while sim.t < 2.0 * (2.0 * DX / v) and sim.step < 10_000:
+        sim.advance()
+        assert sim.p.x[0, 2] >= 0.0
+    assert sim.n_reflected == 1
+    assert sim.p.v[0, 2] > 0.99 * v  # moving away, speed kept (only the tiny mirror force acted)
+    assert sim.p.v[0, 0] == pytest.approx(3.0, rel=1e-6)  # free slip: tangential velocity unchanged
