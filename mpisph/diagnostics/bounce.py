@@ -1,9 +1,18 @@
-"""Bounce of a projectile off a wall (seed 5.1.1): restitution, contact time, largest filling factor."""
+"""Bounce of a projectile off a wall (seed 5.1.1): restitution, contact time, compaction.
+
+v_n(t) is the projectile's centre-of-mass velocity along the wall normal (positive away from the wall, m/s), summed
+in gid order. Contact: some particle within h of the plane (it then feels its mirror image, pair distance < 2 h).
+Coefficient of restitution e = v_n(t_end) / |v_n(0)|: the lab's definition once `separated` (contact ended before
+t_end); an aggregate that sticks oscillates about v_n = 0, and `max_rebound_velocity_m_s` (largest v_n) says how
+far it came from bouncing. Compaction: largest filling factor reached, mass-mean and minimum filling factor at the
+end, mass fraction compacted by more than 5 % (phi > 1.05 phi0); the PNG map is a central cut.
+"""
 from __future__ import annotations
 
 import numpy as np
 
 from .. import kernels
+from ..materials import EOS, MU_RATIO
 from .bodies import Body
 
 
@@ -28,6 +37,12 @@ class Bounce:
         phi = p.rho[: p.n_local][sel] / sim.pl.table[p.mat[: p.n_local][sel], 1]
         self.phi_start = sim.domain.min(float(phi.min()) if len(phi) else 1.0)  # initial filling factor
         self.final = (np.zeros((0, p.dim)), np.zeros(0), np.zeros(0))
+        # the elastic-energy bound needs the Sirono state (porosity) of every projectile particle
+        mats = np.unique(p.mat[: p.n_local][sel])
+        ok = bool(sim.pl.options.porosity) and all(sim.pl.table[int(k), EOS] == 2 for k in mats)
+        self.track_energy = sim.domain.min(1.0 if ok else 0.0) > 0  # same decision on every rank
+        self.e_el_max, self.e_kin_end = 0.0, None
+        self.e_kin0 = self._energies(sim, sel)[1] if self.track_energy else None
 
     def update(self, sim):
         p = sim.p
@@ -46,6 +61,25 @@ class Bounce:
         rho_s = sim.pl.table[p.mat[: p.n_local][sel], 1]
         if len(rho_s):
             self.phi_max = max(self.phi_max, float((p.rho[: p.n_local][sel] / rho_s).max()))
+        if self.track_energy:
+            e_el, e_kin = self._energies(sim, sel)
+            self.e_el_max = max(self.e_el_max, e_el)
+            self.e_kin_end = e_kin
+
+    def _energies(self, sim, sel):
+        """(recoverable elastic energy, kinetic energy) of the projectile in J, summed in gid order:
+        sum_i V_i (p_i^2 / (2 K_i) + S_i:S_i / (4 mu_i)), p_i = K_i (rho_i / rho0'_i - 1) the elastic pressure of
+        the Sirono state (seed eq. 7) and mu_i = MU_RATIO K_i; the bound e^2 <= max E_el / E_kin(0) follows."""
+        p = sim.p
+        n = p.n_local
+        m, rho, K = p.m[:n][sel], p.rho[:n][sel], p.K[:n][sel]
+        pel = K * (rho / p.rho0p[:n][sel] - 1.0)
+        mu = sim.pl.table[p.mat[:n][sel], MU_RATIO] * K
+        ss = np.einsum("iab,iab->i", p.S[:n][sel], p.S[:n][sel]) if "S" in p else np.zeros(len(m))
+        e_el = m / rho * (pel * pel / (2.0 * K) + np.where(mu > 0, ss / (4.0 * np.where(mu > 0, mu, 1.0)), 0.0))
+        e_k = 0.5 * m * np.einsum("ij,ij->i", p.v[:n][sel], p.v[:n][sel])
+        tot = sim.domain.ordered_sum(p.gid[:n][sel], np.column_stack([e_el, e_k]))
+        return float(tot[0]), float(tot[1])
 
     def result(self, sim) -> dict:
         phi_max = sim.domain.max(self.phi_max)
@@ -70,6 +104,11 @@ class Bounce:
             "contact_time_s": (self.contact_end - self.contact_start) if self.contact_end is not None
             and self.contact_start is not None else None,
             "separated": self.contact_end is not None,
+            "max_rebound_velocity_m_s": max(self.vn) if self.vn else 0.0,  # largest centre-of-mass speed away
+            "max_elastic_energy_fraction": self.e_el_max / self.e_kin0 if self.e_kin0 else None,
+            "restitution_bound_from_elastic_energy": (self.e_el_max / self.e_kin0) ** 0.5 if self.e_kin0 else None,
+            "kinetic_energy_fraction_end": self.e_kin_end / self.e_kin0 if self.e_kin0 and self.e_kin_end is not None
+            else None,
             "initial_filling_factor": self.phi_start,
             "max_filling_factor": phi_max,
             **out,
