@@ -56,3 +56,11 @@ def test_overrides_by_name_and_type():
     assert s["materials"]["dust"]["shear_model"] == "tensile"
     with pytest.raises(ConfigError, match="no entry 'middle'"):
         scene.apply_overrides(raw(), ["bodies.middle.radius=1"])
+
+
+def test_porosity_needs_a_sigma_curve_material():
+    r = {"scene": {"dim": 3}, "effects": {"porosity": True},
+         "materials": {"rubber": {"eos": "linear"}},
+         "bodies": [{"shape": "sphere", "material": "rubber", "radius": 1e-3, "spacing": 2e-4}]}
+    with pytest.raises(ConfigError, match=r"effects.porosity = true: needs a material with eos = 'sirono'"):
+        scene.resolve(r)

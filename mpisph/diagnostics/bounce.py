@@ -158,3 +158,31 @@ class Bounce:
         fig.tight_layout()
         fig.savefig(out / "bounce_compaction.png", dpi=110)
         plt.close(fig)
+
+
+def compare_runs(run_dirs, png, labels=None) -> None:
+    """One PNG of v_n(t)/v0 from the bounce.csv of several runs (e.g. a resolution study), with the lab ~0.2."""
+    from pathlib import Path
+
+    from ..calibration.plots import _pyplot
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    for k, d in enumerate(run_dirs):
+        d = Path(d)
+        t, vn = np.loadtxt(d / "bounce.csv", delimiter=",", comments="#", skiprows=2, unpack=True)
+        n = ""
+        summary = d / "summary.json"
+        if summary.is_file():
+            import json
+            n = f" ({json.loads(summary.read_text())['particles']} particles)"
+        ax.plot(t * 1e3, vn / -vn[0], lw=1.2, label=(labels[k] if labels else d.name) + n)
+    ax.axhline(0.2, color="k", ls="--", lw=1, label="lab restitution ~0.2 (seed 5.1.1)")
+    ax.axhline(0.0, color="0.7", lw=0.8)
+    ax.set_xlabel("t [ms]")
+    ax.set_ylabel("v_n / v0 (centre of mass, + away from the wall)")
+    ax.set_ylim(-1.05, 0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(png, dpi=100)
+    plt.close(fig)
+
