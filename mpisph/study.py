@@ -3,9 +3,10 @@
 Runs the scene over the grid (outer product) of the numerical choices given, and reports for each case the
 scene's diagnostics, their deviation from the reference case (by default the last value of every --vary
 key, e.g. the finest resolution; `--reference k` picks case k) and from a lab figure (`--lab key=value`),
-the wall time (without the first step, which compiles) and particle-steps per second: a CSV, a table on the terminal and a PNG of error against cost
-with the Pareto front. Under `mpirun -n N` the cases run as independent jobs, several at once: the
-communicator is split into min(N, cases) groups, each running its share of the cases.
+the wall and CPU time (without the first step, which compiles) and particle-steps per second: a CSV, a table
+on the terminal and a PNG of error against cost with the Pareto front. Under `mpirun -n N` the cases run as
+independent jobs, several at once: the communicator is split into min(N, cases) groups, each running its share
+of the cases.
 """
 from __future__ import annotations
 
@@ -14,12 +15,14 @@ import csv
 import itertools
 import json
 import math
+import time
 from pathlib import Path
 
 from .materials import ConfigError
 
 
 def parse_vary(items: list[str]) -> list[tuple[str, list[str]]]:
+    """`key=v1,v2,...`, or keys varied together: `k1,k2=[a1,a2],[b1,b2]` (one bracketed tuple per case)."""
     out = []
     for it in items:
         if "=" not in it:
@@ -28,6 +31,11 @@ def parse_vary(items: list[str]) -> list[tuple[str, list[str]]]:
         values = [v.strip() for v in _split_values(vals)]
         if not values or any(v == "" for v in values):
             raise ConfigError(f"--vary {it!r}: give at least one value (comma separated)")
+        n_keys = len(key.split(","))
+        if n_keys > 1 and any(not (v.startswith("[") and v.endswith("]"))
+                              or len(_split_values(v[1:-1])) != n_keys for v in values):
+            raise ConfigError(f"--vary {it!r}: {n_keys} keys varied together take one [v1,...,v{n_keys}] "
+                              f"per case, e.g. k1,k2=[1,2],[3,4]")
         out.append((key.strip(), values))
     return out
 
@@ -47,10 +55,20 @@ def _split_values(text: str) -> list[str]:
     return parts
 
 
+def vary_keys(vary: list[tuple[str, list[str]]]) -> list[str]:
+    """The scene keys a study varies, keys varied together listed one by one."""
+    return [k.strip() for key, _ in vary for k in key.split(",")]
+
+
 def cases(vary: list[tuple[str, list[str]]]) -> list[list[str]]:
     """Every combination as a list of --set overrides."""
+    def settings(key: str, value: str) -> list[str]:
+        keys = [k.strip() for k in key.split(",")]
+        vals = [value] if len(keys) == 1 else [v.strip() for v in _split_values(value[1:-1])]
+        return [f"{k}={v}" for k, v in zip(keys, vals)]
     keys = [k for k, _ in vary]
-    return [[f"{k}={v}" for k, v in zip(keys, combo)] for combo in itertools.product(*[vs for _, vs in vary])]
+    return [[kv for k, v in zip(keys, combo) for kv in settings(k, v)]
+            for combo in itertools.product(*[vs for _, vs in vary])]
 
 
 def numeric_leaves(d: dict, prefix: str = "") -> dict[str, float]:
@@ -74,10 +92,42 @@ def pareto(points: list[tuple[float, float]]) -> list[int]:
     return sorted(front, key=lambda i: points[i][0])
 
 
+class _CpuClock:
+    """Wraps a scene's diagnostics factory to read this rank's CPU clock after the first step (which compiles)
+    and at the end of the run: a cost, like wall_time_s without the first step, that a loaded machine does not
+    inflate."""
+
+    def __init__(self, factory):
+        self.factory, self.inner, self.first, self.end = factory, None, None, None
+
+    def __call__(self, sim):
+        self.inner = self.factory(sim) if self.factory is not None else None
+        return self
+
+    def update(self, sim):
+        if self.first is None:
+            self.first = time.process_time()
+        if self.inner is not None:
+            self.inner.update(sim)
+
+    def result(self, sim) -> dict:
+        self.end = time.process_time()
+        return self.inner.result(sim) if self.inner is not None else {}
+
+    def write_outputs(self, sim, out, res: dict) -> None:
+        if self.inner is not None and hasattr(self.inner, "write_outputs"):
+            self.inner.write_outputs(sim, out, res)
+
+    def seconds(self) -> float:
+        """CPU seconds from the end of the first step to the end of the run (nan if it did not get there)."""
+        return self.end - self.first if self.first is not None and self.end is not None else float("nan")
+
+
 def main(argv: list[str], comm=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m mpisph study")
     ap.add_argument("job")
-    ap.add_argument("--vary", action="append", default=[], required=True, metavar="KEY=V1,V2,...")
+    ap.add_argument("--vary", action="append", default=[], required=True, metavar="KEY=V1,V2,...",
+                    help="a scene key and its values; keys varied together: K1,K2=[a1,a2],[b1,b2]")
     ap.add_argument("--set", dest="overrides", action="append", default=[])
     ap.add_argument("--out", default=None)
     ap.add_argument("--max-steps", type=int, default=None)
@@ -88,6 +138,7 @@ def main(argv: list[str], comm=None) -> int:
     args = ap.parse_args(argv)
     from . import scene as scene_mod
     from .cli import _scene_path
+    from .diagnostics import for_scene
     from .run import default_out_dir, run_scene
     from .simulation import NonFiniteError
     from .timestep import StepCollapse
@@ -113,12 +164,15 @@ def main(argv: list[str], comm=None) -> int:
     mine = []
     for k in range(color, len(grid), n_groups):
         sc = scene_mod.load(path, args.overrides + grid[k])
+        clock = _CpuClock(for_scene(sc))
         try:
-            s = run_scene(sc, out / f"case_{k:03d}", comm=sub, max_steps=args.max_steps, quiet=True)
+            s = run_scene(sc, out / f"case_{k:03d}", comm=sub, max_steps=args.max_steps, quiet=True,
+                          diagnostics=clock)
         except (NonFiniteError, StepCollapse) as e:  # collective on the case's ranks: record it, go on
             s = {"failed": str(e).splitlines()[0], "wall_time_s": float("nan"), "first_step_s": 0.0,
                  "particle_steps_per_s": None, "particles": None, "steps": None}
         s.pop("_simulation", None)
+        s["cpu_time_s"] = clock.seconds()
         if sub is None or sub.rank == 0:
             mine.append((k, s))
     allres = comm.gather(mine, root=0) if comm is not None else [mine]
@@ -136,7 +190,8 @@ def main(argv: list[str], comm=None) -> int:
         s = results[k]
         diag = numeric_leaves(s.get("diagnostics", {}))
         row = {"case": k, **{kv.split("=", 1)[0]: kv.split("=", 1)[1] for kv in c},
-               "wall_time_s": s["wall_time_s"] - s["first_step_s"], "particle_steps_per_s": s["particle_steps_per_s"],
+               "wall_time_s": s["wall_time_s"] - s["first_step_s"], "cpu_time_s": s["cpu_time_s"],
+               "particle_steps_per_s": s["particle_steps_per_s"],
                "particles": s["particles"], "steps": s["steps"], "failed": s.get("failed", "")}
         for key, val in diag.items():
             row[key] = val
@@ -154,7 +209,7 @@ def main(argv: list[str], comm=None) -> int:
     (out / "study.json").write_text(json.dumps({"cases": grid, "reference": ref_k, "lab": lab, "rows": rows},
                                                indent=2, default=float))
     metric = args.metric or next(iter(ref), None)
-    _print_table(rows, [k for k, _ in vary], metric)
+    _print_table(rows, vary_keys(vary), metric)
     if metric is not None:
         _plot(rows, metric, out / "study.png", ref_k)
     print(f"study: {len(grid)} cases; {out / 'study.csv'}, {out / 'study.png'}")
@@ -162,7 +217,7 @@ def main(argv: list[str], comm=None) -> int:
 
 
 def _print_table(rows, keys, metric):
-    head = ["case", *keys, "wall_time_s", "particle_steps_per_s"]
+    head = ["case", *keys, "wall_time_s", "cpu_time_s", "particle_steps_per_s"]
     if metric:
         head += [metric, f"{metric}.rel_dev_from_reference"]
     print("  ".join(f"{h:>14.14}" for h in head))

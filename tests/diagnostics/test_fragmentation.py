@@ -1,5 +1,6 @@
 """The seed's fragmentation case (5.1.2) at reduced resolution: a phi 0.35, 1 mm aggregate at 8.4 m/s onto the
-target, 5 particles per radius (485 particles), through the run driver.
+target, 5 particles per radius (485 particles), through the run driver, with the job's shock viscosity on the dust
+(the compaction front is supersonic with respect to the plastic wave speed, ~3 m/s at phi 0.35).
 
 Seed: with the calibrated parameter set "the predominant part of the dust sample sticks to the target"; only a few
 chunks and single particles burst off. Asserted: more than half of the projectile mass ends stuck (in contact and

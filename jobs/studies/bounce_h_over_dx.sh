@@ -1,0 +1,24 @@
+#!/bin/bash
+# Study: smoothing length h/dx = 1.2, 1.3 (default), 1.5; reference case: 1.3.
+# Scene: jobs/bouncing_aggregate.toml (seed 5.1.1, 1 mm phi = 0.15 aggregate onto a rigid wall at 0.2 m/s),
+# started 0.05 mm above the wall, run to 1.2 ms; metric: coefficient_of_restitution against the lab ~0.2;
+# the CSV also has max_filling_factor, contact time and compacted mass fraction (docs/ACCURACY.md).
+# Expected cost on 1 core: 3 cases, 26 s CPU in all at 4 particles per radius (measured; + 20-60 s numba
+# compile the first time; 1.5-3 min wall on a loaded 2-core machine).
+#
+# Usage: jobs/studies/bounce_h_over_dx.sh [OUT_DIR] [more study options, e.g. --set numerics.courant=0.2]
+#   SPACING=2.5e-5 jobs/studies/bounce_h_over_dx.sh    # seed resolution (20 particles per radius): a cluster job
+#   mpirun -n 3 jobs/studies/bounce_h_over_dx.sh OUT   # the cases run side by side, one rank group each
+#   PYTHON=.venv/bin/python jobs/studies/bounce_h_over_dx.sh
+set -euo pipefail
+ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
+OUT=runs/studies/bounce_h_over_dx
+if [[ $# -gt 0 && $1 != -* ]]; then OUT=$1; shift; fi
+SPACING=${SPACING:-1.25e-4}   # lattice spacing (m): 1.25e-4 = 4 particles per radius, 251 particles
+export NUMBA_NUM_THREADS=${NUMBA_NUM_THREADS:-1}
+exec ${PYTHON:-python} -m mpisph study "$ROOT/jobs/bouncing_aggregate.toml" \
+  --vary numerics.h_over_dx=1.2,1.3,1.5 \
+  --set bodies.aggregate.spacing=$SPACING \
+  --set "bodies.aggregate.center=[0,0,0.55e-3]" --set scene.t_end=1.2e-3 --set output.every_time=0 \
+  --lab coefficient_of_restitution=0.2 --metric coefficient_of_restitution --reference 1 \
+  --out "$OUT" "$@"
