@@ -5,6 +5,10 @@ The local solver (this package's core modules) uses numpy and numba only; the do
 """
 __version__ = "0.1.0"
 
+#: lab tables of the seed paper shipped with the package (Table 1: compression_curves.csv, Table 2:
+#: deceleration_experiments.csv)
+REFERENCE_DATA = __import__("pathlib").Path(__file__).resolve().parent / "data"
+
 import hashlib as _hashlib
 import os as _os
 from pathlib import Path as _Path

@@ -37,7 +37,7 @@ def parser() -> argparse.ArgumentParser:
     c.add_argument("--interior-factor", type=float, default=1.0,
                    help="interior = farther than FACTOR x 2h from the box faces (default 1)")
     c.add_argument("--reference", default=None,
-                   help="seed Table 1 CSV (default /work/shared/reference/compression_curves.csv)")
+                   help="seed Table 1 CSV (default: the copy shipped in mpisph/data)")
     c.add_argument("--curve", default=None,
                    help="Table 1 curve to report the phi deviation against (default: the material's sigma_curve)")
     c.add_argument("--p-range", type=float, nargs=2, default=(1.0e2, 1.0e5), metavar=("LO", "HI"),

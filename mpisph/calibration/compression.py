@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
-from .. import kernels
+from .. import REFERENCE_DATA, kernels
 from ..materials import ConfigError, RHO0
 from ..physics.eos import p_wave_speed, pressure
 from ..physics.strength import compressive_strength, shear_strength
@@ -32,7 +32,7 @@ from ..simulation import Simulation
 
 MODES = ("isotropic", "uniaxial")
 #: default location of the seed Table 1 parameters (curve, phi1, phi2, pm_kPa, Delta_dex)
-REFERENCE_CURVES = Path("/work/shared/reference/compression_curves.csv")
+REFERENCE_CURVES = REFERENCE_DATA / "compression_curves.csv"
 
 
 # ---- seed Table 1 ------------------------------------------------------------------------------------------

@@ -16,9 +16,10 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import REFERENCE_DATA
 from .penetration import eq12_depth_m, eq13_time_s
 
-TABLE2 = Path("/work/shared/reference/deceleration_experiments.csv")
+TABLE2 = REFERENCE_DATA / "deceleration_experiments.csv"
 
 
 def _plt():

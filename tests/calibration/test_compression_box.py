@@ -78,8 +78,6 @@ def test_uniaxial_strain_axial_stress_and_yield_bound(limiter):
 
 
 def test_table1_reference_matches_material_curves():
-    if not REFERENCE_CURVES.is_file():
-        pytest.skip(f"reference data {REFERENCE_CURVES} not present")
     curves = read_table1(REFERENCE_CURVES)
     for name, params in SIGMA_CURVES.items():
         assert curves[name] == pytest.approx(params, rel=1e-12)

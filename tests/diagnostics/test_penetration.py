@@ -11,7 +11,7 @@ import pytest
 from mpisph import jobs, scene
 from mpisph.diagnostics.penetration import (Penetration, constant_deceleration_rms, momentum_per_area_3d,
                                             sine_law_rms)
-from mpisph.diagnostics.penetration_plots import TABLE2, table2
+from mpisph.diagnostics.penetration_plots import table2
 from mpisph.geometry import lattice_points
 from mpisph.simulation import Simulation
 
@@ -87,8 +87,6 @@ def test_depth_grows_with_impact_velocity():
                    "0.046 at 0.8 m/s): the SPH bead decelerates almost uniformly (rms 0.003 from h' = -(2t' - t'^2)); "
                    "the lab curves follow the sine law to <= 0.026 D. See docs/validation_bead.md")
 def test_deceleration_curve_within_lab_scatter():
-    if not TABLE2.exists():
-        pytest.skip(f"reference data {TABLE2} not present")
     res, _, _ = drop(0.8)
     # the seed's scatter: the largest rms deviation of a lab curve from the sine law, in units of its depth
     # (Table 2: sigma_sine / D, largest 0.026 for experiment 10, a 1 mm bead at 0.67 m/s)
