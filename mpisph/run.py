@@ -137,6 +137,7 @@ def run_scene(scene: dict | None, out_dir: str | Path, comm=None, max_steps: int
             callback(sim)
             first_steps = 1
         t0 = time.perf_counter()
+        cpu0 = time.process_time()
         sim.run(t_end=t_end, max_steps=max_steps, callback=callback)
     except (NonFiniteError, StepCollapse):  # raised on every rank together: a collective last snapshot
         if writer is not None:
@@ -149,6 +150,7 @@ def run_scene(scene: dict | None, out_dir: str | Path, comm=None, max_steps: int
         raise
     t_first = t0 - t_first
     wall = time.perf_counter() - t0
+    cpu = time.process_time() - cpu0
     timed_steps = max(sim.step - (int(meta["step"]) if meta is not None else 0) - first_steps, 0)
     progress.close()
     if writer is not None:
@@ -162,6 +164,7 @@ def run_scene(scene: dict | None, out_dir: str | Path, comm=None, max_steps: int
         "simulated_time_s": sim.t,
         "wall_time_s": wall + t_first,
         "first_step_s": t_first,
+        "cpu_time_s": domain.max(cpu),  # CPU seconds after the first step (largest rank): not inflated by a loaded machine
         "particle_steps_per_s": n_total * timed_steps / wall if wall > 0 and timed_steps > 0 else None,
         "last_dt_s": sim.dt,
         "effects": list(sim.pl.stages),

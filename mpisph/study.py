@@ -15,7 +15,6 @@ import csv
 import itertools
 import json
 import math
-import time
 from pathlib import Path
 
 from .materials import ConfigError
@@ -92,37 +91,6 @@ def pareto(points: list[tuple[float, float]]) -> list[int]:
     return sorted(front, key=lambda i: points[i][0])
 
 
-class _CpuClock:
-    """Wraps a scene's diagnostics factory to read this rank's CPU clock after the first step (which compiles)
-    and at the end of the run: a cost, like wall_time_s without the first step, that a loaded machine does not
-    inflate."""
-
-    def __init__(self, factory):
-        self.factory, self.inner, self.first, self.end = factory, None, None, None
-
-    def __call__(self, sim):
-        self.inner = self.factory(sim) if self.factory is not None else None
-        return self
-
-    def update(self, sim):
-        if self.first is None:
-            self.first = time.process_time()
-        if self.inner is not None:
-            self.inner.update(sim)
-
-    def result(self, sim) -> dict:
-        self.end = time.process_time()
-        return self.inner.result(sim) if self.inner is not None else {}
-
-    def write_outputs(self, sim, out, res: dict) -> None:
-        if self.inner is not None and hasattr(self.inner, "write_outputs"):
-            self.inner.write_outputs(sim, out, res)
-
-    def seconds(self) -> float:
-        """CPU seconds from the end of the first step to the end of the run (nan if it did not get there)."""
-        return self.end - self.first if self.first is not None and self.end is not None else float("nan")
-
-
 def main(argv: list[str], comm=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m mpisph study")
     ap.add_argument("job")
@@ -138,7 +106,6 @@ def main(argv: list[str], comm=None) -> int:
     args = ap.parse_args(argv)
     from . import scene as scene_mod
     from .cli import _scene_path
-    from .diagnostics import for_scene
     from .run import default_out_dir, run_scene
     from .simulation import NonFiniteError
     from .timestep import StepCollapse
@@ -164,15 +131,12 @@ def main(argv: list[str], comm=None) -> int:
     mine = []
     for k in range(color, len(grid), n_groups):
         sc = scene_mod.load(path, args.overrides + grid[k])
-        clock = _CpuClock(for_scene(sc))
         try:
-            s = run_scene(sc, out / f"case_{k:03d}", comm=sub, max_steps=args.max_steps, quiet=True,
-                          diagnostics=clock)
+            s = run_scene(sc, out / f"case_{k:03d}", comm=sub, max_steps=args.max_steps, quiet=True)
         except (NonFiniteError, StepCollapse) as e:  # collective on the case's ranks: record it, go on
             s = {"failed": str(e).splitlines()[0], "wall_time_s": float("nan"), "first_step_s": 0.0,
-                 "particle_steps_per_s": None, "particles": None, "steps": None}
+                 "cpu_time_s": float("nan"), "particle_steps_per_s": None, "particles": None, "steps": None}
         s.pop("_simulation", None)
-        s["cpu_time_s"] = clock.seconds()
         if sub is None or sub.rank == 0:
             mine.append((k, s))
     allres = comm.gather(mine, root=0) if comm is not None else [mine]
