@@ -20,14 +20,19 @@ class Body:
         g = p.gid[: p.n_local]
         return (g >= self.first_gid) & (g < self.stop_gid)
 
-    def state(self, sim):
+    def state(self, sim, extra=None):
+        """(centre of mass, its velocity); with `extra` (rows of this rank's body particles, in mask order) also
+        the column sums of `extra` over the body, in the same single collective sum."""
         p = sim.p
         sel = self.mask(p)
         m = p.m[: p.n_local][sel]
-        vals = np.column_stack([m, m[:, None] * p.x[: p.n_local][sel], m[:, None] * p.v[: p.n_local][sel]])
-        tot = sim.domain.ordered_sum(p.gid[: p.n_local][sel], vals)
+        cols = [m, m[:, None] * p.x[: p.n_local][sel], m[:, None] * p.v[: p.n_local][sel]]
+        if extra is not None:
+            cols.append(extra)
+        tot = sim.domain.ordered_sum(p.gid[: p.n_local][sel], np.column_stack(cols))
         d = p.dim
-        return tot[1:1 + d] / tot[0], tot[1 + d:1 + 2 * d] / tot[0]
+        com, vel = tot[1:1 + d] / tot[0], tot[1 + d:1 + 2 * d] / tot[0]
+        return (com, vel) if extra is None else (com, vel, tot[1 + 2 * d:])
 
 
 def gid_range(scene: dict, index: int) -> tuple[int, int]:

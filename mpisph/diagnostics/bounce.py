@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import kernels
-from ..materials import EOS, MU_RATIO
+from ..materials import EOS, EOS_KINDS, MU_RATIO
 from .bodies import Body
 
 
@@ -28,7 +28,6 @@ class Bounce:
         self.plane = w["position"]
         self.sign = 1.0 if w["side"] == "below" else -1.0
         self.reach = 0.5 * kernels.SUPPORT * sim.h_max  # a particle feels its mirror image once 2 d < 2 h
-        self.v0 = self.body.state(sim)[1][self.axis] * self.sign
         self.contact_start = self.contact_end = None
         self.t, self.vn = [], []
         self.phi_max = 0.0
@@ -39,10 +38,13 @@ class Bounce:
         self.final = (np.zeros((0, p.dim)), np.zeros(0), np.zeros(0))
         # the elastic-energy bound needs the Sirono state (porosity) of every projectile particle
         mats = np.unique(p.mat[: p.n_local][sel])
-        ok = bool(sim.pl.options.porosity) and all(sim.pl.table[int(k), EOS] == 2 for k in mats)
+        ok = bool(sim.pl.options.porosity) and all(sim.pl.table[int(k), EOS] == EOS_KINDS["sirono"] for k in mats)
         self.track_energy = sim.domain.min(1.0 if ok else 0.0) > 0  # same decision on every rank
-        self.e_el_max, self.e_kin_end = 0.0, None
-        self.e_kin0 = self._energies(sim, sel)[1] if self.track_energy else None
+        self.e_el_max, self.e_kin_end, self.e_kin0 = 0.0, None, None
+        v, energies = self._state(sim, sel)
+        self.v0 = v[self.axis] * self.sign
+        if energies is not None:
+            self.e_kin0 = energies[1]
 
     def update(self, sim):
         p = sim.p
@@ -55,21 +57,27 @@ class Bounce:
             self.contact_end = sim.t
         if touching:
             self.contact_end = None
-        _, v = self.body.state(sim)
+        v, energies = self._state(sim, sel)
         self.t.append(sim.t)
         self.vn.append(v[self.axis] * self.sign)
         rho_s = sim.pl.table[p.mat[: p.n_local][sel], 1]
         if len(rho_s):
             self.phi_max = max(self.phi_max, float((p.rho[: p.n_local][sel] / rho_s).max()))
-        if self.track_energy:
-            e_el, e_kin = self._energies(sim, sel)
-            self.e_el_max = max(self.e_el_max, e_el)
-            self.e_kin_end = e_kin
+        if energies is not None:
+            self.e_el_max = max(self.e_el_max, energies[0])
+            self.e_kin_end = energies[1]
 
-    def _energies(self, sim, sel):
-        """(recoverable elastic energy, kinetic energy) of the projectile in J, summed in gid order:
-        sum_i V_i (p_i^2 / (2 K_i) + S_i:S_i / (4 mu_i)), p_i = K_i (rho_i / rho0'_i - 1) the elastic pressure of
-        the Sirono state (seed eq. 7) and mu_i = MU_RATIO K_i; the bound e^2 <= max E_el / E_kin(0) follows."""
+    def _state(self, sim, sel):
+        """(centre-of-mass velocity, (elastic, kinetic) energy in J or None), in one collective sum."""
+        if not self.track_energy:
+            return self.body.state(sim)[1], None
+        _, v, energies = self.body.state(sim, self._energy_columns(sim, sel))
+        return v, energies
+
+    def _energy_columns(self, sim, sel):
+        """Per particle of the projectile: recoverable elastic energy V_i (p_i^2 / (2 K_i) + S_i:S_i / (4 mu_i)),
+        p_i = K_i (rho_i / rho0'_i - 1) the elastic pressure of the Sirono state (seed eq. 7), mu_i = MU_RATIO K_i,
+        and kinetic energy, in J; the bound e^2 <= max E_el / E_kin(0) follows from their sums."""
         p = sim.p
         n = p.n_local
         m, rho, K = p.m[:n][sel], p.rho[:n][sel], p.K[:n][sel]
@@ -78,8 +86,7 @@ class Bounce:
         ss = np.einsum("iab,iab->i", p.S[:n][sel], p.S[:n][sel]) if "S" in p else np.zeros(len(m))
         e_el = m / rho * (pel * pel / (2.0 * K) + np.where(mu > 0, ss / (4.0 * np.where(mu > 0, mu, 1.0)), 0.0))
         e_k = 0.5 * m * np.einsum("ij,ij->i", p.v[:n][sel], p.v[:n][sel])
-        tot = sim.domain.ordered_sum(p.gid[:n][sel], np.column_stack([e_el, e_k]))
-        return float(tot[0]), float(tot[1])
+        return np.column_stack([e_el, e_k])
 
     def result(self, sim) -> dict:
         phi_max = sim.domain.max(self.phi_max)
@@ -90,11 +97,10 @@ class Bounce:
             sel = (g.gid >= self.body.first_gid) & (g.gid < self.body.stop_gid)
             phi = g.rho[sel] / sim.pl.table[g.mat[sel], 1]
             self.final = (g.x[sel], phi, g.h[sel])
-            phi0 = float(phi.min()) if len(phi) else 0.0
             out = {"mean_filling_factor_end": float(np.sum(g.m[sel] * phi) / np.sum(g.m[sel])),
                    "compacted_mass_fraction": float(np.sum(g.m[sel][phi > 1.05 * self.phi_start])
                                                     / np.sum(g.m[sel])),
-                   "min_filling_factor_end": phi0}
+                   "min_filling_factor_end": float(phi.min()) if len(phi) else 0.0}
         out = sim.domain.bcast(out)
         return {
             "impact_velocity_m_s": -self.v0,
@@ -141,7 +147,8 @@ class Bounce:
         x, phi, h = self.final
         if len(x) and x.shape[1] == 3:
             cut = 0 if self.axis != 0 else 1
-            sel = np.abs(x[:, cut] - np.median(x[:, cut])) < 0.5 * h.min() / 1.3 + 1e-12
+            dx = h.min() / sim.numerics["h_over_dx"]  # lattice spacing
+            sel = np.abs(x[:, cut] - np.median(x[:, cut])) < 0.5 * dx + 1e-12
             other = [a for a in range(3) if a not in (cut, self.axis)][0]
             xs, zs, ph = x[sel, other], x[sel, self.axis], phi[sel]
         else:
