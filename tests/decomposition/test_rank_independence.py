@@ -51,5 +51,5 @@ def test_bitwise_identical_on_1_to_4_ranks(name, tmp_path):
     assert moved
     for ranks, method in ((2, "slab"), (2, "orb"), (3, "orb"), (3, "slab"), (4, "orb")):
         got = run_case(name, ranks, method, tmp_path)
-        for k in ref:
+        for k in set(ref) - {"fewest_owned"}:  # the per-rank particle counts differ by design
             assert np.array_equal(ref[k], got[k]), f"{name}: field {k} differs on {ranks} ranks ({method})"

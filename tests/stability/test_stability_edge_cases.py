@@ -13,6 +13,7 @@ from mpisph.physics.strength import shear_strength
 
 ROOT = Path(__file__).resolve().parents[2]
 HERE = Path(__file__).parent
+RUN_SCENE_DUMP = ROOT / "tests" / "decomposition" / "mpi_scripts" / "run_scene_dump.py"
 MPIEXEC = str(Path(sys.executable).parent / "mpiexec") if (Path(sys.executable).parent / "mpiexec").exists() \
     else shutil.which("mpiexec")
 ENV = {**os.environ, "NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
@@ -20,7 +21,7 @@ ENV = {**os.environ, "NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
 
 def fly_apart(ranks, tmp_path, steps=200):
     out = tmp_path / f"fly_{ranks}.npz"
-    cmd = [MPIEXEC, "-n", str(ranks), sys.executable, str(HERE / "mpi_fly_apart.py"),
+    cmd = [MPIEXEC, "-n", str(ranks), sys.executable, str(RUN_SCENE_DUMP),
            str(HERE / "scenes" / "fly_apart.toml"), str(steps), str(out)]
     r = subprocess.run(cmd, cwd=ROOT, env=ENV, stdin=subprocess.DEVNULL, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr[-2000:]
@@ -32,9 +33,9 @@ def test_clusters_fly_away_and_a_rank_empties(tmp_path):
     three = fly_apart(3, tmp_path)
     # the middle slab of 3 starts with 6 of the 18 particles and ends empty (found a bug: check_finite reshaped
     # an empty rank's fields with -1 and crashed; fixed in mpisph/simulation.py)
-    assert three["fewest"][1] == 0 and one["fewest"][0] == 18
+    assert three["fewest_owned"][1] == 0 and one["fewest_owned"][0] == 18
     for k in one:
-        if k != "fewest":
+        if k != "fewest_owned":
             assert np.array_equal(one[k], three[k]), f"field {k} differs on 3 ranks"
     # nothing acts on clusters beyond each other's support: velocities exact, x = x0 + v t to round-off
     # (|x| ~ 1e-3 m: 1e-15 m per step), the clusters keep their shape
