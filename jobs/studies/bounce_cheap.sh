@@ -11,14 +11,7 @@
 #   SPACINGS=5e-5,2.5e-5 jobs/studies/bounce_cheap.sh   # finer ladder (cluster)
 #   mpirun -n 4 jobs/studies/bounce_cheap.sh OUT        # the cases run side by side
 set -euo pipefail
-ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
-OUT=runs/studies/bounce_cheap
-if [[ $# -gt 0 && $1 != -* ]]; then OUT=$1; shift; fi
+source "$(dirname "${BASH_SOURCE[0]}")/bounce_common.sh"
 SPACINGS=${SPACINGS:-1.25e-4,8.333333333333333e-5}   # lattice spacings (m), coarse to fine
-export NUMBA_NUM_THREADS=${NUMBA_NUM_THREADS:-1}
-exec ${PYTHON:-python} -m mpisph study "$ROOT/jobs/bouncing_aggregate.toml" \
-  --vary bodies.aggregate.spacing=$SPACINGS \
-  --vary "numerics.courant,effects.tensorial_correction=[0.5,false],[0.3,true]" \
-  --set "bodies.aggregate.center=[0,0,0.55e-3]" --set scene.t_end=1.2e-3 --set output.every_time=0 \
-  --lab coefficient_of_restitution=0.2 --metric coefficient_of_restitution \
-  --out "$OUT" "$@"
+bounce_study bounce_cheap --vary bodies.aggregate.spacing=$SPACINGS \
+  --vary "numerics.courant,effects.tensorial_correction=[0.5,false],[0.3,true]" -- "$@"

@@ -11,14 +11,6 @@
 #   mpirun -n 3 jobs/studies/bounce_courant.sh OUT   # the cases run side by side, one rank group each
 #   PYTHON=.venv/bin/python jobs/studies/bounce_courant.sh
 set -euo pipefail
-ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
-OUT=runs/studies/bounce_courant
-if [[ $# -gt 0 && $1 != -* ]]; then OUT=$1; shift; fi
+source "$(dirname "${BASH_SOURCE[0]}")/bounce_common.sh"
 SPACING=${SPACING:-1.25e-4}   # lattice spacing (m): 1.25e-4 = 4 particles per radius, 251 particles
-export NUMBA_NUM_THREADS=${NUMBA_NUM_THREADS:-1}
-exec ${PYTHON:-python} -m mpisph study "$ROOT/jobs/bouncing_aggregate.toml" \
-  --vary numerics.courant=0.5,0.3,0.15 \
-  --set bodies.aggregate.spacing=$SPACING \
-  --set "bodies.aggregate.center=[0,0,0.55e-3]" --set scene.t_end=1.2e-3 --set output.every_time=0 \
-  --lab coefficient_of_restitution=0.2 --metric coefficient_of_restitution  \
-  --out "$OUT" "$@"
+bounce_study bounce_courant --vary numerics.courant=0.5,0.3,0.15 --set bodies.aggregate.spacing=$SPACING -- "$@"

@@ -13,15 +13,8 @@
 #   mpirun -n 4 jobs/studies/bounce_resolution.sh OUT             # the cases run side by side, one rank group each
 #   PYTHON=.venv/bin/python jobs/studies/bounce_resolution.sh
 set -euo pipefail
-ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
-OUT=runs/studies/bounce_resolution
-if [[ $# -gt 0 && $1 != -* ]]; then OUT=$1; shift; fi
+source "$(dirname "${BASH_SOURCE[0]}")/bounce_common.sh"
 # lattice spacings (m), coarse to fine, the last is the reference; R/6 exactly: a lattice point on the surface is
 # left out, 8.3333e-5 would keep the 30 surface points (a lone pole particle hits first, docs/ACCURACY.md)
 SPACINGS=${SPACINGS:-1.25e-4,8.333333333333333e-5,6.25e-5,5e-5}
-export NUMBA_NUM_THREADS=${NUMBA_NUM_THREADS:-1}
-exec ${PYTHON:-python} -m mpisph study "$ROOT/jobs/bouncing_aggregate.toml" \
-  --vary bodies.aggregate.spacing=$SPACINGS \
-  --set "bodies.aggregate.center=[0,0,0.55e-3]" --set scene.t_end=1.2e-3 --set output.every_time=0 \
-  --lab coefficient_of_restitution=0.2 --metric coefficient_of_restitution \
-  --out "$OUT" "$@"
+bounce_study bounce_resolution --vary bodies.aggregate.spacing=$SPACINGS -- "$@"
