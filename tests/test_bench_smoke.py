@@ -62,3 +62,19 @@ def test_bench_solver_smoke(tmp_path):
     assert res["memory_neighbour_lists_bytes_per_particle"] >= 8 * res["pairs_per_particle"]
     assert res["memory_bytes_per_particle"] >= per_particle + res["memory_neighbour_lists_bytes_per_particle"]
     assert rec["machine"]["cores"] >= 1 and rec["config"]["steps"] == 1
+
+
+@pytest.mark.slow  # six launches of the default scene (two of them on 2 ranks): ~15-30 s on 2 loaded cores
+def test_bench_scaling_runs_from_another_directory(tmp_path, mpi):
+    """`bench scaling` from a folder that is not the repository: its shipped scene is found through mpisph.jobs,
+    every case runs, and the JSON holds the figures."""
+    out = tmp_path / "scaling.json"
+    checked(run_mpisph("bench", "scaling", "--job", "default", "--steps", 2, "--out", out, cwd=tmp_path,
+                       timeout=600))
+    res = json.loads(out.read_text())
+    assert res["job"] == "default" and res["steps"] == 2 and res["particles"] > 0
+    assert set(res["cases"]) == {"orb", "slab"}
+    for key in ("one_rank_s_per_step", "two_copies_s_per_step", "ceiling_speedup"):
+        assert math.isfinite(res[key]) and res[key] > 0, (key, res[key])
+    assert all(c["s_per_step"] > 0 for c in res["cases"].values())
+    assert 0 < res["weak_scaling_model"]["ranks_64"]["halo_fraction_of_step"] < 1

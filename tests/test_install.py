@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from mpisph import bench_scaling, cli
+from mpisph.bench import scaling
 
 ROOT = Path(__file__).resolve().parents[1]
 ENV = {**os.environ, "NUMBA_NUM_THREADS": "1", "PYTHONNOUSERSITE": "1"}
@@ -65,4 +65,8 @@ def test_wheel_runs_from_root_and_elsewhere(installed, where, tmp_path):
 
 def test_bench_scaling_finds_its_scene_from_anywhere(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    assert cli._scene_path(bench_scaling.DEFAULT_JOB).resolve() == (ROOT / "jobs" / "bouncing_aggregate.toml").resolve()
+    shipped = scaling.scene_file(scaling.DEFAULT_JOB)
+    assert shipped.is_absolute() and shipped == (ROOT / "jobs" / "bouncing_aggregate.toml").resolve()
+    # a file relative to the working directory becomes absolute: the runs it launches read that same file
+    (tmp_path / "mine.toml").write_text(shipped.read_text())
+    assert scaling.scene_file("mine.toml") == tmp_path / "mine.toml"

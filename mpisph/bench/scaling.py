@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import subprocess
 import sys
@@ -19,6 +20,21 @@ import time
 from pathlib import Path
 
 DEFAULT_JOB = "bouncing_aggregate"  # a shipped scene's name, not a path: the command runs from any directory
+
+
+def scene_file(job: str) -> Path:
+    """The absolute path of `job`: a TOML file (relative to the working directory) or a shipped scene's name
+    (`mpisph.jobs.path`), so that every run of the benchmark reads the same file whatever its working directory."""
+    p = Path(job)
+    if p.is_file():
+        return p.resolve()
+    from .. import jobs
+    try:
+        return jobs.path(job)
+    except FileNotFoundError:
+        from ..materials import ConfigError
+        raise ConfigError(f"bench scaling: scene {job!r} not found (a TOML file, or one of the shipped scenes in "
+                          f"jobs/)") from None
 
 
 def _mpiexec() -> str:
@@ -63,7 +79,6 @@ def weak_scaling_model(per_particle_s: float, per_ghost_s: float, n_per_rank: in
     compute = per_particle_s * n_per_rank
     out = {"n_per_rank": n_per_rank, "ghosts_per_rank": ghosts, "compute_s": compute}
     for ranks in (64, 1024):
-        import math
         halo = exchanges_per_step * (26 * latency_s + ghosts * bytes_per_ghost / bandwidth_B_s + ghosts * per_ghost_s)
         red = reductions_per_step * math.ceil(math.log2(ranks)) * latency_s
         out[f"ranks_{ranks}"] = {"halo_s": halo, "reductions_s": red,
@@ -79,16 +94,17 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--set", dest="sets", action="append", default=[])
     ap.add_argument("--out", default="runs/bench/scaling.json")
     args = ap.parse_args(argv)
+    job = str(scene_file(args.job))
     tmp = Path(tempfile.mkdtemp(prefix="mpisph-scaling-"))
     # warm the numba cache once so that no case pays the compile
-    _wait([_run(None, args.job, 1, args.sets, tmp / "warm")], [tmp / "warm"])
+    _wait([_run(None, job, 1, args.sets, tmp / "warm")], [tmp / "warm"])
     t0 = time.perf_counter()
-    one, = _wait([_run(None, args.job, args.steps, args.sets, tmp / "one")], [tmp / "one"])
-    orb, = _wait([_run(2, args.job, args.steps, args.sets + ["decomposition.method=orb"], tmp / "orb")], [tmp / "orb"])
-    slab, = _wait([_run(2, args.job, args.steps, args.sets + ["decomposition.method=slab"], tmp / "slab")],
+    one, = _wait([_run(None, job, args.steps, args.sets, tmp / "one")], [tmp / "one"])
+    orb, = _wait([_run(2, job, args.steps, args.sets + ["decomposition.method=orb"], tmp / "orb")], [tmp / "orb"])
+    slab, = _wait([_run(2, job, args.steps, args.sets + ["decomposition.method=slab"], tmp / "slab")],
                   [tmp / "slab"])
-    pair = _wait([_run(None, args.job, args.steps, args.sets, tmp / "c1"), _run(None, args.job, args.steps, args.sets,
-                                                                               tmp / "c2")], [tmp / "c1", tmp / "c2"])
+    copies = [tmp / "c1", tmp / "c2"]
+    pair = _wait([_run(None, job, args.steps, args.sets, c) for c in copies], copies)
     t1 = _per_step(one)
     t_pair = max(_per_step(s) for s in pair)
     ceiling = 2 * t1 / t_pair

@@ -1,0 +1,108 @@
+"""The stage clock of the benchmarks: timing wrappers on one LocalSolver's pieces (the solver files stay untouched).
+
+`StageClock` wraps the solver's neighbour search and kernels (instance attributes, found by name) with timers;
+`timed_steps` advances a Simulation and splits its wall and CPU time into the stages of `STAGES`.
+"""
+from __future__ import annotations
+
+import statistics
+import time
+
+import numpy as np
+
+STAGES = ("neighbours", "prepare", "contact_alpha", "fused_rates", "strain_rates", "rates_other", "halo",
+          "commit", "integrator_other")
+
+
+class StageClock:
+    """Wraps the solver's neighbour search and kernels (instance attributes) with timers.
+
+    `t[name]` accumulates seconds, `calls[name]` counts calls, `pairs` the directed pairs the fused kernel
+    visited, `last_kernel_args` the arguments of its last call (to replay the kernel alone).
+    """
+
+    PIECES = {"neighbours": "neighbours", "prepare": "prepare", "contact_alpha": "contact_alpha",
+              "kernel": "fused_rates", "strain_kernel": "strain_rates", "rates": "rates_call"}
+
+    def __init__(self, solver):
+        self.solver = solver
+        self.t = dict.fromkeys(list(self.PIECES.values()), 0.0)
+        self.cpu = dict.fromkeys(self.t, 0.0)
+        self.calls = dict.fromkeys(self.t, 0)
+        self.pairs = 0
+        self.last_kernel_args = None
+        if not hasattr(solver, "kernel"):
+            raise RuntimeError("bench: LocalSolver has no attribute 'kernel' (the fused rates kernel)")
+        for attr, name in self.PIECES.items():
+            if hasattr(solver, attr):
+                setattr(solver, attr, self._timed(getattr(solver, attr), name, attr == "kernel"))
+
+    def _timed(self, fn, name: str, is_kernel: bool):
+        def timed(*args, **kwargs):
+            t0, c0 = time.perf_counter(), time.thread_time()
+            out = fn(*args, **kwargs)
+            self.t[name] += time.perf_counter() - t0
+            self.cpu[name] += time.thread_time() - c0
+            self.calls[name] += 1
+            if is_kernel:
+                self.pairs += self.kernel_pairs(args)
+                self.last_kernel_args = args
+            return out
+        timed.original = fn
+        return timed
+
+    def kernel_pairs(self, args) -> int:
+        """Directed pairs of one kernel call: offsets[-1] of its CSR lists (argument 1, else solver.nb)."""
+        offs = args[1] if len(args) > 1 and isinstance(args[1], np.ndarray) and args[1].dtype == np.int64 else None
+        if offs is None:
+            offs = self.solver.nb[0]
+        return int(offs[-1])
+
+    def snapshot(self) -> dict:
+        return {"t": dict(self.t), "cpu": dict(self.cpu), "calls": dict(self.calls), "pairs": self.pairs}
+
+
+def timed_steps(sim, clock: StageClock, steps: int) -> dict:
+    """Advance `steps` steps; wall and CPU seconds, stage seconds per step, pairs and particle count."""
+    before = clock.snapshot()
+    sim_t0 = dict(sim.timings)
+    n_pairs0 = sim.n_pairs
+    n = sim.p.n_local
+    walls, cpus = [], []
+    for _ in range(steps):
+        w0, c0 = time.perf_counter(), time.process_time()
+        sim.advance()
+        walls.append(time.perf_counter() - w0)
+        cpus.append(time.process_time() - c0)
+    wall, cpu = sum(walls), sum(cpus)
+    d = {k: clock.t[k] - before["t"][k] for k in clock.t}
+    dc = {k: clock.cpu[k] - before["cpu"][k] for k in clock.cpu}
+    st = _split(d, wall, sim.timings["halo"] - sim_t0["halo"], sim.timings["commit"] - sim_t0["commit"])
+    # CPU split: halo and commit are cheap Python/numpy on one rank, their wall time stands in for CPU time
+    st_cpu = _split(dc, cpu, st["halo"], st["commit"])
+    return {"wall_s": wall, "cpu_s": cpu, "steps": steps, "n": n, "stages_s": st, "stages_cpu_s": st_cpu,
+            "step_cpu_median_s": statistics.median(cpus), "step_wall_median_s": statistics.median(walls),
+            "kernel_calls": clock.calls["fused_rates"] - before["calls"]["fused_rates"],
+            "pairs": clock.pairs - before["pairs"], "sim_pairs": sim.n_pairs - n_pairs0}
+
+
+def _split(d: dict, total: float, halo: float, commit: float) -> dict:
+    """Stage seconds from the clock's pieces; whatever the pieces do not cover is integrator_other."""
+    st = {"neighbours": d["neighbours"], "prepare": d["prepare"], "contact_alpha": d["contact_alpha"],
+          "fused_rates": d["fused_rates"], "strain_rates": d["strain_rates"],
+          "rates_other": max(d["rates_call"] - d["neighbours"] - d["prepare"] - d["contact_alpha"]
+                             - d["fused_rates"], 0.0),
+          "halo": halo, "commit": commit}
+    st["integrator_other"] = max(total - sum(st.values()), 0.0)
+    return st
+
+
+def repeat(fn, repeats: int) -> tuple[list[float], list[float]]:
+    """Wall and CPU (thread) seconds of `repeats` calls of fn()."""
+    ws, cs = [], []
+    for _ in range(repeats):
+        t0, c0 = time.perf_counter(), time.thread_time()
+        fn()
+        ws.append(time.perf_counter() - t0)
+        cs.append(time.thread_time() - c0)
+    return ws, cs

@@ -1,0 +1,198 @@
+"""`python -m mpisph bench solver`: a 3D elastic block (linear EOS, solid stress; cubic lattice, h/dx 1.3, about
+80 neighbours inside).
+
+Directed neighbour pairs per second of the fused `rates` kernel (inside the steps, and replayed alone on the
+captured arguments), particle-steps per second of whole steps, time per step split by stage, peak memory per
+particle, and two reference loops over the same neighbour lists: `gather` (sum m_j, the cost of the irregular
+reads alone) and `minimal_pair` (sum m_j grad W_ij . v_ij, the ceiling of a pair loop on this machine).
+"""
+from __future__ import annotations
+
+import functools
+import math
+import resource
+import statistics
+import time
+import tracemalloc
+
+import numpy as np
+from numba import njit
+
+from ..kernels import dw_dr
+from ..rates import SOURCE_KEY
+from .clock import StageClock, repeat, timed_steps
+from .scenes import block_scene
+
+
+# ---- reference pair loops (the machine's ceiling for a loop over the same CSR lists) --------------------------
+@functools.lru_cache(maxsize=None)
+def make_reference_loops(dim: int, kind: int):
+    """(gather, minimal_pair) compiled for one dimension and kernel (constants unrolled like `rates`)."""
+    DIM = dim
+    KIND = kind
+    SRC = SOURCE_KEY  # closure constant: recompiles when kernels.py (dw_dr) changes, as in mpisph.rates
+
+    @njit(cache=True)
+    def gather(n, offsets, index, m, out):
+        """out_i = sum_j m_j: only the irregular reads of the neighbour loop."""
+        if SRC < 0:
+            return
+        for i in range(n):
+            s = 0.0
+            for k in range(offsets[i], offsets[i + 1]):
+                s += m[index[k]]
+            out[i] = s
+
+    @njit(cache=True)
+    def minimal_pair(n, offsets, index, x, v, m, h, out):
+        """out_i = sum_j m_j grad_i W_ij . v_ij (1/s): distance, kernel gradient and one dot product per pair."""
+        if SRC < 0:
+            return
+        for i in range(n):
+            s = 0.0
+            for k in range(offsets[i], offsets[i + 1]):
+                j = index[k]
+                r2 = 0.0
+                for a in range(DIM):
+                    r2 += (x[i, a] - x[j, a]) ** 2
+                r = math.sqrt(r2)
+                if r == 0.0:
+                    continue
+                f = dw_dr(r, 0.5 * (h[i] + h[j]), DIM, KIND) / r
+                dot = 0.0
+                for a in range(DIM):
+                    dot += (v[i, a] - v[j, a]) * (x[i, a] - x[j, a])
+                s += m[j] * f * dot
+            out[i] = s
+
+    return gather, minimal_pair
+
+
+def bench_solver(n: int = 30000, steps: int = 5, repeats: int = 5, integrator: str = "predictor_corrector",
+                 quiet: bool = False) -> dict:
+    from ..simulation import Simulation
+    say = (lambda *a: None) if quiet else (lambda *a: print(*a, flush=True))
+    n_req = n
+    sc = block_scene(n, integrator)
+    t0 = time.perf_counter()
+    sim = Simulation(sc)
+    setup = time.perf_counter() - t0
+    n = sim.p.n_local
+    opts = sim.pl.options
+    clock = StageClock(sim.solver)
+    say(f"bench solver: {n} particles, 3D elastic block, h/dx 1.3, {integrator}, effects {', '.join(sim.pl.stages)}")
+    t0 = time.perf_counter()
+    sim.advance()  # warm-up: loads (or compiles) every kernel of the step
+    gather, minimal = make_reference_loops(opts.dim, opts.kernel)
+    tiny = np.zeros(2, dtype=np.int64)
+    gather(1, tiny, tiny, np.zeros(1), np.zeros(1))
+    minimal(1, tiny, tiny, np.zeros((1, 3)), np.zeros((1, 3)), np.zeros(1), np.ones(1), np.zeros(1))
+    warm = time.perf_counter() - t0
+    say(f"  setup {setup:.2f} s, warm-up step {warm:.2f} s (includes numba cache load / compile)")
+
+    r = timed_steps(sim, clock, steps)
+    wall_step, cpu_step = r["wall_s"] / steps, r["cpu_s"] / steps
+
+    # the fused kernel alone, replayed on the arguments of its last call
+    kargs = clock.last_kernel_args
+    raw_kernel = sim.solver.kernel.original
+    k_pairs = clock.kernel_pairs(kargs)
+    kw, kc = repeat(lambda: raw_kernel(*kargs), repeats)
+    # the reference loops and the neighbour search on precomputed lists of the current state
+    p = sim.p
+    search = sim.solver.neighbours.original
+    offsets, index = search(p)
+    nq = p.n_local
+    out = np.empty(nq)
+    ref_pairs = int(offsets[-1])
+    gw, gc = repeat(lambda: gather(nq, offsets, index, p.m, out), repeats)
+    mw, mc = repeat(lambda: minimal(nq, offsets, index, p.x, p.v, p.m, p.h, out), repeats)
+    nw, nc = repeat(lambda: search(p), max(1, repeats // 2))
+
+    # memory: particle arrays held between steps + everything numpy/numba allocates during one step
+    # (numba's runtime allocates through Python's raw allocator, so tracemalloc sees the neighbour lists too)
+    arrays_bytes = sum(a.nbytes for a in sim.p.arrays.values())
+    tracemalloc.start()
+    sim.advance()
+    _, step_peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    tracemalloc.start()
+    nb = search(sim.p)
+    nb_held, nb_peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    del nb
+    maxrss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024  # Linux: KiB
+
+    res = {
+        "particles": n,
+        "pairs_per_particle": r["pairs"] / max(r["kernel_calls"], 1) / n,
+        # per core = per CPU-second of this (single-threaded) process; wall figures suffer from other load
+        "fused_rates_pairs_per_cpu_s": k_pairs / min(kc),
+        "fused_rates_pairs_per_s": k_pairs / min(kw),
+        "fused_rates_pairs_per_s_median": k_pairs / statistics.median(kw),
+        "fused_rates_pairs_per_cpu_s_in_steps": r["pairs"] / r["stages_cpu_s"]["fused_rates"],
+        "fused_rates_pairs_per_s_in_steps": r["pairs"] / r["stages_s"]["fused_rates"],
+        "fused_rates_ns_per_pair_cpu": 1e9 * min(kc) / k_pairs,
+        "reference_minimal_pair_pairs_per_cpu_s": ref_pairs / min(mc),
+        "reference_minimal_pair_pairs_per_s": ref_pairs / min(mw),
+        "reference_gather_pairs_per_cpu_s": ref_pairs / min(gc),
+        "reference_gather_pairs_per_s": ref_pairs / min(gw),
+        "neighbour_search_pairs_per_cpu_s": ref_pairs / min(nc),
+        "neighbour_search_pairs_per_s": ref_pairs / min(nw),
+        "particle_steps_per_s": n / wall_step,
+        "particle_steps_per_cpu_s": n / cpu_step,
+        "step_s": wall_step,
+        "step_cpu_s": cpu_step,
+        "step_cpu_median_s": r["step_cpu_median_s"],
+        "cpu_share": r["cpu_s"] / r["wall_s"],
+        "rates_evaluations_per_step": r["kernel_calls"] / steps,
+        "stages_s_per_step": {k: v / steps for k, v in r["stages_s"].items()},
+        "stages_cpu_s_per_step": {k: v / steps for k, v in r["stages_cpu_s"].items()},
+        "stages_cpu_fraction": {k: v / r["cpu_s"] for k, v in r["stages_cpu_s"].items()},
+        "memory_bytes_per_particle": (arrays_bytes + step_peak) / n,
+        "memory_particle_arrays_bytes_per_particle": arrays_bytes / n,
+        "memory_step_peak_traced_bytes_per_particle": step_peak / n,
+        "memory_neighbour_lists_bytes_per_particle": nb_held / n,
+        "memory_neighbour_search_peak_bytes_per_particle": nb_peak / n,
+        "ru_maxrss_bytes": float(maxrss),
+        "ru_maxrss_bytes_per_particle": maxrss / n,
+        "setup_s": setup,
+        "warmup_step_s": warm,
+    }
+    res["fused_over_minimal_pair"] = res["fused_rates_pairs_per_cpu_s"] / res["reference_minimal_pair_pairs_per_cpu_s"]
+    targets = {"fused_rates_pairs_per_cpu_s": 2.0e7, "memory_bytes_per_particle": 2000.0}
+    if not quiet:
+        _print_solver(res, targets)
+    return {"config": {"n_requested": n_req, "steps": steps, "repeats": repeats, "integrator": integrator,
+                       "h_over_dx": 1.3, "lattice": "cubic", "dim": 3, "stages": list(sim.pl.stages)},
+            "targets": targets, "results": res}
+
+
+def _print_solver(r: dict, targets: dict) -> None:
+    ok = lambda good: "meets target" if good else "BELOW target"  # noqa: E731
+    t_pair = targets["fused_rates_pairs_per_cpu_s"]
+    t_mem = targets["memory_bytes_per_particle"]
+    print(f"  {r['pairs_per_particle']:.1f} directed pairs per particle; this process got {100 * r['cpu_share']:.0f} % "
+          f"of a core during the steps (wall figures below 100 % include other load)")
+    print(f"  fused rates loop alone: {r['fused_rates_pairs_per_cpu_s']:.3e} pairs per CPU-s "
+          f"({r['fused_rates_ns_per_pair_cpu']:.1f} ns/pair; wall {r['fused_rates_pairs_per_s']:.3e} pairs/s)  "
+          f"[{ok(r['fused_rates_pairs_per_cpu_s'] >= t_pair)}: {t_pair:.0e} per core]")
+    print(f"  fused rates loop inside steps: {r['fused_rates_pairs_per_cpu_s_in_steps']:.3e} pairs per CPU-s "
+          f"(wall {r['fused_rates_pairs_per_s_in_steps']:.3e})")
+    print(f"  reference loops: minimal pair {r['reference_minimal_pair_pairs_per_cpu_s']:.3e}, gather "
+          f"{r['reference_gather_pairs_per_cpu_s']:.3e} pairs per CPU-s; fused / minimal = "
+          f"{r['fused_over_minimal_pair']:.2f}")
+    print(f"  neighbour search: {r['neighbour_search_pairs_per_cpu_s']:.3e} pairs per CPU-s")
+    print(f"  whole steps: {r['particle_steps_per_cpu_s']:.3e} particle-steps per CPU-s, "
+          f"{r['particle_steps_per_s']:.3e} per wall-s ({r['step_cpu_s'] * 1e3:.1f} ms CPU, {r['step_s'] * 1e3:.1f} ms "
+          f"wall per step, {r['rates_evaluations_per_step']:.0f} rate evaluations/step)")
+    print(f"    {'stage':<17} {'CPU ms/step':>11} {'share':>7} {'wall ms/step':>13}")
+    for k, v in r["stages_cpu_s_per_step"].items():
+        print(f"    {k:<17} {v * 1e3:11.2f} {100 * r['stages_cpu_fraction'][k]:6.1f}% "
+              f"{r['stages_s_per_step'][k] * 1e3:13.2f}")
+    print(f"  memory: {r['memory_bytes_per_particle']:.0f} B/particle [{ok(r['memory_bytes_per_particle'] < t_mem)}: "
+          f"< {t_mem:.0f}] = arrays {r['memory_particle_arrays_bytes_per_particle']:.0f} + step peak "
+          f"{r['memory_step_peak_traced_bytes_per_particle']:.0f} (neighbour lists held: "
+          f"{r['memory_neighbour_lists_bytes_per_particle']:.0f}, search peak "
+          f"{r['memory_neighbour_search_peak_bytes_per_particle']:.0f}); "
+          f"ru_maxrss {r['ru_maxrss_bytes'] / 2**20:.0f} MiB (interpreter, numba and LLVM included)")
