@@ -6,7 +6,9 @@ first access, `run_guarded` (errors.py) imports mpi4py only when called without 
 """
 from __future__ import annotations
 
-from .errors import error_line, run_guarded
+from mpisph.errors import error_line
+
+from .errors import run_guarded
 
 __all__ = ["MPIDomain", "run_guarded", "error_line"]
 

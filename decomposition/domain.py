@@ -20,10 +20,11 @@ import numpy as np
 from mpi4py import MPI
 
 from mpisph.domain import ordered_sum_local
+from mpisph.errors import error_line  # re-exported
 from mpisph.particles import Particles
 
 from . import exchange
-from .errors import error_line, run_guarded  # re-exported
+from .errors import run_guarded  # re-exported
 from .ghosts import ghost_send_lists, owner_of
 from .orb import bisect_boxes, quantize_weights, weight_stats
 from .slab import AXIS_NAMES, parse_axis, slab_boxes

@@ -2,7 +2,8 @@
 
 An uncaught exception ends only its own rank; the others block forever in their next collective. `run_guarded`
 prints the one-line message from the failing rank and calls `comm.Abort(1)`, which ends every rank, so mpiexec
-exits non-zero. mpi4py is imported only when no communicator is passed.
+exits non-zero. mpi4py is imported only when no communicator is passed. The line is `mpisph.errors.error_line`,
+the same as the command line's.
 """
 from __future__ import annotations
 
@@ -11,14 +12,7 @@ import sys
 import traceback
 from typing import Callable
 
-
-def error_line(exc: BaseException) -> str:
-    """'mpisph: error: <message>' on one line; the exception type is named unless it is a ValueError
-    (ConfigError included), whose messages already say what is wrong."""
-    text = " ".join(str(exc).split()) or type(exc).__name__
-    if not isinstance(exc, ValueError):
-        text = f"{type(exc).__name__}: {text}"
-    return f"mpisph: error: {text}"
+from mpisph.errors import error_line
 
 
 def run_guarded(fn: Callable[[], object], comm=None):
@@ -40,7 +34,7 @@ def run_guarded(fn: Callable[[], object], comm=None):
         if isinstance(exc.code, int):
             comm.Abort(exc.code)
         else:
-            print(f"mpisph: error: {' '.join(str(exc.code).split())}", file=sys.stderr, flush=True)
+            print(error_line(exc), file=sys.stderr, flush=True)
             comm.Abort(1)
     except BaseException as exc:  # noqa: BLE001 - any failure must take all ranks down
         if os.environ.get("MPISPH_TRACEBACK"):

@@ -25,6 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
+from mpisph.errors import one_line
+
 from .snapshot import SnapshotError, list_snapshots, read_snapshot
 from .vtu import point_data
 
@@ -248,15 +250,10 @@ def main_render(argv: list[str], comm=None) -> int:
     try:
         pngs = render(args.snapshot_dir, args.out, args.field, movie=False, **kw)
         movie = None if args.no_movie or not pngs or not root else make_movie(pngs, pngs[0].parent / f"{args.field}.mp4")
-    except RenderUnavailable as e:
+    except (RenderUnavailable, SnapshotError, ValueError, OSError) as e:
         if comm is not None:
             raise
-        print(f"mpisph render: error: {e}", file=sys.stderr)
-        return 2
-    except (SnapshotError, ValueError, OSError) as e:
-        if comm is not None:
-            raise
-        print(f"mpisph render: error: {' '.join(str(e).split())}", file=sys.stderr)
+        print(f"mpisph render: error: {one_line(e)}", file=sys.stderr)
         return 2
     if not pngs:
         if root:

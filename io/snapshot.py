@@ -36,6 +36,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+from mpisph.errors import one_line
 from mpisph.particles import FIELDS, Particles, field_shape
 
 FORMAT = "mpisph-snapshot"
@@ -342,10 +343,6 @@ def _gather_errors(comm, err: str | None, what: str) -> None:
         raise SnapshotError(f"{what}: rank {r}: {e}")
 
 
-def _one_line(e: BaseException) -> str:
-    return f"{type(e).__name__}: {' '.join(str(e).split())}"
-
-
 def _write_virtual(out_dir: Path, index: int, p: Particles, attrs: dict, json_keys: list[str],
                    counts: list[int], comm) -> Path:
     rank = comm.Get_rank()
@@ -360,7 +357,7 @@ def _write_virtual(out_dir: Path, index: int, p: Particles, attrs: dict, json_ke
             rank_dir.mkdir()
             _fsync(out_dir)
         except Exception as e:
-            err = _one_line(e)
+            err = one_line(e)
     token, err = comm.bcast((token, err), root=0)
     if err:
         raise SnapshotError(f"{final}: rank 0 could not prepare {out_dir}: {err}")
@@ -384,7 +381,7 @@ def _write_virtual(out_dir: Path, index: int, p: Particles, attrs: dict, json_ke
         os.replace(tmp, mine)
     except Exception as e:
         _remove(tmp)
-        err = _one_line(e)
+        err = one_line(e)
     except BaseException:
         _remove(tmp)
         raise
@@ -423,7 +420,7 @@ def _write_virtual(out_dir: Path, index: int, p: Particles, attrs: dict, json_ke
             _fsync(out_dir)
         except Exception as e:
             _remove(mtmp)
-            err = _one_line(e)
+            err = one_line(e)
         except BaseException:
             _remove(mtmp)
             raise
@@ -444,7 +441,7 @@ def _write_mpio(out_dir: Path, index: int, p: Particles, attrs: dict, json_keys:
         try:
             _prepare_out_dir(out_dir, index, drop_old=False)
         except Exception as e:
-            err = _one_line(e)
+            err = one_line(e)
     token, err = comm.bcast((token, err), root=0)
     if err:
         raise SnapshotError(f"{final}: rank 0 could not prepare {out_dir}: {err}")
@@ -480,7 +477,7 @@ def _write_mpio(out_dir: Path, index: int, p: Particles, attrs: dict, json_keys:
             _remove(out_dir / final.name.replace(".h5", ".d"))  # left by an older per-rank write of this index
         except Exception as e:
             _remove(tmp)
-            err = _one_line(e)
+            err = one_line(e)
     err = comm.bcast(err, root=0)
     if err:
         raise SnapshotError(f"{final}: rank 0 could not publish the file: {err}")
@@ -530,7 +527,7 @@ def _validate(f: h5py.File, path: Path) -> dict:
     try:
         counts = [int(c) for c in f[_LAYOUT_GROUP]["rank_counts"][()]]
     except (KeyError, OSError) as e:
-        raise _fail(path, f"cannot read {_LAYOUT_GROUP}/rank_counts ({_one_line(e)})") from None
+        raise _fail(path, f"cannot read {_LAYOUT_GROUP}/rank_counts ({one_line(e)})") from None
     if sum(counts) != n_total:
         raise _fail(path, f"rank row counts add up to {sum(counts)}, but n_total is {n_total}")
     if layout == "virtual" and n_total > 0:
@@ -566,7 +563,7 @@ def _validate_rank_files(path: Path, rank_dir: str, token: str, names: list[str]
                     if g[k].shape[0] != c:
                         raise _fail(path, f"rank file {rel} has {g[k].shape[0]} rows of {k!r}, the master expects {c}")
         except OSError as e:
-            raise _fail(path, f"rank file {rel} is unreadable ({_one_line(e)})") from None
+            raise _fail(path, f"rank file {rel} is unreadable ({one_line(e)})") from None
 
 
 def _open(path: Path) -> h5py.File:
@@ -575,7 +572,7 @@ def _open(path: Path) -> h5py.File:
     try:
         return h5py.File(path, "r")
     except OSError as e:
-        raise _fail(path, f"not a readable HDF5 file, truncated or corrupt ({_one_line(e)})") from None
+        raise _fail(path, f"not a readable HDF5 file, truncated or corrupt ({one_line(e)})") from None
 
 
 def inspect_snapshot(path: str | os.PathLike) -> dict:
@@ -587,7 +584,7 @@ def inspect_snapshot(path: str | os.PathLike) -> dict:
         except (OSError, KeyError, TypeError, ValueError) as e:
             if isinstance(e, SnapshotError):
                 raise
-            raise _fail(path, f"damaged snapshot ({_one_line(e)})") from None
+            raise _fail(path, f"damaged snapshot ({one_line(e)})") from None
 
 
 def _read_rows(path: Path, meta: dict, start: int, stop: int) -> dict[str, np.ndarray]:
@@ -597,7 +594,7 @@ def _read_rows(path: Path, meta: dict, start: int, stop: int) -> dict[str, np.nd
             for k in meta["fields"]:
                 arrays[k] = f[k][start:stop]
         except (OSError, KeyError) as e:
-            raise _fail(path, f"cannot read particle data ({_one_line(e)})") from None
+            raise _fail(path, f"cannot read particle data ({one_line(e)})") from None
     return arrays
 
 

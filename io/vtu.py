@@ -26,6 +26,7 @@ from xml.sax.saxutils import quoteattr
 import meshio
 import numpy as np
 
+from mpisph.errors import one_line
 from mpisph.particles import FIELDS
 
 from .snapshot import SnapshotError, list_snapshots, read_snapshot
@@ -157,7 +158,7 @@ def main_convert(argv: list[str]) -> int:
     try:
         written = convert(args.snapshot_dir, args.out)
     except (SnapshotError, ValueError, OSError) as e:
-        print(f"mpisph convert: error: {' '.join(str(e).split())}", file=sys.stderr)
+        print(f"mpisph convert: error: {one_line(e)}", file=sys.stderr)
         return 2
     if not written:
         print(f"mpisph convert: error: no complete snapshot (snap_NNNNNN.h5) in {args.snapshot_dir}", file=sys.stderr)

@@ -10,7 +10,7 @@ import os
 import sys
 
 DEFAULT_SCENE = "default"
-COMMANDS = ("run", "bench", "convert", "render", "study")
+COMMANDS = ("run", "bench", "convert", "render", "study", "map")
 
 
 def _run_parser() -> argparse.ArgumentParser:
@@ -100,6 +100,9 @@ def dispatch(argv: list[str], comm) -> int:
     if cmd == "study":
         from .study import main as study_main
         return study_main(rest, comm)
+    if cmd == "map":
+        from .collision_map import main as map_main
+        return map_main(rest, comm)
     return {"run": cmd_run, "bench": cmd_bench, "convert": cmd_convert, "render": cmd_render}[cmd](rest, comm)
 
 
@@ -116,11 +119,6 @@ def _show_scene_warnings(comm) -> None:
         if comm is None or comm.rank == 0:
             print(f"mpisph: warning: {message}", file=sys.stderr, flush=True)
     warnings.showwarning = show
-
-
-def _one_line(e: BaseException) -> str:
-    msg = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
-    return msg if not isinstance(e, (KeyError, IndexError, TypeError, AttributeError)) else f"{type(e).__name__}: {msg}"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -141,8 +139,8 @@ def main(argv: list[str] | None = None) -> int:
         rank = comm.rank if comm is not None else 0
         collective = _is_collective(e)
         if comm is None or not collective or rank == 0:
-            prefix = "mpisph: error: " if comm is None or collective else f"mpisph: error (rank {rank}): "
-            print(prefix + _one_line(e), file=sys.stderr, flush=True)
+            from .errors import error_line
+            print(error_line(e, None if comm is None or collective else rank), file=sys.stderr, flush=True)
             if os.environ.get("MPISPH_TRACEBACK"):
                 import traceback
                 traceback.print_exc()

@@ -17,6 +17,7 @@ import json
 import math
 from pathlib import Path
 
+from .errors import one_line
 from .materials import ConfigError
 
 
@@ -134,7 +135,7 @@ def main(argv: list[str], comm=None) -> int:
         try:
             s = run_scene(sc, out / f"case_{k:03d}", comm=sub, max_steps=args.max_steps, quiet=True)
         except (NonFiniteError, StepCollapse) as e:  # collective on the case's ranks: record it, go on
-            s = {"failed": str(e).splitlines()[0], "wall_time_s": float("nan"), "first_step_s": 0.0,
+            s = {"failed": one_line(e), "wall_time_s": float("nan"), "first_step_s": 0.0,
                  "cpu_time_s": float("nan"), "particle_steps_per_s": None, "particles": None, "steps": None}
         s.pop("_simulation", None)
         if sub is None or sub.rank == 0:

@@ -12,8 +12,9 @@ import numpy as np
 import pytest
 from mpi_helpers import run_python
 
-from mpisph.decomposition.errors import error_line, run_guarded
+from mpisph.decomposition.errors import run_guarded
 from mpisph.domain import ordered_sum_local
+from mpisph.errors import error_line
 from mpisph.materials import ConfigError
 
 SCRIPTS = Path(__file__).parent / "mpi_scripts"
