@@ -9,8 +9,7 @@ import argparse
 import os
 import sys
 
-DEFAULT_SCENE = "default"
-COMMANDS = ("run", "bench", "convert", "render", "study", "map")
+COMMANDS = ("run", "bench", "convert", "render", "study")
 
 
 def _run_parser() -> argparse.ArgumentParser:
@@ -27,21 +26,9 @@ def _run_parser() -> argparse.ArgumentParser:
 
 
 def _scene_path(job: str | None):
-    from pathlib import Path
-
-    from . import jobs
-    if job is None:
-        return jobs.path(DEFAULT_SCENE)
-    p = Path(job)
-    if p.is_file():
-        return p
-    if p.suffix in ("", ".toml") and "/" not in job:
-        try:
-            return jobs.path(job)
-        except FileNotFoundError:
-            pass
-    from .materials import ConfigError
-    raise ConfigError(f"scene {job!r} not found (a TOML file, or one of the shipped scenes in jobs/)")
+    """Kept for callers not yet moved to `mpisph.jobs.scene_file`, which resolves JOB for every command."""
+    from .jobs import scene_file
+    return scene_file(job)
 
 
 def _comm():
@@ -67,7 +54,8 @@ def cmd_run(argv: list[str], comm) -> int:
         run_scene(None, args.out or args.resume, comm=comm, max_steps=args.max_steps, quiet=args.quiet,
                   resume=args.resume)
         return 0
-    sc = scene_mod.load(_scene_path(args.job), args.overrides)
+    from .jobs import scene_file
+    sc = scene_mod.load(scene_file(args.job), args.overrides)
     out = args.out or sc["output"]["dir"] or default_out_dir(sc)
     run_scene(sc, out, comm=comm, max_steps=args.max_steps, quiet=args.quiet)
     return 0
@@ -100,9 +88,6 @@ def dispatch(argv: list[str], comm) -> int:
     if cmd == "study":
         from .study import main as study_main
         return study_main(rest, comm)
-    if cmd == "map":
-        from .collision_map import main as map_main
-        return map_main(rest, comm)
     return {"run": cmd_run, "bench": cmd_bench, "convert": cmd_convert, "render": cmd_render}[cmd](rest, comm)
 
 

@@ -106,11 +106,11 @@ def main(argv: list[str], comm=None) -> int:
     ap.add_argument("--metric", default=None, help="diagnostic plotted as error (default: the first one)")
     args = ap.parse_args(argv)
     from . import scene as scene_mod
-    from .cli import _scene_path
+    from .jobs import scene_file
     from .run import default_out_dir, run_scene
     from .simulation import NonFiniteError
     from .timestep import StepCollapse
-    path = _scene_path(args.job)
+    path = scene_file(args.job)
     vary = parse_vary(args.vary)
     grid = cases(vary)
     base = scene_mod.load(path, args.overrides)
@@ -195,9 +195,8 @@ def _print_table(rows, keys, metric):
 
 
 def _plot(rows, metric, path, ref_k):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from .plotting import pyplot
+    plt = pyplot()
     key = f"{metric}.rel_dev_from_reference"
     pts = [(r["wall_time_s"], abs(r.get(key, float("nan"))), r["case"]) for r in rows
            if r["case"] != ref_k and math.isfinite(r.get(key, float("nan")))]

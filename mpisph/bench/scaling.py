@@ -23,18 +23,10 @@ DEFAULT_JOB = "bouncing_aggregate"  # a shipped scene's name, not a path: the co
 
 
 def scene_file(job: str) -> Path:
-    """The absolute path of `job`: a TOML file (relative to the working directory) or a shipped scene's name
-    (`mpisph.jobs.path`), so that every run of the benchmark reads the same file whatever its working directory."""
-    p = Path(job)
-    if p.is_file():
-        return p.resolve()
-    from .. import jobs
-    try:
-        return jobs.path(job)
-    except FileNotFoundError:
-        from ..materials import ConfigError
-        raise ConfigError(f"bench scaling: scene {job!r} not found (a TOML file, or one of the shipped scenes in "
-                          f"jobs/)") from None
+    """The absolute path of `job` (`mpisph.jobs.scene_file`: a TOML file or a shipped scene's name), so that every
+    run of the benchmark reads the same file whatever its working directory."""
+    from ..jobs import scene_file as resolve
+    return resolve(job).resolve()
 
 
 def _mpiexec() -> str:

@@ -123,14 +123,8 @@ def main(argv: list[str] | None = None) -> int:
     from ..materials import ConfigError
     from ..scene import load, to_toml
     try:
-        job = Path(args.job)
-        if not job.is_file() and "/" not in args.job:  # the name of a shipped scene, as for `mpisph run`
-            from .. import jobs
-            try:
-                job = jobs.path(args.job)
-            except FileNotFoundError:
-                pass
-        scene = load(job, args.overrides)
+        from ..jobs import scene_file  # a file, or the name of a shipped scene, as for `mpisph run`
+        scene = load(scene_file(args.job), args.overrides)
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
         (out / "scene.toml").write_text(to_toml(scene))

@@ -11,6 +11,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
+from ..plotting import pyplot
 from .compression import fermi_phi
 
 
@@ -29,13 +30,6 @@ def write_csv(path: str | Path, columns: Mapping[str, Sequence], comments: Seque
     return path
 
 
-def _pyplot():
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
-
-
 def _table1_lines(ax, curves: Mapping[str, tuple], p_lo: float, p_hi: float) -> None:
     p = np.logspace(np.log10(p_lo), np.log10(p_hi), 400)
     for name, params in curves.items():
@@ -46,7 +40,7 @@ def plot_compression(path: str | Path, series: Sequence[tuple[str, np.ndarray, n
                      curves: Mapping[str, tuple], p_range: tuple[float, float] = (1.0e2, 1.0e5),
                      title: str = "") -> Path:
     """p (log) against phi: simulated `series` (label, phi, p) over the Table 1 `curves`; band = `p_range`."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(6.4, 4.6))
     all_p = np.concatenate([np.asarray(s[2], dtype=float) for s in series])
     pos = all_p[all_p > 0]
@@ -68,7 +62,7 @@ def plot_compression(path: str | Path, series: Sequence[tuple[str, np.ndarray, n
 def plot_tension(path: str | Path, series: Sequence[tuple[str, np.ndarray, np.ndarray]], t_abs: float,
                  sigma_f: float, title: str = "") -> Path:
     """Engineering stress against strain for each (label, strain, stress) with |T| and the predicted sigma_f."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
     for label, strain, stress in series:
         ax.plot(np.asarray(strain) * 100, stress, "-", lw=1.2, label=label)

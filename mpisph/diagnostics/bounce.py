@@ -124,11 +124,12 @@ class Bounce:
         """bounce.csv (t, normal velocity of the centre of mass) and two PNGs: v_n(t)/v0 against the lab
         restitution ~0.2 (Blum & Muench 1993, seed 5.1.1), and the compaction map (filling factor on a cut
         through the centre, normal to the first horizontal axis)."""
-        from ..calibration.plots import _pyplot, write_csv
+        from ..calibration.plots import write_csv
+        from ..plotting import pyplot
         write_csv(out / "bounce.csv", {"t_s": np.array(self.t), "v_normal_m_s": np.array(self.vn)},
                   [f"scene {sim.scene['scene']['name']}: centre-of-mass velocity along the wall normal "
                    f"(positive away from the wall)"])
-        plt = _pyplot()
+        plt = pyplot()
         fig, ax = plt.subplots(figsize=(6.0, 4.0))
         ax.plot(np.array(self.t) * 1e3, np.array(self.vn) / -self.v0, "-", label="SPH")
         ax.axhline(0.2, color="k", ls="--", lw=1, label="lab restitution ~0.2 (seed 5.1.1)")
@@ -171,8 +172,8 @@ def compare_runs(run_dirs, png, labels=None) -> None:
     """One PNG of v_n(t)/v0 from the bounce.csv of several runs (e.g. a resolution study), with the lab ~0.2."""
     from pathlib import Path
 
-    from ..calibration.plots import _pyplot
-    plt = _pyplot()
+    from ..plotting import pyplot
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
     for k, d in enumerate(run_dirs):
         d = Path(d)

@@ -93,11 +93,12 @@ class Fragmentation:
         """fragments.csv (ejected fragment mass fractions) and fragmentation.png: cumulative number of ejected
         fragments above a mass against the mass (the lab reports a power law, Blum & Muench 1993) and the
         histogram of ejection angles, with the stuck fraction against the lab ~10 % (seed 5.1.2)."""
-        from ..calibration.plots import _pyplot, write_csv
+        from ..calibration.plots import write_csv
+        from ..plotting import pyplot
         write_csv(out / "fragments.csv", {"ejected_mass_fraction": self.fragments},
                   [f"scene {sim.scene['scene']['name']}: ejected fragments, largest first, in units of the "
                    f"projectile mass; stuck fraction {res['sticking_mass_fraction']:.4f}"])
-        plt = _pyplot()
+        plt = pyplot()
         fig, (a1, a2) = plt.subplots(1, 2, figsize=(9.0, 3.8))
         if len(self.fragments):
             a1.loglog(self.fragments, np.arange(1, len(self.fragments) + 1), "o-", ms=3, label="SPH")

@@ -31,6 +31,7 @@ import numpy as np
 
 from ..materials import RHO0
 from .bodies import Body
+from .lab_fits import eq12_depth_m, eq13_time_s
 
 #: filling factors at which the cumulated compressed volume is reported in summary.json
 PHI_LEVELS = tuple(round(0.16 + 0.02 * k, 2) for k in range(13))  # 0.16 ... 0.40
@@ -63,16 +64,6 @@ def constant_deceleration_rms(t_s: np.ndarray, h_m: np.ndarray, T_s: float, D_m:
         return math.nan
     tt = t_s[sel] / T_s
     return float(np.sqrt(np.mean((h_m[sel] / D_m + 2 * tt - tt ** 2) ** 2)))
-
-
-def eq12_depth_m(mass_kg, v0_m_s):
-    """Seed eq. 12 (3D lab fit): D = 3.86e-2 m^0.23 v0^0.89 (m, kg, m/s)."""
-    return 3.86e-2 * np.asarray(mass_kg) ** 0.23 * np.asarray(v0_m_s) ** 0.89
-
-
-def eq13_time_s(mass_kg, v0_m_s):
-    """Seed eq. 13 (3D lab fit): T = 6.77e-2 m^0.23 v0^0.01 (s, kg, m/s)."""
-    return 6.77e-2 * np.asarray(mass_kg) ** 0.23 * np.asarray(v0_m_s) ** 0.01
 
 
 class Penetration:

@@ -17,8 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from .. import REFERENCE_DATA
-from ..calibration.plots import _pyplot
-from .penetration import eq12_depth_m, eq13_time_s
+from ..plotting import pyplot
+from .lab_fits import eq12_depth_m, eq13_time_s
 
 TABLE2 = REFERENCE_DATA / "deceleration_experiments.csv"
 
@@ -44,13 +44,13 @@ def table2(path=None) -> list[dict]:
 def _save(fig, path):
     fig.tight_layout()
     fig.savefig(path, dpi=90)
-    _pyplot().close(fig)
+    pyplot().close(fig)
 
 
 def plot_run(out_dir, summary: dict) -> None:
     """deceleration.png, axis_profile.png, cumulated_volume.png from the run's CSVs in `out_dir`."""
     out_dir = Path(out_dir)
-    plt = _pyplot()
+    plt = pyplot()
     D, T = summary.get("penetration_depth_m"), summary.get("stopping_time_s")
     if (out_dir / "penetration.csv").exists() and D and T:
         rows = read_csv(out_dir / "penetration.csv")
@@ -99,7 +99,7 @@ def _num(r, k):
 
 def fig13(rows: list[dict], lab: list[dict], path) -> None:
     """Stopping time vs intrusion depth, one series per shear model, labelled by pm (kPa)."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(5.5, 4.2))
     key_pm = next((k for k in rows[0] if k.endswith(".pm")), None) if rows else None
     key_sh = next((k for k in rows[0] if k.endswith(".shear_model")), None) if rows else None
@@ -126,7 +126,7 @@ def fig13(rows: list[dict], lab: list[dict], path) -> None:
 
 def fig17(rows: list[dict], lab: list[dict], path) -> None:
     """Depth vs momentum per cross section m v0 / A (2D converted by eq. 16), with Table 2 and eq. 12."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(5.5, 4.2))
     radii = [_num(r, "projectile_radius_m") for r in rows]
     rad = sorted({round(R, 9) for R in radii if math.isfinite(R)})
