@@ -1,9 +1,10 @@
 """The `run` command: set up the domain for the ranks at hand, step to the end, log progress, write the
-resolved scene, snapshots and `summary.json` into the output folder.
+resolved scene, snapshots (at the cadence of `OutputSchedule`) and `summary.json` into the output folder.
 """
 from __future__ import annotations
 
 import json
+import math
 import os
 import sys
 import time
@@ -204,13 +205,65 @@ def _dump_rank(sim, out: Path, domain) -> None:
              **{k: a[: p.n_local] for k, a in p.arrays.items()})
 
 
+class OutputSchedule:
+    """When to write a snapshot: every `every_time` seconds of simulated time and/or every `every_steps` steps.
+
+    Ask `due(time, step)` once after each step (and once for the initial state). It is True when
+    - `every_time` is set and `time` has entered a new interval [k every_time, (k+1) every_time) since the last
+      True answer (a time a hair, 1e-9 of an interval, below k every_time counts as reached, so rounding in
+      t += dt does not skip an output; a step that jumps several intervals gives one output), or
+    - `every_steps` is set and `step` is a multiple of it (never twice for the same step).
+    The first call answers True (the initial state). Both None: never due. After a restart call
+    `resume(time, step)` so that the state already on disk is not written again.
+    """
+
+    _SLOP = 1e-9
+
+    def __init__(self, every_time: float | None = None, every_steps: int | None = None):
+        if every_time is not None:
+            if isinstance(every_time, bool) or not isinstance(every_time, (int, float)) or not (
+                    math.isfinite(every_time) and every_time > 0):
+                raise ValueError(f"output every_time = {every_time!r}: allowed a positive number of seconds or None")
+            every_time = float(every_time)
+        if every_steps is not None:
+            if isinstance(every_steps, bool) or not isinstance(every_steps, (int, np.integer)) or every_steps < 1:
+                raise ValueError(f"output every_steps = {every_steps!r}: allowed a positive integer or None")
+            every_steps = int(every_steps)
+        self.every_time = every_time
+        self.every_steps = every_steps
+        self._last_slot: int | None = None
+        self._last_step: int | None = None
+
+    def _slot(self, time: float) -> int:
+        return math.floor(time / self.every_time + self._SLOP)
+
+    def due(self, time: float, step: int) -> bool:
+        """True when a snapshot is due at this (time, step); records the answer."""
+        hit = False
+        if self.every_time is not None:
+            slot = self._slot(time)
+            if self._last_slot is None or slot > self._last_slot:
+                hit = True
+        if self.every_steps is not None and step % self.every_steps == 0 and step != self._last_step:
+            hit = True
+        if hit:
+            self.resume(time, step)
+        return hit
+
+    def resume(self, time: float, step: int) -> None:
+        """Mark (time, step) as already written (after a restart from a snapshot)."""
+        if self.every_time is not None:
+            self._last_slot = self._slot(time)
+        self._last_step = step
+
+
 def _snapshot_writer(scene: dict, out: Path, domain, resumed: dict | None = None):
     """A callable writing snapshots at the scene's output cadence, or None when output is off."""
     cfg = scene["output"]
     if cfg["every_time"] <= 0 and cfg["every_steps"] <= 0:
         return None
     try:
-        from .io.snapshot import OutputSchedule, write_snapshot
+        from .io.snapshot import write_snapshot
     except ImportError:  # the io layer is optional for a bare solver install
         return None
     sched = OutputSchedule(cfg["every_time"] or None, cfg["every_steps"] or None)
