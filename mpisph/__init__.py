@@ -20,12 +20,15 @@ _checkout = _Path(__file__).resolve().parent.parent
 if all((_checkout / sub / "__init__.py").is_file() for sub in ("decomposition", "io", "jobs")):
     __path__.append(str(_checkout))
 
-if "NUMBA_CACHE_DIR" not in _os.environ:
-    # numba keys a cached function on its own file only: an edit to a module it calls would leave stale
-    # machine code. One cache folder per version of the package's sources avoids that.
-    import numba as _numba
+# The one numba cache-key scheme: numba keys a cached function on its own file (and its closure values) only,
+# so an edit to a module it calls would leave stale machine code. The cache folder is therefore keyed on the
+# package's sources: <NUMBA_CACHE_DIR or ~/.cache/mpisph-numba>/<hash of every .py file of mpisph>. Closures that
+# capture other compiled functions get deterministic ids (mpisph.effects.compose.stable) so that they are found.
+import numba as _numba  # noqa: E402
 
-    _root = _Path(__file__).resolve().parent
-    _src = sorted([*_root.rglob("*.py"), *_root.parent.joinpath("decomposition").glob("*.py")])
-    _key = _hashlib.sha256(b"".join(p.read_bytes() for p in _src)).hexdigest()[:16]
-    _numba.config.CACHE_DIR = str(_Path.home() / ".cache" / "mpisph-numba" / _key)
+_root = _Path(__file__).resolve().parent
+_src = sorted([*_root.rglob("*.py"), *_root.parent.joinpath("decomposition").glob("*.py")])
+_key = _hashlib.sha256(b"".join(p.read_bytes() for p in _src)).hexdigest()[:16]
+_base = _Path(_os.environ["NUMBA_CACHE_DIR"]) if _os.environ.get("NUMBA_CACHE_DIR") else (
+    _Path.home() / ".cache" / "mpisph-numba")
+_numba.config.CACHE_DIR = str(_base / _key)

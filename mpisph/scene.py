@@ -21,12 +21,8 @@ SCHEMA: dict[str, dict] = {
     "scene": {"name": "unnamed", "dim": 3, "t_end": 1.0e-3, "max_steps": 10_000_000, "description": ""},
     "numerics": {"kernel": "cubic", "h_over_dx": 1.3, "integrator": "predictor_corrector", "courant": 0.3,
                  "accel_factor": 0.25, "dt_max": INF, "dt_min": 1.0e-12, "max_neighbours": 400, "skin": 0.1,
-                 "verlet": False},
-    "effects": {"solid_stress": True, "porosity": False, "plasticity": False, "tensorial_correction": False,
-                "viscosity": "off", "artificial_stress": False, "xsph": False, "gravity": False},
-    "gravity": {"g": []},  # empty: 9.81 m/s^2 along -y (2D) or -z (3D)
-    "artificial_stress": {"epsilon": 0.3, "exponent": 4.0},
-    "xsph": {"epsilon": 0.5},
+                 "verlet": True},
+    "effects": {},  # derived from the effect registry (`schema()`)
     "output": {"dir": "", "every_time": 0.0, "every_steps": 0, "log_every": 100},
     "decomposition": {"method": "orb", "axis": "auto", "rebalance_threshold": 1.1, "weights": "neighbours"},
     "diagnostics": {"kind": "none", "target": "", "projectile": ""},
@@ -41,7 +37,6 @@ LATTICES = {2: ("cubic", "triangular"), 3: ("cubic",)}
 CHOICES = {
     ("numerics", "kernel"): ("cubic", "wendland_c2", "cubic_tc"),
     ("numerics", "integrator"): ("predictor_corrector", "leapfrog"),
-    ("effects", "viscosity"): ("off", "all", "contact"),
     ("decomposition", "method"): ("orb", "slab"),
     ("decomposition", "axis"): ("auto", "x", "y", "z"),
     ("decomposition", "weights"): ("neighbours", "count"),
@@ -49,7 +44,27 @@ CHOICES = {
 }
 POSITIVE = {("scene", "t_end"), ("numerics", "h_over_dx"), ("numerics", "courant"), ("numerics", "accel_factor"),
             ("numerics", "dt_max"), ("numerics", "dt_min"), ("numerics", "max_neighbours"),
-            ("decomposition", "rebalance_threshold"), ("artificial_stress", "epsilon"), ("scene", "max_steps")}
+            ("decomposition", "rebalance_threshold"), ("scene", "max_steps")}
+
+
+def schema() -> tuple[dict, dict, set]:
+    """(sections, choices, positive keys) of a scene: the fixed ones above, and from the effect registry
+    (`mpisph.effects`) the [effects] switches and each effect's own parameter table."""
+    from . import effects
+    sections: dict = {}
+    choices, positive = dict(CHOICES), set(POSITIVE)
+    for sec, keys in SCHEMA.items():
+        sections[sec] = dict(keys)
+        if sec == "effects":
+            for e in effects.REGISTRY:
+                sections["effects"][e.name] = e.default
+                if e.choices:
+                    choices[("effects", e.name)] = e.choices
+            for e in effects.REGISTRY:
+                if e.params:
+                    sections[e.name] = dict(e.params)
+                    positive |= {(e.name, k) for k in e.positive}
+    return sections, choices, positive
 
 
 def _unknown(where: str, key: str, allowed) -> ConfigError:
@@ -91,11 +106,12 @@ def resolve(raw: dict, source: str = "<scene>") -> dict:
     """Validate the parsed TOML `raw` and return the fully resolved scene (a new dict)."""
     raw = copy.deepcopy(raw)
     out: dict = {}
-    allowed_sections = set(SCHEMA) | {"materials", "bodies", "walls"}
+    sections, choices, positive = schema()
+    allowed_sections = set(sections) | {"materials", "bodies", "walls"}
     for sec in raw:
         if sec not in allowed_sections:
             raise _unknown(source, sec, allowed_sections)
-    for sec, keys in SCHEMA.items():
+    for sec, keys in sections.items():
         given = raw.get(sec, {})
         if not isinstance(given, dict):
             raise ConfigError(f"{source}: [{sec}] must be a table")
@@ -106,9 +122,9 @@ def resolve(raw: dict, source: str = "<scene>") -> dict:
         for k, default in keys.items():
             v = given.get(k, default)
             v = _typed(f"{sec}.{k}", default, v)
-            if (sec, k) in CHOICES and v not in CHOICES[(sec, k)]:
-                raise ConfigError(f"{sec}.{k} = {v!r}: allowed {', '.join(CHOICES[(sec, k)])}")
-            if (sec, k) in POSITIVE and not v > 0:
+            if (sec, k) in choices and v not in choices[(sec, k)]:
+                raise ConfigError(f"{sec}.{k} = {v!r}: allowed {', '.join(choices[(sec, k)])}")
+            if (sec, k) in positive and not v > 0:
                 raise ConfigError(f"{sec}.{k} = {v!r}: must be > 0")
             res[k] = v
         out[sec] = res
@@ -211,29 +227,9 @@ def _resolve_wall(i: int, spec: dict, dim: int) -> dict:
 
 
 def check_effects(s: dict) -> None:
-    """Reject effect combinations that need something the scene lacks (issue: effects only where needed)."""
-    eff = s["effects"]
-    mats = s["materials"]
-    sirono = [n for n, m in mats.items() if m["eos"] == "sirono"]
-    if eff["porosity"] and not sirono:
-        raise ConfigError("effects.porosity = true: needs a material with eos = 'sirono' (a Sigma(phi) curve); none given")
-    if sirono and not eff["porosity"]:
-        raise ConfigError(f"materials.{sirono[0]}: eos = 'sirono' needs effects.porosity = true")
-    if eff["plasticity"]:
-        if not eff["solid_stress"]:
-            raise ConfigError("effects.plasticity = true: needs effects.solid_stress = true (von Mises acts on S)")
-        if not any(m["shear_model"] != "none" for m in mats.values()):
-            raise ConfigError("effects.plasticity = true: needs a material with a strength model "
-                              "(shear_model other than 'none')")
-    wall_alpha = any(w["alpha"] > 0 for w in s["walls"])
-    if eff["viscosity"] != "off" and not (any(m["alpha"] > 0 or m["beta"] > 0 for m in mats.values())
-                                          or (wall_alpha and eff["viscosity"] == "contact")):
-        raise ConfigError(f"effects.viscosity = {eff['viscosity']!r}: needs a material with alpha > 0 or beta > 0"
-                          " (or, for 'contact', a wall with alpha > 0)")
-    if wall_alpha and eff["viscosity"] != "contact":
-        raise ConfigError(f"walls: alpha > 0 needs effects.viscosity = 'contact' (is {eff['viscosity']!r})")
-    if eff["artificial_stress"] and not eff["solid_stress"]:
-        raise ConfigError("effects.artificial_stress = true: needs effects.solid_stress = true")
+    """Reject effect combinations that need something the scene lacks: each effect's own checks."""
+    from .pipeline import check_effects as by_effect
+    by_effect(s)
 
 
 def _toml_value(v) -> str:
@@ -257,7 +253,7 @@ def _toml_value(v) -> str:
 def to_toml(s: dict) -> str:
     """Serialise a resolved scene as TOML (round-trips through `tomllib` and `resolve`)."""
     lines = []
-    for sec in SCHEMA:
+    for sec in schema()[0]:
         lines.append(f"[{sec}]")
         lines += [f"{k} = {_toml_value(v)}" for k, v in s[sec].items()]
         lines.append("")

@@ -5,14 +5,17 @@ the committed Sirono update and plastic limiting, then the checks for non-finite
 stops together).
 
 The halo: `decompose` (migration/rebalance), `build_halo` with reach 2 h_max + skin h_max, the wall mirrors and
-the neighbour lists padded by the skin are built together, every step by default. With `numerics.verlet = true`
-(Verlet lists, opt-in until the rebuild schedule has been validated on every seed scene) they are rebuilt only
-when some particle has moved more than a quarter of the skin (skin h_max / 4) since the last build, decided collectively (the global largest displacement:
-every rank rebuilds on the same step, on any rank count). In between, the same owned rows, ghosts, mirrors and
-lists serve; only the ghost and mirror fields are refreshed. Each particle then stays within skin h_max / 2 of its
-build position over a step (the time step keeps a step's motion below skin h_max / 4, `mpisph.timestep`), so no
-pair closer than 2 h can be missing from lists padded by skin h_max. A snapshot forces a rebuild on the next step,
-so a run resumed from it rebuilds on the same steps as the uninterrupted run (bitwise resume).
+the neighbour lists padded by skin h_max are built together. With Verlet lists (`numerics.verlet = true`, the
+default) they live for many steps: a list misses no pair closer than 2 h_ij while every particle is within
+skin h_max / 2 of its position at the build. At the start of each step the largest displacement since the build,
+d, and the largest speed, v_max, are reduced over all ranks (every rank decides alike, on any rank count); the
+lists are rebuilt when the budget left, skin h_max / 2 - d, is below 1.25 v_max dt (dt of the previous step, or
+of this one where the integrator knows it already, as leapfrog does). Otherwise the same owned
+rows, ghosts, mirrors and lists serve and only the ghost and mirror fields are refreshed, and the time step is
+held below (skin h_max / 2 - d) / v_max (`mpisph.timestep`), so the budget also covers the step's own motion.
+Right after a build (d = 0) that limit is skin h_max / (2 v_max), the limit of a run that rebuilds every step
+(`numerics.verlet = false`). A snapshot forces a rebuild on the next step, so a run resumed from it rebuilds on
+the same steps as the uninterrupted run (bitwise resume).
 """
 from __future__ import annotations
 
@@ -25,7 +28,6 @@ from .domain import SerialDomain
 from .integrators import INTEGRATORS
 from .neighbours import NeighbourError
 from .particles import Particles
-from .physics import plasticity, sirono
 from .solver import LocalSolver
 from .timestep import global_step
 from .walls import Walls
@@ -49,8 +51,8 @@ def initial_particles(scene: dict, pl, rank: int = 0, size: int = 1) -> Particle
         p.boundary[:] = data["boundary"][keep]
     if "body" in p:
         p.body[:] = data["body"][keep]
-    if "rho0p" in p:
-        p.rho0p[:], p.K[:], p.rho_cp[:], p.rho_cm[:] = sirono.initial_state(len(p), p.mat, p.rho, pl.table)
+    for effect, _ in pl.effect_options():
+        effect.initialise(p, pl.table)
     return p
 
 
@@ -87,6 +89,7 @@ class Simulation:
         self.force_rebuild = False  # set after a snapshot: the next step rebuilds (see module docstring)
         self._q = None  # owned + ghost + mirror rows of the last build
         self._x_build = None  # owned positions at the last build (m)
+        self.moved = 0.0  # largest displacement since the last build over all ranks (m), at the step's start
 
     # ---- pieces the integrators call ---------------------------------------------------------------------
     def halo(self) -> Particles:
@@ -102,6 +105,7 @@ class Simulation:
             self.timings["halo"] += time.perf_counter() - t0
             return q
         self.force_rebuild = False
+        self.moved = 0.0
         self.p = self.domain.decompose(self.p)
         q = self.domain.build_halo(self.p, self.reach)
         if self.walls:
@@ -126,13 +130,18 @@ class Simulation:
         return tuple(k for k in self.p.names if k not in self.CONSTANT_FIELDS)
 
     def _needs_rebuild(self) -> bool:
-        """True on every rank when the lists must be rebuilt (collective: one max reduction)."""
+        """True on every rank when the lists must be rebuilt (collective: two max reductions); sets `moved`."""
         if self._q is None or self.force_rebuild or self.skin == 0.0 or not self.numerics["verlet"]:
             return True
         n = self.p.n_local
         d = self.p.x[:n] - self._x_build
+        v = self.p.v[:n]
         moved = float(np.sqrt(np.max(np.einsum("ij,ij->i", d, d)))) if n else 0.0
-        return self.domain.max(moved) >= 0.25 * self.skin * self.h_max
+        vmax = float(np.sqrt(np.max(np.einsum("ij,ij->i", v, v)))) if n else 0.0
+        self.moved = self.domain.max(moved)
+        budget = 0.5 * self.skin * self.h_max - self.moved
+        dt = self.dt if self.dt_next is None else self.dt_next  # leapfrog knows this step's dt already
+        return budget <= 1.25 * self.domain.max(vmax) * dt
 
     def refresh(self, q: Particles, names) -> None:
         t0 = time.perf_counter()
@@ -156,16 +165,15 @@ class Simulation:
         return k
 
     def time_step(self, q: Particles, k) -> float:
-        return global_step(q, k, self.pl.table, self.numerics, self.h_max, self.skin, self.domain, self.step)
+        return global_step(q, k, self.pl.table, self.numerics, self.h_max, self.skin, self.domain, self.step,
+                           self.moved)
 
     def commit(self, q: Particles, k) -> None:
-        """Committed Sirono update and von Mises limiting of the owned rows; keep only owned rows."""
+        """The effects' committed updates (Sirono, von Mises) of the owned rows; keep only owned rows."""
         t0 = time.perf_counter()
         n = q.n_local
-        if self.pl.options.porosity:
-            sirono.commit_all(n, q.mat, q.rho, q.rho0p, q.K, q.rho_cp, q.rho_cm, self.pl.table, self.safeguards)
-        if self.pl.options.plasticity:
-            self.n_limited += plasticity.limit_all(n, q.mat, q.rho, q.S, self.pl.table, q.dim)
+        for effect, opts in self.pl.effect_options():
+            effect.commit(self, q, opts)
         if self.walls:
             self.n_reflected += self.walls.keep_inside(q, n)
         self.p = q.owned()
@@ -186,7 +194,8 @@ class Simulation:
         p = self.p
         bad_gid = np.inf
         bad_field = ""
-        for name in self.pl.integrated + (("rho0p", "K") if self.pl.options.porosity else ()):
+        names = list(self.pl.integrated) + list(self.pl.checked)
+        for name in names:
             arr = p.arrays[name]
             a = arr.reshape(len(p), int(np.prod(arr.shape[1:])))  # not -1: a rank may own no particle
             ok = np.isfinite(a).all(axis=1)
@@ -196,7 +205,6 @@ class Simulation:
                     bad_gid, bad_field = g, name
         g_all = self.domain.min(bad_gid)
         if np.isfinite(g_all):
-            names = list(self.pl.integrated) + ["rho0p", "K"]
             code = self.domain.min(float(names.index(bad_field)) if bad_gid == g_all else np.inf)
             raise NonFiniteError(f"step {self.step}: non-finite {names[int(code)]} of particle gid {int(g_all)} "
                                  f"at t = {self.t:.6e} s")

@@ -1,9 +1,11 @@
-"""The local solver: from owned + ghost particles to the rates of the owned ones. It knows nothing about MPI.
+"""The local solver: from owned + ghost particles to the time derivatives of the owned ones. It knows nothing
+about MPI (the domain object it is handed refreshes ghost fields).
 
-`LocalSolver.rates(p, domain)` runs the scene's pipeline: neighbour search, `prepare` on every row,
-(`contact_alpha` on owned rows, then the domain refreshes `alpha` on ghosts — the only halo field this stage
-produces), then the fused `rates` loop, and finally the rigid-body projection. Which stages exist is
-decided once, from the scene (`mpisph.pipeline`).
+`LocalSolver.rates(p, domain)` runs the pipeline's stages in order, each an object with a `run`: the neighbour
+search (unless the step's lists are in use), `prepare` on every row, the effects' stages before the pair loop
+(e.g. `contact_alpha`), each followed by the refresh on ghosts and wall mirrors of the fields it declares, the
+pair loop, and the rigid-body projection. Which stages exist is decided once, from the scene
+(`mpisph.pipeline`, from `mpisph.effects`).
 """
 from __future__ import annotations
 
@@ -13,12 +15,12 @@ import numpy as np
 
 from . import neighbours
 from .materials import RIGID as _RIGID
-from .rates import AV_CONTACT, AV_OFF, make_kernels
+from .pair_loop import make_loops, state
 from .rigid import rigid_accelerations
 
 
 @dataclass
-class Rates:
+class Derivatives:
     """Time derivatives of the owned rows (SI units) and the per-particle limits used by the time step."""
 
     dxdt: np.ndarray
@@ -33,6 +35,95 @@ class Rates:
     timings: dict = field(default_factory=dict)
 
 
+Rates = Derivatives  # the name used before the effect registry
+
+
+class Evaluation:
+    """What the stages of one evaluation share: the rows, the domain, the walls and the loops' state."""
+
+    def __init__(self, solver, p, domain, walls):
+        self.p, self.domain, self.walls = p, domain, walls
+        pl = solver.pl
+        n_all, dim = len(p), p.dim
+        wall_of, wall_tab = solver._wall_rows(walls)
+        offsets, index = solver.nb
+        arrays = {"x": p.x, "v": p.v, "m": p.m, "h": p.h, "rho": p.rho, "mat": p.mat, "table": pl.table,
+                  "p": np.empty(n_all), "c": np.empty(n_all), "irho": np.empty(n_all), "vol": np.empty(n_all),
+                  "params": pl.params, "offsets": offsets, "index": index, "wall_of": wall_of,
+                  "wall_tab": wall_tab}
+        for name, kind in pl.stage_arrays.items():
+            arrays[name] = np.empty(field_shape_of(kind, n_all, dim))
+        for name in dict(pl.options.at):
+            if name not in arrays:
+                arrays[name] = p.arrays[name]
+        self.arrays = arrays
+        self.st = state(pl.options, arrays)
+        self.wall_rows = (wall_of, wall_tab)
+
+
+def field_shape_of(kind: str, n: int, dim: int) -> tuple[int, ...]:
+    return {"scalar": (n,), "vector": (n, dim), "tensor": (n, dim, dim)}[kind]
+
+
+class NeighbourStage:
+    name = "neighbours"
+
+    def run(self, solver, p):
+        if not solver.step_nb:
+            solver.nb = None  # free the old lists before building new ones
+            solver.nb = solver.neighbours(p)
+
+
+class PrepareStage:
+    name = "eos"
+
+    def run(self, solver, ev):
+        solver.prepare(len(ev.p), ev.st)
+        if solver.pl.rigid_bodies:
+            ev.arrays["c"][solver.table[ev.p.mat, _RIGID] > 0] = 0.0  # a rigid body carries no sound wave
+
+
+class EffectStage:
+    """An effect's stage over the owned rows before the pair loop; then its declared fields go to the ghosts.
+
+    Its compiled function is the solver attribute of the stage's name (e.g. `solver.contact_alpha`)."""
+
+    def __init__(self, name, refresh):
+        self.name, self.refresh = name, refresh
+
+    def run(self, solver, ev):
+        getattr(solver, self.name)(ev.p.n_local, ev.st)
+        if self.refresh:
+            ev.domain.refresh(ev.p, self.refresh)
+            if ev.walls:
+                ev.walls.refresh(ev.p, self.refresh)
+
+
+class PairStage:
+    name = "pairs"
+
+    def run(self, solver, ev):
+        p, n, dim = ev.p, ev.p.n_local, ev.p.dim
+        opts = solver.opts
+        ev.dxdt = np.empty((n, dim))
+        ev.dvdt = np.empty((n, dim))
+        ev.drho = np.empty(n)
+        ev.dS = np.empty((n, dim, dim)) if opts.on("solid_stress") else np.zeros((0, dim, dim))
+        ev.mu_max = np.empty(n)
+        ev.wall_an = np.empty((n, opts.n_walls))
+        boundary = p.boundary if opts.boundary else np.zeros(0, dtype=np.int8)
+        solver.pair_loop(n, ev.st, boundary, ev.dxdt, ev.dvdt, ev.drho, ev.dS, ev.mu_max, ev.wall_an,
+                           solver.counters)
+
+
+class RigidStage:
+    name = "rigid"
+
+    def run(self, solver, ev):
+        rigid_accelerations(ev.p, ev.dvdt, ev.domain, solver.pl.rigid_bodies)
+        solver._freeze_rigid(ev.p, ev.drho, ev.dS)
+
+
 class LocalSolver:
     """Evaluates the right-hand side for one frozen set of effects (see `mpisph.pipeline.Pipeline`)."""
 
@@ -40,11 +131,23 @@ class LocalSolver:
         self.pl = pipeline
         self.opts = pipeline.options
         self.table = table
-        self.prepare, self.contact_alpha, self.kernel, self.strain_kernel = make_kernels(self.opts)
+        self.loops = make_loops(self.opts)
+        # the compiled loops, as attributes the benchmarks' stage clock can wrap
+        self.prepare = self.loops.prepare
+        self.pair_loop = self.loops.rates
+        self.strain_loop = self.loops.strain_rates
+        self.stages = [NeighbourStage(), PrepareStage()]
+        for name, fn, refresh in self.loops.before:
+            setattr(self, name, fn)
+            self.stages.append(EffectStage(name, refresh))
+        self.stages.append(PairStage())
+        if pipeline.rigid_bodies:
+            self.stages.append(RigidStage())
         self.counters = np.zeros(1, dtype=np.int64)  # [correction-matrix resets]
         self.cell_size = None  # set by the driver from the global largest h
         self.nb = None
         self.step_nb = False  # True while begin_step's lists are in use
+        self.last = None  # the last Evaluation (its state is reused by strain_rates)
 
     def neighbours(self, p, pad: float = 0.0):
         """CSR neighbour lists of the owned rows among all rows, padded by `pad` (m)."""
@@ -56,54 +159,23 @@ class LocalSolver:
         self.nb = self.neighbours(p, pad)
         self.step_nb = True
 
-    def rates(self, p, domain, walls=None) -> Rates:
-        opts = self.opts
-        self.last_wall_rows = wall_of, wall_tab = self._wall_rows(walls)
-        n_all, n = len(p), p.n_local
-        dim = p.dim
-        if not self.step_nb:
-            self.nb = None  # free the old lists before building new ones
-            self.nb = self.neighbours(p)
-        offsets, index = self.nb
-        S = p.S if opts.solid_stress else np.zeros((0, dim, dim))
-        rho0p = p.rho0p if opts.porosity else np.zeros(0)
-        K = p.K if opts.porosity else np.zeros(0)
-        pr = np.empty(n_all)
-        c = np.empty(n_all)
-        Slim = np.empty((n_all, dim, dim)) if opts.solid_stress else np.zeros((0, dim, dim))
-        R = np.empty((n_all, dim, dim)) if opts.artificial_stress else np.zeros((0, dim, dim))
-        self.prepare(n_all, p.mat, p.rho, rho0p, K, S, self.table, self.pl.as_epsilon, pr, Slim, c, R)
-        if self.pl.rigid_bodies:
-            c[self.table[p.mat, _RIGID] > 0] = 0.0  # a rigid body carries no sound wave
-        alpha = None
-        if opts.viscosity == AV_CONTACT:
-            alpha = p.alpha
-            self.contact_alpha(n, offsets, index, p.x, p.h, p.mat, self.table, wall_of, wall_tab, alpha)
-            domain.refresh(p, ("alpha",))
-            if walls:
-                walls.refresh(p, ("alpha",))
-        dxdt = np.empty((n, dim))
-        dvdt = np.empty((n, dim))
-        drho = np.empty(n)
-        dS = np.empty((n, dim, dim)) if opts.solid_stress else np.zeros((0, dim, dim))
-        mu_max = np.empty(n)
-        boundary = p.boundary if opts.boundary else np.zeros(0, dtype=np.int8)
-        wall_an = np.empty((n, opts.n_walls))
-        self.kernel(n, offsets, index, p.x, p.v, p.m, p.h, p.rho, K, p.mat, pr, Slim, c, R,
-                    alpha if alpha is not None else np.zeros(0), self.table, self.pl.g, boundary,
-                    self.pl.dp, self.pl.xsph_epsilon, wall_of, wall_tab, dxdt, dvdt, drho, dS, mu_max, wall_an,
-                    self.counters)
-        if self.pl.rigid_bodies:
-            rigid_accelerations(p, dvdt, domain, self.pl.rigid_bodies)
-            self._freeze_rigid(p, drho, dS)
-        self.last_pressure = pr
-        self.last_Slim = Slim
-        self.last_wall_an = wall_an
-        return Rates(dxdt, dvdt, drho, dS if opts.solid_stress else None, c[:n], mu_max,
-                     self._alpha_for_dt(alpha, n), wall_an if opts.n_walls else None, n_pairs=int(offsets[-1]))
+    def rates(self, p, domain, walls=None) -> Derivatives:
+        self.stages[0].run(self, p)
+        ev = Evaluation(self, p, domain, walls)
+        for stage in self.stages[1:]:
+            stage.run(self, ev)
+        self.last = ev
+        self.last_wall_rows = ev.wall_rows
+        self.last_pressure = ev.arrays["p"]
+        self.last_wall_an = ev.wall_an
+        n = p.n_local
+        alpha = p.alpha if self.opts.get("viscosity")[:1] == ("contact",) else None
+        return Derivatives(ev.dxdt, ev.dvdt, ev.drho, ev.dS if self.opts.on("solid_stress") else None,
+                           ev.arrays["c"][:n], ev.mu_max, self._alpha_for_dt(alpha, n),
+                           ev.wall_an if self.opts.n_walls else None, n_pairs=int(self.nb[0][-1]))
 
     def _wall_rows(self, walls):
-        """(wall_of, wall_tab) for the kernels: empty unless a wall is non-adhesive or has a contact alpha."""
+        """(wall_of, wall_tab) for the loops: empty unless a wall is non-adhesive or has a contact alpha."""
         if not self.opts.n_walls:
             return np.zeros(0, dtype=np.int8), np.zeros((0, 4))
         return walls.wall_of, walls.table
@@ -112,33 +184,29 @@ class LocalSolver:
         """The alpha the time step must respect: the contact rule's, none without viscosity, else the table's."""
         if alpha is not None:
             return alpha[:n]
-        if self.opts.viscosity == AV_OFF:
+        if not self.opts.on("viscosity"):
             return np.zeros(n)
         return None
 
     def strain_rates(self, p):
         """(drho, dS) of the owned rows from the current velocities, reusing the neighbour lists and the stage
-        deviator of the last `rates` call (positions, rho and S must not have changed since; v may have).
+        arrays of the last `rates` call (positions, rho and S must not have changed since; v may have).
 
         Ghost velocities must be current (refresh "v" first). dS is None without solid stress.
         """
-        opts = self.opts
+        ev = self.last
         n, dim = p.n_local, p.dim
-        offsets, index = self.nb
-        K = p.K if opts.porosity else np.zeros(0)
         drho = np.empty(n)
-        dS = np.empty((n, dim, dim)) if opts.solid_stress else np.zeros((0, dim, dim))
-        wall_of, wall_tab = self.last_wall_rows  # the rows of the last `rates`, whose lists this pass reuses
-        self.strain_kernel(n, offsets, index, p.x, p.v, p.m, p.h, p.rho, K, p.mat, self.last_Slim, self.table,
-                           wall_of, wall_tab, self.last_wall_an, drho, dS, self.counters)
+        dS = np.empty((n, dim, dim)) if self.opts.on("solid_stress") else np.zeros((0, dim, dim))
+        self.strain_loop(n, ev.st, ev.wall_an, drho, dS, self.counters)
         if self.pl.rigid_bodies:
             self._freeze_rigid(p, drho, dS)
-        return drho, dS if opts.solid_stress else None
+        return drho, dS if self.opts.on("solid_stress") else None
 
     def _freeze_rigid(self, p, drho, dS) -> None:
         """A rigid particle's density and stress do not evolve."""
         rig = self.table[p.mat[:p.n_local], _RIGID] > 0
         drho[rig] = 0.0
-        if self.opts.solid_stress:
+        if self.opts.on("solid_stress"):
             dS[rig] = 0.0
 

@@ -11,7 +11,7 @@ on the particles' side, the mirrors a rank needs are images of particles it alre
 
 Contact (default `adhesion = false`): a rigid target pushes and never pulls. The solver sums each wall's mirror
 terms apart and keeps them only for a particle the wall pushes (normal acceleration a_n > 0, see
-`mpisph.rates`); `adhesion = true` keeps every mirror term, so the target holds the body with the body's own
+`mpisph.pair_loop`); `adhesion = true` keeps every mirror term, so the target holds the body with the body's own
 tensile strength (the symmetric two-body collision of seed 5.1.1). Optional Coulomb friction (`friction` = mu_f)
 acts after each step on particles in contact: |dv_t| = min(|v_t|, mu_f a_n dt) against the sliding velocity.
 A wall's `alpha` puts Monaghan-Gingold viscosity on the particles within reach of its mirrors (`viscosity =

@@ -22,7 +22,7 @@ class StageClock:
     """
 
     PIECES = {"neighbours": "neighbours", "prepare": "prepare", "contact_alpha": "contact_alpha",
-              "kernel": "fused_rates", "strain_kernel": "strain_rates", "rates": "rates_call"}
+              "pair_loop": "fused_rates", "strain_loop": "strain_rates", "rates": "rates_call"}
 
     def __init__(self, solver):
         self.solver = solver
@@ -31,11 +31,11 @@ class StageClock:
         self.calls = dict.fromkeys(self.t, 0)
         self.pairs = 0
         self.last_kernel_args = None
-        if not hasattr(solver, "kernel"):
-            raise RuntimeError("bench: LocalSolver has no attribute 'kernel' (the fused rates kernel)")
+        if not hasattr(solver, "pair_loop"):
+            raise RuntimeError("bench: LocalSolver has no attribute 'pair_loop' (the compiled pair loop)")
         for attr, name in self.PIECES.items():
             if hasattr(solver, attr):
-                setattr(solver, attr, self._timed(getattr(solver, attr), name, attr == "kernel"))
+                setattr(solver, attr, self._timed(getattr(solver, attr), name, attr == "pair_loop"))
 
     def _timed(self, fn, name: str, is_kernel: bool):
         def timed(*args, **kwargs):

@@ -9,26 +9,32 @@ from .scenes import two_spheres
 
 LINEAR_DUST = {"eos": "linear", "rho0": 300.0, "K0": 3.0e5, "mu": 1.5e5}  # the Sirono dust's initial stiffness
 SIRONO_DUST = {"eos": "sirono"}  # material defaults: RBD dust, phi0 0.15, rho 300 kg/m^3
-#: (label, effects added, material keys added) applied one after the other
-EFFECT_STEPS = (
-    ("baseline: solid stress, linear EOS", {"solid_stress": True}, {}),
-    ("+ porosity (Sirono)", {"porosity": True}, {}),
-    ("+ plasticity", {"plasticity": True}, {}),
-    ("+ tensorial correction", {"tensorial_correction": True}, {}),
-    ("+ viscosity (all, alpha 1, beta 2)", {"viscosity": "all"}, {"alpha": 1.0, "beta": 2.0}),
-    ("+ artificial stress", {"artificial_stress": True}, {}),
-    ("+ xsph", {"xsph": True}, {}),
-    ("+ gravity", {"gravity": True}, {}),
-)
+BASELINE = "solid_stress"
+
+
+def effect_steps():
+    """(label, effects added, material keys added), applied one after the other: the baseline (solid stress,
+    linear EOS), then every other effect of the registry in its order, switched on as its `bench` says."""
+    from .. import effects
+    steps = [("baseline: solid stress, linear EOS", {BASELINE: True}, {})]
+    for e in effects.REGISTRY:
+        if e.name == BASELINE:
+            continue
+        value, mat = e.bench
+        what = f" ({value}{', ' if mat else ''}{', '.join(f'{k} {v}' for k, v in mat.items())})" if (
+            value is not True or mat) else ""
+        steps.append((f"+ {e.name.replace('_', ' ')}{what}", {e.name: value}, dict(mat)))
+    return tuple(steps)
 
 
 def _effect_scenes(isolated: bool):
     """[(label, effects, material)]: cumulative, or each effect on top of the porous baseline."""
     rows = []
     eff, extra = {}, {}
-    for i, (label, add, mat_add) in enumerate(EFFECT_STEPS):
+    steps = effect_steps()
+    for i, (label, add, mat_add) in enumerate(steps):
         if isolated and i >= 2:
-            eff_i, mat_i = {**EFFECT_STEPS[0][1], **EFFECT_STEPS[1][1], **add}, dict(mat_add)
+            eff_i, mat_i = {**steps[0][1], **steps[1][1], **add}, dict(mat_add)
         else:
             eff, extra = {**eff, **add}, {**extra, **mat_add}
             eff_i, mat_i = dict(eff), dict(extra)
@@ -57,7 +63,8 @@ def _cost(sc: dict, steps: int) -> dict:
 
 
 def bench_effects(n: int = 5000, steps: int = 5, isolated: bool = False, quiet: bool = False) -> dict:
-    from ..rates import make_kernels
+    from .. import effects
+    from ..pair_loop import make_loops
     say = (lambda *a: None) if quiet else (lambda *a: print(*a, flush=True))
     dx, speed = 1.0e-3, 0.5
     mode = "isolated (each on top of the porous baseline)" if isolated else "cumulative (one after the other)"
@@ -77,8 +84,7 @@ def bench_effects(n: int = 5000, steps: int = 5, isolated: bool = False, quiet: 
 
     # the same porous scene with every other effect false versus absent
     absent = {"solid_stress": True, "porosity": True}
-    explicit = {**absent, "plasticity": False, "tensorial_correction": False, "viscosity": "off",
-                "artificial_stress": False, "xsph": False, "gravity": False}
+    explicit = {**absent, **{e.name: e.default for e in effects.REGISTRY if e.name not in absent}}
     sa = two_spheres(n, SIRONO_DUST, absent, "bench_effects", speed, dx)
     sb = two_spheres(n, SIRONO_DUST, explicit, "bench_effects", speed, dx)
     oa, ob = (_pipeline_options(s) for s in (sa, sb))
@@ -87,7 +93,7 @@ def bench_effects(n: int = 5000, steps: int = 5, isolated: bool = False, quiet: 
         ca.append(_cost(sa, steps)["cpu_us_per_particle_step"])
         cb.append(_cost(sb, steps)["cpu_us_per_particle_step"])
     off = {"effects_absent": absent, "effects_explicit_off": explicit, "same_options": oa == ob,
-           "same_kernels": make_kernels(oa) is make_kernels(ob), "same_resolved_scene": sa == sb,
+           "same_kernels": make_loops(oa) is make_loops(ob), "same_resolved_scene": sa == sb,
            "absent_cpu_us_per_particle_step": min(ca), "explicit_off_cpu_us_per_particle_step": min(cb),
            "explicit_off_over_absent": min(cb) / min(ca), "absent_all_runs": ca, "explicit_off_all_runs": cb,
            # six runs of one compiled kernel on one scene: the run-to-run noise of every figure in the table

@@ -19,7 +19,6 @@ import numpy as np
 from numba import njit
 
 from ..kernels import dw_dr
-from ..rates import SOURCE_KEY
 from .clock import StageClock, repeat, timed_steps
 from .scenes import block_scene
 
@@ -27,16 +26,13 @@ from .scenes import block_scene
 # ---- reference pair loops (the machine's ceiling for a loop over the same CSR lists) --------------------------
 @functools.lru_cache(maxsize=None)
 def make_reference_loops(dim: int, kind: int):
-    """(gather, minimal_pair) compiled for one dimension and kernel (constants unrolled like `rates`)."""
+    """(gather, minimal_pair) compiled for one dimension and kernel (constants unrolled like the pair loop)."""
     DIM = dim
     KIND = kind
-    SRC = SOURCE_KEY  # closure constant: recompiles when kernels.py (dw_dr) changes, as in mpisph.rates
 
     @njit(cache=True)
     def gather(n, offsets, index, m, out):
         """out_i = sum_j m_j: only the irregular reads of the neighbour loop."""
-        if SRC < 0:
-            return
         for i in range(n):
             s = 0.0
             for k in range(offsets[i], offsets[i + 1]):
@@ -46,8 +42,6 @@ def make_reference_loops(dim: int, kind: int):
     @njit(cache=True)
     def minimal_pair(n, offsets, index, x, v, m, h, out):
         """out_i = sum_j m_j grad_i W_ij . v_ij (1/s): distance, kernel gradient and one dot product per pair."""
-        if SRC < 0:
-            return
         for i in range(n):
             s = 0.0
             for k in range(offsets[i], offsets[i + 1]):
@@ -95,7 +89,7 @@ def bench_solver(n: int = 30000, steps: int = 5, repeats: int = 5, integrator: s
 
     # the fused kernel alone, replayed on the arguments of its last call
     kargs = clock.last_kernel_args
-    raw_kernel = sim.solver.kernel.original
+    raw_kernel = sim.solver.pair_loop.original
     k_pairs = clock.kernel_pairs(kargs)
     kw, kc = repeat(lambda: raw_kernel(*kargs), repeats)
     # the reference loops and the neighbour search on precomputed lists of the current state

@@ -83,7 +83,7 @@ def max_phi_deviation(phi_sim, p_sim, curve: tuple[float, float, float, float], 
 
 
 # ---- per-particle state of the committed step -----------------------------------------------------------
-@njit  # not cached: it inlines eos/strength functions, whose edits numba's per-file cache key would miss
+@njit  # not cached on its own file: it inlines eos/strength functions
 def particle_state(n, mat, rho, rho0p, K, S, table, dim):
     """Per particle (rows 0..n-1): p (Pa), Sigma(phi) (Pa), Y(phi) (Pa), sqrt(3 J2) (Pa), c_P (m/s)."""
     p = np.empty(n)

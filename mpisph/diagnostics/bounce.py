@@ -38,7 +38,7 @@ class Bounce:
         self.final = (np.zeros((0, p.dim)), np.zeros(0), np.zeros(0))
         # the elastic-energy bound needs the Sirono state (porosity) of every projectile particle
         mats = np.unique(p.mat[: p.n_local][sel])
-        ok = bool(sim.pl.options.porosity) and all(sim.pl.table[int(k), EOS] == EOS_KINDS["sirono"] for k in mats)
+        ok = sim.pl.options.on("porosity") and all(sim.pl.table[int(k), EOS] == EOS_KINDS["sirono"] for k in mats)
         self.track_energy = sim.domain.min(1.0 if ok else 0.0) > 0  # same decision on every rank
         self.e_el_max, self.e_kin_end, self.e_kin0 = 0.0, None, None
         v, energies = self._state(sim, sel)

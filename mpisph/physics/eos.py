@@ -4,9 +4,8 @@ linear elastic: p = K0 (rho/rho0 - 1); Murnaghan (seed eq. 14): p = (K0/n) ((rho
 Sirono (seed eq. 7): the clipped elastic branch of `sirono.stage_pressure`. Pressure in Pa, compression positive.
 The bulk stiffness rho dp/drho sets the P-wave speed c_P = sqrt((K + 2 mu (1 - 1/d))/rho) (SPEC section 5).
 
-These small functions are not cached on their own (`@njit` without cache): numba keys a cached function on its
-own file only, so a cached copy here would keep a stale Sirono or strength law after an edit of those modules.
-They are compiled into the cached kernels that call them (mpisph.rates keys those on all these sources).
+These small functions are not cached on their own (`@njit` without cache): they are compiled into the cached
+loops that call them (the cache folder is keyed on all sources, see `mpisph/__init__.py`).
 """
 import math
 

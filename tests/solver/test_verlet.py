@@ -1,6 +1,7 @@
 """Verlet lists (mpisph.simulation): the halo, the wall mirrors and the padded neighbour lists live for many
 steps, and every pair closer than 2 h_ij is in the lists at every evaluation (both stages of every step)."""
 import numpy as np
+import pytest
 
 from mpisph import jobs, scene
 from mpisph.kernels import SUPPORT
@@ -13,10 +14,11 @@ def pairs_within(x, h, i):
     return np.flatnonzero(d < SUPPORT * 0.5 * (h + h[i]))
 
 
-def test_lists_hold_every_pair_and_live_for_many_steps():
+@pytest.mark.parametrize("integrator", ["predictor_corrector", "leapfrog"])
+def test_lists_hold_every_pair_and_live_for_many_steps(integrator):
     sc = scene.load(jobs.path("bouncing_aggregate"), ["bodies.aggregate.spacing=1.25e-4",
                                                       "bodies.aggregate.center=[0,0,0.55e-3]",
-                                                      "numerics.verlet=true"])
+                                                      f"numerics.integrator={integrator!r}"])
     sim = Simulation(sc)
     evaluate = sim.evaluate
     checked = {"n": 0, "missing": 0}
@@ -34,14 +36,16 @@ def test_lists_hold_every_pair_and_live_for_many_steps():
     sim.evaluate = checked_evaluate
     while sim.step < 400:  # contact from step ~40, compaction and rebound under way by step 400
         sim.advance()
-    assert checked["n"] == 2 * 400 and checked["missing"] == 0
+    evaluations = 2 * 400 if integrator == "predictor_corrector" else 400 + 1  # leapfrog: + its first step's
+    assert checked["n"] == evaluations and checked["missing"] == 0
     # the aggregate moves ~4e-4 h per step: the lists are rebuilt about every 10-30 steps, not every step
     assert 1 <= sim.n_halo_builds < 400 / 5
 
 
-def test_lists_are_rebuilt_every_step_by_default():
+def test_lists_are_rebuilt_every_step_without_verlet():
     sc = scene.load(jobs.path("bouncing_aggregate"), ["bodies.aggregate.spacing=1.25e-4",
-                                                      "bodies.aggregate.center=[0,0,0.55e-3]"])
+                                                      "bodies.aggregate.center=[0,0,0.55e-3]",
+                                                      "numerics.verlet=false"])
     sim = Simulation(sc)
     while sim.step < 20:
         sim.advance()

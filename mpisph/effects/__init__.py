@@ -1,0 +1,80 @@
+"""The effect registry: one ordered tuple of effects from which the run is built.
+
+Every physical term a scene can switch on is one module in this package, holding one `Effect`. An effect
+declares
+
+- its scene key `effects.<name>` (a bool, or one of `choices`) and its own table `[<name>]` of parameters with
+  defaults (`params`), which the scene schema is derived from;
+- `options(scene)`: its compile-time constants (hashable), which become part of the pipeline's `Options`;
+- `fields` (per-particle, allocated and migrated), `integrated` (advanced by the integrator, refreshed on ghosts
+  after a predictor), `stage_arrays` (scratch per evaluation, one row per owned + ghost row) and the halo fields
+  it produces in a stage (`halo`);
+- numba factories for its terms, each called with a `Build` (the constants of the composed loop) and returning
+  an njit function, or None where the effect has no such term:
+    `eos_state(i, st) -> (rho0p, K)`               the EOS's state (porosity)
+    `before_pairs(n_own, st)`                      a stage over the owned rows (then a halo refresh)
+    `prepare(i, st)`                               every row, before the pair loop (EOS-side work)
+    `row(i, st, sc, counters)`                     each owned row, before its pairs (reset scratch)
+    `gradient(i, gw, cg, st)`                      replaces the kernel gradient cg by a corrected one
+    `kinematic_pair(i, j, ck, vol_j, dv, cg, st, sc, Gs)`   velocity-gradient terms (rates and strain pass)
+    `pair(i, j, sk, r, r2, hij, inv_rr, dx, dv, gw, st, sc, accs)`   momentum and other pair terms (rates)
+    `kinematic_finish(i, st, sc, G, out)`          after the pairs (rates and strain pass), out = (drho, dS)
+    `finish(i, st, sc, acc, out)`                  after the pairs (rates), out = (dxdt, dvdt, mu_max)
+  and Python hooks `commit(sim, q)` (after a step) and `check(scene)` (combinations it needs).
+
+The pair loop (`mpisph.pair_loop`) is one skeleton that calls the composition of the enabled effects' terms in
+registry order; an effect that is off is not part of the composition (its code does not exist in the
+compiled loop, and its fields are not allocated). `st` is the tuple of arrays the loop reads: the core arrays
+at the fixed indices `CORE` below, then the arrays the enabled effects name in `reads`, at the indices
+`Build.at[name]`; `sc` is a per-row float scratch vector in which each effect owns `scratch` slots starting at
+`Build.sc[name]`; `params` (`st[PARAMS]`) holds the effects' scalar parameters from `values(scene)` at
+`Build.par[name]`.
+
+To add an effect: write its module with an `EFFECT = Effect(...)` (or subclass) and add it to `REGISTRY`.
+Tests may add one for a while with `registered(effect)`.
+"""
+from __future__ import annotations
+
+import contextlib
+
+from .base import (C, CORE, H, INDEX, IRHO, M, MAT, OFFSETS, P, PARAMS, RHO, TABLE, V, VOL,  # noqa: F401
+                   WALL_OF, WALL_TAB,
+                   X, Build, Effect)
+
+
+def _registry():
+    from . import (artificial_stress, gravity, plasticity, porosity, solid_stress, tensorial_correction,
+                   viscosity, xsph)
+    return [porosity.EFFECT, solid_stress.EFFECT, plasticity.EFFECT, tensorial_correction.EFFECT,
+            viscosity.EFFECT, artificial_stress.EFFECT, xsph.EFFECT, gravity.EFFECT]
+
+
+#: the effects, in the order their terms run (one line per effect)
+REGISTRY: list[Effect] = _registry()
+
+
+def names() -> tuple[str, ...]:
+    return tuple(e.name for e in REGISTRY)
+
+
+def by_name(name: str) -> Effect:
+    for e in REGISTRY:
+        if e.name == name:
+            return e
+    raise KeyError(name)
+
+
+@contextlib.contextmanager
+def registered(effect: Effect):
+    """Add `effect` to the end of the registry for the duration of a `with` block (tests)."""
+    from ..particles import FIELDS
+    added = [s for s in effect.field_specs if s.name not in FIELDS]
+    for s in added:
+        FIELDS[s.name] = s
+    REGISTRY.append(effect)
+    try:
+        yield effect
+    finally:
+        REGISTRY.remove(effect)
+        for s in added:
+            FIELDS.pop(s.name, None)

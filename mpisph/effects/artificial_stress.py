@@ -1,0 +1,64 @@
+"""Artificial stress against the tensile instability (Monaghan 2000; Gray, Monaghan & Swift 2001).
+
+  dv_i/dt += sum_j m_j f_ij^n (R_i + R_j)/(rho_i rho_j) . grad W_ij,   f_ij = W(r_ij) / W(dp)
+
+R_i (Pa) from the principal stresses of sigma_i = S_i - p_i I (`mpisph.physics.artificial_stress`), epsilon and
+the exponent n from the scene's [artificial_stress] table, dp the smallest initial spacing (m).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..kernels import w
+from ..materials import ConfigError
+from ..physics.artificial_stress import artificial_stress_tensor
+from .base import P, PARAMS, Build, Effect
+from .base import M as MASS
+from .compose import stable, term
+
+
+class ArtificialStress(Effect):
+    def options(self, scene):
+        return (True, float(scene["artificial_stress"]["exponent"]))
+
+    def values(self, scene):
+        return (float(scene["artificial_stress"]["epsilon"]), min(b["spacing"] for b in scene["bodies"]))
+
+    def check(self, scene):
+        if not scene["effects"]["solid_stress"]:
+            raise ConfigError("effects.artificial_stress = true: needs effects.solid_stress = true")
+
+    def prepare(self, b: Build):
+        DIM, SL, R, P0 = b.dim, b.at["Slim"], b.at["R"], b.par["artificial_stress"]
+
+        @term
+        def prepare(i, st):
+            Sl, p, params, Rr = st[SL], st[P], st[PARAMS], st[R]
+            sig = np.empty((DIM, DIM))
+            pi = p[i]
+            for a in range(DIM):
+                for c in range(DIM):
+                    sig[a, c] = Sl[i, a, c]
+                sig[a, a] -= pi
+            artificial_stress_tensor(sig, params[P0], DIM, Rr[i])
+        return stable(prepare, "astress.prepare|" + b.key("artificial_stress"))
+
+    def pair(self, b: Build):
+        DIM, KIND, R, P0 = b.dim, b.kernel, b.at["R"], b.par["artificial_stress"]
+        AS_N = b.options["artificial_stress"][1]
+
+        @term
+        def pair(i, j, sk, r, r2, hij, inv_rr, dx, dv, gw, st, sc, accs):
+            Rr, params, m = st[R], st[PARAMS], st[MASS]
+            fn = (w(r, hij, DIM, KIND) / w(params[P0 + 1], hij, DIM, KIND)) ** AS_N
+            mj = m[j]
+            for a in range(DIM):
+                s = 0.0
+                for c in range(DIM):
+                    s += (Rr[i, a, c] + Rr[j, a, c]) * inv_rr * gw[c]
+                accs[sk, a] += mj * fn * s
+        return stable(pair, "astress.pair|" + b.key("artificial_stress"))
+
+
+EFFECT = ArtificialStress("artificial_stress", __doc__.splitlines()[0], params={"epsilon": 0.3, "exponent": 4.0},
+                          positive=("epsilon",), stage_arrays={"R": "tensor"}, reads=("Slim", "R"))

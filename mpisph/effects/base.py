@@ -1,0 +1,124 @@
+"""The base of every effect: the `Effect` declaration, what its factories see (`Build`), and the indices of the
+core arrays in the pair loop's state tuple. See `mpisph.effects` for the whole protocol."""
+from __future__ import annotations
+
+import contextlib
+from dataclasses import dataclass, field
+
+#: indices of the core arrays in the loop's state tuple `st`
+CORE = ("x", "v", "m", "h", "rho", "mat", "table", "p", "c", "irho", "vol", "params", "offsets", "index",
+        "wall_of", "wall_tab")
+X, V, M, H, RHO, MAT, TABLE, P, C, IRHO, VOL, PARAMS, OFFSETS, INDEX, WALL_OF, WALL_TAB = range(len(CORE))
+
+
+@dataclass(frozen=True)
+class Build:
+    """What an effect's factories see: the loop's compile-time constants and where its data sits."""
+
+    dim: int
+    kernel: int
+    options: dict  # effect name -> its options tuple (enabled effects only)
+    at: dict  # array name -> index in st
+    sc: dict  # effect name -> first scratch slot
+    par: dict  # effect name -> first index in params
+    n_scratch: int
+    eos_state: object  # njit (i, st) -> (rho0p_i, K_i): the porosity model's state, (0, 0) without it
+
+    def __hash__(self):
+        return hash((self.dim, self.kernel, tuple(sorted(self.options.items())), tuple(sorted(self.at.items())),
+                     tuple(sorted(self.sc.items())), tuple(sorted(self.par.items()))))
+
+    def key(self, name: str) -> str:
+        """A text that identifies this build for effect `name` (numba's cache key of its composed terms)."""
+        return (f"{name}|d{self.dim}|k{self.kernel}|{sorted(self.options.items())}|{sorted(self.at.items())}|"
+                f"{sorted(self.sc.items())}|{sorted(self.par.items())}")
+
+
+@dataclass(frozen=True)
+class Effect:
+    """One physical effect; see the module docstring for what each attribute means."""
+
+    name: str
+    doc: str
+    default: object = False  # value of effects.<name> when absent: bool, or a string of `choices`
+    choices: tuple = ()
+    params: dict = field(default_factory=dict)  # [name] table: key -> default
+    positive: tuple = ()  # keys of `params` that must be > 0
+    fields: tuple = ()
+    integrated: tuple = ()
+    stage_arrays: dict = field(default_factory=dict)  # name -> "scalar" | "vector" | "tensor" (rows: n_all)
+    reads: tuple = ()  # array names (fields or any effect's stage arrays) the terms read through st
+    halo: dict = field(default_factory=dict)  # stage name -> fields it produces that ghosts need
+    scratch: int = 0  # float slots per owned row in sc
+    field_specs: tuple = ()  # particles.FieldSpec of new fields this effect introduces
+    checked: tuple = ()  # fields, besides the integrated ones, whose finiteness is checked after each step
+    bench: tuple = (True, {})  # how `bench effects` switches it on: (value of effects.<name>, material keys)
+
+    # ---- scene side ---------------------------------------------------------------------------------------
+    def enabled(self, scene: dict) -> bool:
+        v = scene["effects"][self.name]
+        return v not in (False, "off")
+
+    def options(self, scene: dict) -> tuple:
+        """Compile-time constants (only asked when enabled). Default: the scene value."""
+        return (scene["effects"][self.name],)
+
+    def values(self, scene: dict) -> tuple[float, ...]:
+        """Scalar run-time parameters put in `params` (only asked when enabled)."""
+        return tuple(float(scene[self.name][k]) for k in self.params if isinstance(self.params[k], float))
+
+    def check(self, scene: dict) -> None:
+        """Raise ConfigError where the scene lacks what this effect needs (only asked when enabled)."""
+
+    def check_off(self, scene: dict) -> None:
+        """Raise ConfigError where the scene needs this effect but has it off (only asked when disabled)."""
+
+    def stages(self, opts: tuple) -> tuple[str, ...]:
+        """Names of the stages this effect adds (for logs and summary.json)."""
+        return (self.name,)
+
+    def fields_for(self, opts: tuple) -> tuple[str, ...]:
+        return self.fields
+
+    def reads_for(self, opts: tuple) -> tuple[str, ...]:
+        return self.reads
+
+    def halo_for(self, opts: tuple) -> dict:
+        return self.halo
+
+    def initialise(self, p, table) -> None:
+        """Set this effect's fields of freshly built particles (default: zeros, as allocated)."""
+
+    # ---- numba factories (None: no such term) -------------------------------------------------------------
+    def eos_state(self, b: Build):
+        """njit (i, st) -> (rho0p_i, K_i) for the EOS; at most one enabled effect provides it."""
+        return None
+
+    def before_pairs(self, b: Build):
+        """njit (n_own, st): a stage over the owned rows before the pair loop; its `halo_for` stage fields
+        are then refreshed on ghosts."""
+        return None
+    def prepare(self, b: Build):
+        return None
+
+    def row(self, b: Build):
+        return None
+
+    def gradient(self, b: Build):
+        return None
+
+    def kinematic_pair(self, b: Build):
+        return None
+
+    def pair(self, b: Build):
+        return None
+
+    def kinematic_finish(self, b: Build):
+        return None
+
+    def finish(self, b: Build):
+        return None
+
+    # ---- Python hooks ---------------------------------------------------------------------------------------
+    def commit(self, sim, q, opts: tuple) -> None:
+        """After the integrator's last stage, on the owned rows of q."""

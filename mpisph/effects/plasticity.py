@@ -1,0 +1,48 @@
+"""Plasticity: von Mises limiting of the deviatoric stress by the shear strength Y(phi) (SPEC section 3).
+
+In every stage the pair terms read S limited to |S| <= Y (`limit_deviator` on the stage copy `Slim`); after each
+step the integrated S itself is limited (`limit_all`), counted in `n_limited`.
+"""
+from __future__ import annotations
+
+
+from .. import materials as MT
+from ..materials import ConfigError
+from ..physics import plasticity
+from ..physics.plasticity import limit_deviator
+from ..physics.strength import shear_strength
+from .base import MAT, RHO, TABLE, Build, Effect
+from .compose import stable, term
+
+
+class Plasticity(Effect):
+    def options(self, scene):
+        return (True,)
+
+    def check(self, scene):
+        if not scene["effects"]["solid_stress"]:
+            raise ConfigError("effects.plasticity = true: needs effects.solid_stress = true (von Mises acts on S)")
+        if not any(m["shear_model"] != "none" for m in scene["materials"].values()):
+            raise ConfigError("effects.plasticity = true: needs a material with a strength model "
+                              "(shear_model other than 'none')")
+
+    def stages(self, opts):
+        return ("von_mises",)
+
+    def prepare(self, b: Build):
+        DIM, SL = b.dim, b.at["Slim"]
+
+        @term
+        def prepare(i, st):
+            table, mat, rho, Sl = st[TABLE], st[MAT], st[RHO], st[SL]
+            row = table[mat[i]]
+            if row[MT.SHEAR_MODEL] >= 0.0:
+                y = shear_strength(rho[i] / row[MT.RHO0], row)
+                limit_deviator(Sl, i, y, int(row[MT.LIMITER]), DIM)
+        return stable(prepare, "plasticity.prepare|" + b.key("plasticity"))
+
+    def commit(self, sim, q, opts):
+        sim.n_limited += plasticity.limit_all(q.n_local, q.mat, q.rho, q.S, sim.pl.table, q.dim)
+
+
+EFFECT = Plasticity("plasticity", __doc__.splitlines()[0], reads=("Slim",))

@@ -1,0 +1,51 @@
+"""Porosity: the modified Sirono model (seed section 3, eq. 7-11; SPEC section 2).
+
+Per particle it keeps the stress-free density rho0' (kg/m^3) and the stored bulk modulus K(rho0') (Pa), which the
+EOS reads (`eos_state`); after every step the committed update moves rho0' along Sigma(phi) in compressive flow
+and T(phi) in tensile flow (`mpisph.physics.sirono.commit_all`). rho_c+ / rho_c- record the extreme densities.
+"""
+from __future__ import annotations
+
+
+from ..materials import ConfigError
+from ..physics import sirono
+from .base import Build, Effect
+from .compose import stable, term
+
+
+class Porosity(Effect):
+    def check(self, scene):
+        if not any(m["eos"] == "sirono" for m in scene["materials"].values()):
+            raise ConfigError("effects.porosity = true: needs a material with eos = 'sirono' (a Sigma(phi) curve); "
+                              "none given")
+
+    def check_off(self, scene):
+        sir = [n for n, m in scene["materials"].items() if m["eos"] == "sirono"]
+        if sir:
+            raise ConfigError(f"materials.{sir[0]}: eos = 'sirono' needs effects.porosity = true")
+
+    def options(self, scene):
+        return (True,)
+
+    def stages(self, opts):
+        return ("sirono",)
+
+    def eos_state(self, b: Build):
+        R0P, KK = b.at["rho0p"], b.at["K"]
+
+        @term
+        def eos_state(i, st):
+            rho0p, K = st[R0P], st[KK]
+            return rho0p[i], K[i]
+        return stable(eos_state, "porosity.eos_state|" + b.key("porosity"))
+
+    def initialise(self, p, table):
+        p.rho0p[:], p.K[:], p.rho_cp[:], p.rho_cm[:] = sirono.initial_state(len(p), p.mat, p.rho, table)
+
+    def commit(self, sim, q, opts):
+        n = q.n_local
+        sirono.commit_all(n, q.mat, q.rho, q.rho0p, q.K, q.rho_cp, q.rho_cm, sim.pl.table, sim.safeguards)
+
+
+EFFECT = Porosity("porosity", __doc__.splitlines()[0], fields=("rho0p", "K", "rho_cp", "rho_cm"),
+                  reads=("rho0p", "K"), checked=("rho0p", "K"))

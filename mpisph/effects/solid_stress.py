@@ -1,0 +1,100 @@
+"""Solid stress: the deviatoric stress S with Hooke's law and the Jaumann rate (seed eq. 2-6).
+
+  momentum      dv_i/dt += sum_j m_j (S_i + S_j)/(rho_i rho_j) . grad W_ij                  (seed eq. 2, 3)
+  velocity gradient G_i^ab = -sum_j V_j v_ij^a (C_i grad W_ij)^b
+  Hooke/Jaumann dS_i/dt = 2 mu (eps - tr(eps)/d I) + Omega S - S Omega, eps = sym G, Omega = skew G (seed eq. 4-6)
+
+S is integrated; the stage deviator `Slim` (S limited by von Mises when plasticity is on) is what the pair terms
+read. With it the P-wave speed counts the shear modulus. Units: Pa, Pa/s.
+"""
+from __future__ import annotations
+
+from numba import njit
+
+from ..physics.eos import bulk_stiffness, p_wave_speed
+from ..physics.strength import shear_modulus
+from .base import C, MAT, RHO, TABLE, Build, Effect
+from .base import M as MASS
+from .compose import stable, term
+
+
+@njit(inline="always")  # compiled into the cached terms that call it
+def stress_rate(i, G, mu_i, Slim, dS, dim):
+    """dS_i = 2 mu (eps - tr(eps)/d I) + Omega S - S Omega, eps = (G + G^T)/2, Omega = (G - G^T)/2 (seed eq. 4-6).
+
+    G^ab = dv^a/dx^b; with dR/dt = Omega R a rigid rotation carries S = R S0 R^T (sign fixed by
+    tests/solver/test_rigid_rotation.py).
+    """
+    tr = 0.0
+    for a in range(dim):
+        tr += G[a, a]
+    for a in range(dim):
+        for b in range(dim):
+            e = 0.5 * (G[a, b] + G[b, a])
+            if a == b:
+                e -= tr / dim
+            rot = 0.0
+            for k in range(dim):
+                rot += 0.5 * (G[a, k] - G[k, a]) * Slim[i, k, b] - Slim[i, a, k] * 0.5 * (G[k, b] - G[b, k])
+            dS[i, a, b] = 2.0 * mu_i * e + rot
+
+
+class SolidStress(Effect):
+    def options(self, scene):
+        return (True,)
+
+    def stages(self, opts):
+        return ("hooke",)
+
+    def prepare(self, b: Build):
+        DIM, S, SL, EOS = b.dim, b.at["S"], b.at["Slim"], b.eos_state
+
+        @term
+        def prepare(i, st):
+            Sl, Si, table, mat, c_, rho = st[SL], st[S], st[TABLE], st[MAT], st[C], st[RHO]
+            for a in range(DIM):
+                for c in range(DIM):
+                    Sl[i, a, c] = Si[i, a, c]
+            k_i = EOS(i, st)[1]
+            c_[i] = p_wave_speed(rho[i], k_i, table[mat[i]], DIM, True)
+        return stable(prepare, "solid.prepare|" + b.key("solid_stress"))
+
+    def kinematic_pair(self, b: Build):
+        DIM = b.dim
+
+        @term
+        def kinematic_pair(i, j, ck, vol_j, dv, cg, st, sc, Gs):
+            for a in range(DIM):
+                for c in range(DIM):
+                    Gs[ck, a, c] -= vol_j * dv[a] * cg[c]
+        return stable(kinematic_pair, "solid.kinematic_pair|" + b.key("solid_stress"))
+
+    def pair(self, b: Build):
+        DIM, SL = b.dim, b.at["Slim"]
+
+        @term
+        def pair(i, j, sk, r, r2, hij, inv_rr, dx, dv, gw, st, sc, accs):
+            Sl, m = st[SL], st[MASS]
+            mj = m[j]
+            for a in range(DIM):
+                s = 0.0
+                for c in range(DIM):
+                    s += (Sl[i, a, c] + Sl[j, a, c]) * gw[c]
+                accs[sk, a] += mj * (s * inv_rr)
+        return stable(pair, "solid.pair|" + b.key("solid_stress"))
+
+    def kinematic_finish(self, b: Build):
+        DIM, SL, EOS = b.dim, b.at["Slim"], b.eos_state
+
+        @term
+        def kinematic_finish(i, st, sc, G, out):
+            table, mat, rho, Sl, dS = st[TABLE], st[MAT], st[RHO], st[SL], out[1]
+            k_i = EOS(i, st)[1]
+            row = table[mat[i]]
+            mu_i = shear_modulus(bulk_stiffness(rho[i], k_i, row), row)
+            stress_rate(i, G, mu_i, Sl, dS, DIM)
+        return stable(kinematic_finish, "solid.kinematic_finish|" + b.key("solid_stress"))
+
+
+EFFECT = SolidStress("solid_stress", __doc__.splitlines()[0], default=True, fields=("S",), integrated=("S",),
+                     stage_arrays={"Slim": "tensor"}, reads=("S", "Slim"))

@@ -1,0 +1,135 @@
+"""Artificial viscosity (Monaghan & Gingold 1983; seed section 4.1 for the contact rule).
+
+  Pi_ij = (-alpha_ij c_ij mu_ij + beta_ij mu_ij^2) / rho_ij  for v_ij . r_ij < 0, else 0
+  mu_ij = h_ij v_ij . r_ij / (r_ij^2 + 0.01 h_ij^2)    (m/s);   dv_i/dt -= sum_j m_j Pi_ij grad W_ij
+
+Modes: "all" takes alpha and beta from the materials; "contact" (the seed's rule) first sets per particle
+alpha_i = alpha of its material, or the largest alpha of a neighbour of another material or of a wall with
+`alpha` > 0 whose mirror row is a neighbour (stage `contact_alpha`, whose alpha the ghosts then receive).
+mu_max (the largest |mu_ij| of an approaching pair with alpha_ij > 0) feeds the time step.
+"""
+from __future__ import annotations
+
+import math
+
+
+from .. import materials as MT
+from ..kernels import SUPPORT
+from ..materials import ConfigError
+from .base import C, H, MAT, RHO, TABLE, X, Build, Effect
+from .base import M as MASS
+from .compose import stable, term
+
+
+class Viscosity(Effect):
+    def options(self, scene):
+        mats = scene["materials"].values()
+        return (scene["effects"]["viscosity"], any(m["beta"] > 0 for m in mats))
+
+    def mode(self, opts) -> str:
+        return opts[0] if opts else "off"
+
+    def fields_for(self, opts):
+        return ("alpha",) if self.mode(opts) == "contact" else ()
+
+    def reads_for(self, opts):
+        return ("alpha", "offsets", "index", "wall_of", "wall_tab") if self.mode(opts) == "contact" else ()
+
+    def halo_for(self, opts):
+        return {"contact_alpha": ("alpha",)} if self.mode(opts) == "contact" else {}
+
+    def stages(self, opts):
+        return ("contact_alpha", "viscosity") if self.mode(opts) == "contact" else ("viscosity",)
+
+    def check(self, scene):
+        mode = scene["effects"]["viscosity"]
+        mats = scene["materials"].values()
+        wall_alpha = any(w["alpha"] > 0 for w in scene["walls"])
+        if not (any(m["alpha"] > 0 or m["beta"] > 0 for m in mats) or (wall_alpha and mode == "contact")):
+            raise ConfigError(f"effects.viscosity = {mode!r}: needs a material with alpha > 0 or beta > 0"
+                              " (or, for 'contact', a wall with alpha > 0)")
+        if wall_alpha and mode != "contact":
+            raise ConfigError(f"walls: alpha > 0 needs effects.viscosity = 'contact' (is {mode!r})")
+
+    def check_off(self, scene):
+        if any(w["alpha"] > 0 for w in scene["walls"]):
+            raise ConfigError("walls: alpha > 0 needs effects.viscosity = 'contact' (is 'off')")
+
+    def before_pairs(self, b: Build):
+        if self.mode(b.options["viscosity"]) != "contact":
+            return None
+        DIM, AL = b.dim, b.at["alpha"]
+        OFF, IDX, WOF, WTAB = b.at["offsets"], b.at["index"], b.at["wall_of"], b.at["wall_tab"]
+
+        @term
+        def contact_alpha(n_own, st):
+            x, h, mat, table, alpha = st[X], st[H], st[MAT], st[TABLE], st[AL]
+            offsets, index, wall_of, wall_tab = st[OFF], st[IDX], st[WOF], st[WTAB]
+            walls = wall_tab.shape[0] > 0
+            for i in range(n_own):
+                ai = table[mat[i], MT.ALPHA]
+                if ai == 0.0:
+                    for k in range(offsets[i], offsets[i + 1]):
+                        j = index[k]
+                        r2 = 0.0
+                        for a in range(DIM):
+                            r2 += (x[i, a] - x[j, a]) ** 2
+                        s = SUPPORT * 0.5 * (h[i] + h[j])
+                        if r2 < s * s:
+                            if mat[j] != mat[i]:
+                                ai = max(ai, table[mat[j], MT.ALPHA])
+                            if walls and wall_of[j] >= 0:
+                                ai = max(ai, wall_tab[wall_of[j], 3])
+                alpha[i] = ai
+        return stable(contact_alpha, "viscosity.contact_alpha|" + b.key("viscosity"))
+
+    def row(self, b: Build):
+        S0 = b.sc["viscosity"]
+
+        @term
+        def row(i, st, sc, counters):
+            sc[S0] = 0.0
+        return stable(row, "viscosity.row|" + b.key("viscosity"))
+
+    def pair(self, b: Build):
+        DIM, S0 = b.dim, b.sc["viscosity"]
+        mode, beta = b.options["viscosity"]
+        CONTACT = mode == "contact"
+        BETA = bool(beta)
+        AL = b.at["alpha"] if CONTACT else 0
+
+        @term
+        def pair(i, j, sk, r, r2, hij, inv_rr, dx, dv, gw, st, sc, accs):
+            table, mat, c, rho, m, alpha = st[TABLE], st[MAT], st[C], st[RHO], st[MASS], st[AL]
+            vr = 0.0
+            for a in range(DIM):
+                vr += dv[a] * dx[a]
+            if vr < 0.0:
+                mu = hij * vr / (r2 + 0.01 * hij * hij)
+                if CONTACT:
+                    aij = 0.5 * (alpha[i] + alpha[j])
+                else:
+                    aij = 0.5 * (table[mat[i], MT.ALPHA] + table[mat[j], MT.ALPHA])
+                pi_ij = -aij * 0.5 * (c[i] + c[j]) * mu
+                if BETA:
+                    pi_ij += 0.5 * (table[mat[i], MT.BETA] + table[mat[j], MT.BETA]) * mu * mu
+                s = -m[j] * pi_ij / (0.5 * (rho[i] + rho[j]))
+                for a in range(DIM):
+                    accs[sk, a] += s * gw[a]
+                if aij > 0.0 and -mu > sc[S0]:
+                    sc[S0] = -mu
+        return stable(pair, "viscosity.pair|" + b.key("viscosity"))
+
+    def finish(self, b: Build):
+        S0 = b.sc["viscosity"]
+
+        @term
+        def finish(i, st, sc, acc, out):
+            mu_max = out[2]
+            mu_max[i] = sc[S0]
+        return stable(finish, "viscosity.finish|" + b.key("viscosity"))
+
+
+EFFECT = Viscosity("viscosity", __doc__.splitlines()[0], default="off", choices=("off", "all", "contact"),
+                   scratch=1, bench=("all", {"alpha": 1.0, "beta": 2.0}))
+_ = math

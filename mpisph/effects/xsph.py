@@ -1,0 +1,53 @@
+"""XSPH: particles move with a smoothed velocity (Monaghan 1989).
+
+  dx_i/dt = v_i + eps_x sum_j (m_j / rho_ij) (v_j - v_i) W_ij,   rho_ij = (rho_i + rho_j)/2,  eps_x = xsph.epsilon
+"""
+from __future__ import annotations
+
+
+from ..kernels import w
+from .base import PARAMS, RHO, Build, Effect
+from .base import M as MASS
+from .compose import stable, term
+
+
+class Xsph(Effect):
+    def options(self, scene):
+        return (True,)
+
+    def values(self, scene):
+        return (float(scene["xsph"]["epsilon"]),)
+
+    def row(self, b: Build):
+        DIM, S0 = b.dim, b.sc["xsph"]
+
+        @term
+        def row(i, st, sc, counters):
+            for a in range(DIM):
+                sc[S0 + a] = 0.0
+        return stable(row, "xsph.row|" + b.key("xsph"))
+
+    def pair(self, b: Build):
+        DIM, KIND, S0 = b.dim, b.kernel, b.sc["xsph"]
+
+        @term
+        def pair(i, j, sk, r, r2, hij, inv_rr, dx, dv, gw, st, sc, accs):
+            rho, m = st[RHO], st[MASS]
+            wij = w(r, hij, DIM, KIND) * m[j] / (0.5 * (rho[i] + rho[j]))
+            for a in range(DIM):
+                sc[S0 + a] -= wij * dv[a]
+        return stable(pair, "xsph.pair|" + b.key("xsph"))
+
+    def finish(self, b: Build):
+        DIM, S0, P0 = b.dim, b.sc["xsph"], b.par["xsph"]
+
+        @term
+        def finish(i, st, sc, acc, out):
+            params, dxdt = st[PARAMS], out[0]
+            eps = params[P0]
+            for a in range(DIM):
+                dxdt[i, a] += eps * sc[S0 + a]
+        return stable(finish, "xsph.finish|" + b.key("xsph"))
+
+
+EFFECT = Xsph("xsph", __doc__.splitlines()[0], params={"epsilon": 0.5}, scratch=3)

@@ -1,0 +1,313 @@
+"""The pair loop: one skeleton of solid SPH whose terms come from the scene's effects (`mpisph.effects`).
+
+Core terms (always present; SPEC section 1, seed eq. 1-3):
+  continuity   d rho_i/dt = rho_i sum_j V_j v_ij . C_i grad W_ij                                   (seed eq. 1)
+  momentum     dv_i/dt = -sum_j m_j (p_i + p_j)/(rho_i rho_j) grad W_ij + (the effects' pair terms)   (seed eq. 2)
+  dx_i/dt = v_i (+ the effects' finishing terms)
+with V_j = m_j / rho_j, v_ij = v_i - v_j and grad W_ij = grad_i W(|x_i - x_j|, h_ij), h_ij = (h_i + h_j)/2.
+Everything else (stress, viscosity, artificial stress, XSPH, gravity, the tensorial correction, porosity in the
+EOS) is an effect's term, composed in registry order; an effect that is off is not compiled in.
+
+Three compiled loops per frozen `Options` (`make_loops`, cached in memory and by numba on disk):
+- `prepare(n_all, st)`: every row (owned and ghost): p (Pa) and c (m/s) from the EOS, 1/rho and V = m/rho,
+  then the effects' `prepare` terms (stage deviator, von Mises, artificial stress tensor);
+- `rates(n_own, st, ...)`: the owned rows, gather form, neighbours in their fixed order;
+- `strain_rates(n_own, st, ...)`: continuity and the velocity-gradient terms alone (leapfrog's second half).
+
+Decision (deviates from the SPEC's sigma_i/rho_i^2 + sigma_j/rho_j^2): the momentum pair terms use
+(sigma_i + sigma_j)/(rho_i rho_j) (Libersky & Petschek 1991), the energy conjugate of the seed's volume-form
+continuity and of the velocity gradient -sum_j V_j v_ij (x) grad W: the work of the stresses equals the change of
+the elastic energy pair by pair. The sigma/rho^2 form differs at density contrasts by the density ratio: a rigid
+disc of 3000 kg/m^3 on a 1000 kg/m^3 elastic block gained 20x its energy and sank through the block; with this
+form the energy is kept to 1e-3 (tests/solver). Both forms are antisymmetric and agree for equal densities.
+
+Non-adhesive walls (`n_walls` > 0): the momentum terms of the mirror rows of wall k (wall_of[j] = k), and their
+continuity and velocity-gradient terms where the pair recedes (v_ij . r_ij >= 0), go to sink 1 + k instead of
+sink 0 (an approaching mirror always compresses: that is how contact starts from p = 0). After the neighbour
+loop the wall's push on particle i is its normal acceleration a_n = n_k . acc_k (n_k the wall normal into the
+body, wall_tab[k] = (axis, sign, adhesive, alpha)). A wall that pushes (a_n > 0) is in contact: its sink joins
+the particle's sums. A wall that would pull is not: its sink is dropped, so a rigid target never holds the body
+in tension. wall_an[i, k] = a_n (0 when not in contact) feeds friction and the strain pass. Adhesive walls keep
+every mirror term in sink 0.
+"""
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from .effects import (CORE, IRHO, MAT, OFFSETS, INDEX, P, RHO, TABLE, VOL, WALL_OF, WALL_TAB, Build, C, H, M,
+                      V, X, by_name)
+from .effects.compose import compose, stable, term
+from .kernels import SUPPORT, dw_dr, dw_shape, norm
+from .physics.eos import p_wave_speed, pressure
+
+#: LLVM flags for the pair loop: fused multiply-add and reciprocal multiplication only (no NaN/inf
+#: assumptions: Sigma is +inf at phi2 and non-finite values must stay detectable). The code is the same on
+#: every rank, so results stay rank-count independent.
+FAST = {"contract", "arcp"}
+
+
+@dataclass(frozen=True)
+class Options:
+    """Compile-time switches of the right-hand side (hashable: loops are cached per value).
+
+    `effects` holds (name, options) of the enabled effects in registry order; `at`, `sc` and `par` where their
+    arrays, scratch slots and parameters sit (see `mpisph.effects`)."""
+
+    dim: int = 3
+    kernel: int = 0
+    boundary: bool = False  # some particles are fixed boundary particles
+    n_walls: int = 0  # > 0: a wall is non-adhesive or has a contact alpha; the loops read wall_of/wall_tab
+    effects: tuple = ()
+    at: tuple = ()
+    sc: tuple = ()
+    par: tuple = ()
+    n_scratch: int = 0
+
+    def on(self, name: str) -> bool:
+        return any(n == name for n, _ in self.effects)
+
+    def get(self, name: str):
+        """The options tuple of effect `name`, or () when it is off."""
+        for n, o in self.effects:
+            if n == name:
+                return o
+        return ()
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(n for n, _ in self.effects)
+
+
+def _build(opts: Options, eos_state) -> Build:
+    return Build(opts.dim, opts.kernel, dict(opts.effects), dict(opts.at), dict(opts.sc), dict(opts.par),
+                 opts.n_scratch, eos_state)
+
+
+@term
+def _no_eos_state(i, st):
+    return 0.0, 0.0
+
+
+stable(_no_eos_state, "core.no_eos_state")
+
+
+@dataclass(frozen=True)
+class Loops:
+    prepare: object
+    before: tuple  # (stage name, njit (n_own, st), halo fields) of the effects' stages before the pair loop
+    rates: object
+    strain_rates: object
+
+
+@functools.lru_cache(maxsize=None)
+def make_loops(opts: Options) -> Loops:
+    """Compile the loops for `opts` (see the module docstring)."""
+    effs = [(by_name(n), o) for n, o in opts.effects]
+    eos = [e.eos_state(_build(opts, None)) for e, _ in effs]
+    eos = [f for f in eos if f is not None]
+    if len(eos) > 1:
+        raise ValueError("two effects provide the EOS state")
+    b = _build(opts, eos[0] if eos else _no_eos_state)
+    EOS = b.eos_state
+    terms = {kind: [getattr(e, kind)(b) for e, _ in effs] for kind in
+             ("prepare", "row", "gradient", "kinematic_pair", "pair", "kinematic_finish", "finish")}
+    grads = [g for g in terms["gradient"] if g is not None]
+    if len(grads) > 1:
+        raise ValueError("two effects replace the kernel gradient")
+    PREP, ROW, KPAIR, PAIR, KFIN, FIN = (compose(k, [t for t in terms[k] if t is not None]) for k in
+                                         ("prepare", "row", "kinematic_pair", "pair", "kinematic_finish",
+                                          "finish"))
+    GRAD = grads[0] if grads else None
+    CORRECTED = GRAD is not None
+    if GRAD is None:
+        GRAD = compose("gradient", [])
+    before = []
+    for e, o in effs:
+        f = e.before_pairs(b)
+        if f is not None:
+            stage = e.stages(o)[0]
+            before.append((stage, f, tuple(e.halo_for(o).get(stage, ()))))
+    DIM = opts.dim
+    KIND = opts.kernel
+    NW = opts.n_walls
+    WALLS = NW > 0
+    BOUND = opts.boundary
+    NSC = max(opts.n_scratch, 1)
+
+    @njit(cache=True)
+    def prepare(n_all, st):
+        """Per-row stage quantities: p (Pa), c (m/s), 1/rho, V; then the effects' prepare terms."""
+        rho, m, table, mat = st[RHO], st[M], st[TABLE], st[MAT]
+        p, c, irho, vol = st[P], st[C], st[IRHO], st[VOL]
+        for i in range(n_all):
+            row = table[mat[i]]
+            rho0p_i, k_i = EOS(i, st)
+            p[i] = pressure(rho[i], rho0p_i, k_i, row)
+            c[i] = p_wave_speed(rho[i], k_i, row, DIM, False)
+            irho[i] = 1.0 / rho[i]
+            vol[i] = m[i] * irho[i]
+            PREP(i, st)
+
+    @njit(cache=True, fastmath=FAST)
+    def rates(n_own, st, boundary, dxdt, dvdt, drho, dS, mu_max, wall_an, counters):
+        """Fill dxdt (m/s), dvdt (m/s^2), drho (kg/m^3/s), dS (Pa/s), mu_max (m/s), wall_an (m/s^2) of owned rows."""
+        x, v, m, h, rho, p = st[X], st[V], st[M], st[H], st[RHO], st[P]
+        irho, vol, offsets, index = st[IRHO], st[VOL], st[OFFSETS], st[INDEX]
+        wall_of, wall_tab = st[WALL_OF], st[WALL_TAB]
+        Gs = np.zeros((NW + 1, DIM, DIM))
+        accs = np.zeros((NW + 1, DIM))
+        drs = np.zeros(NW + 1)
+        gw = np.zeros(DIM)
+        cg = np.zeros(DIM)
+        dv = np.zeros(DIM)
+        dx = np.zeros(DIM)
+        sc = np.zeros(NSC)
+        out = (dxdt, dvdt, mu_max)
+        kout = (drho, dS)
+        for i in range(n_own):
+            rho_i = rho[i]
+            hi = h[i]
+            inv_hi = 1.0 / hi
+            fac_i = norm(hi, DIM, KIND) * inv_hi  # dW/dr = fac * dw_shape(q) for pairs of equal h
+            ROW(i, st, sc, counters)
+            for w_ in range(NW + 1):
+                drs[w_] = 0.0
+                for a in range(DIM):
+                    accs[w_, a] = 0.0
+                    for b_ in range(DIM):
+                        Gs[w_, a, b_] = 0.0
+            for k in range(offsets[i], offsets[i + 1]):
+                j = index[k]
+                r2 = 0.0
+                for a in range(DIM):
+                    dx[a] = x[i, a] - x[j, a]
+                    r2 += dx[a] * dx[a]
+                r = math.sqrt(r2)
+                hij = 0.5 * (hi + h[j])
+                if r == 0.0 or r >= SUPPORT * hij:  # lists may be padded beyond the support
+                    continue
+                vr = 0.0
+                for a in range(DIM):
+                    dv[a] = v[i, a] - v[j, a]
+                    vr += dv[a] * dx[a]
+                sk = 0  # sink of the momentum terms: 0 the particle's sums, 1 + k wall k's mirror terms
+                ck = 0  # sink of the continuity and velocity-gradient terms
+                if WALLS:
+                    wk = wall_of[j]
+                    if wk >= 0 and wall_tab[wk, 2] == 0.0:
+                        sk = 1 + wk
+                        if vr >= 0.0:
+                            ck = sk
+                if h[j] == hi:
+                    f = fac_i * dw_shape(r * inv_hi, KIND) / r
+                else:
+                    f = dw_dr(r, hij, DIM, KIND) / r
+                for a in range(DIM):
+                    gw[a] = f * dx[a]
+                if CORRECTED:
+                    GRAD(i, gw, cg, st)
+                    vdotg = 0.0
+                    for a in range(DIM):
+                        vdotg += dv[a] * cg[a]
+                    vol_j = vol[j]
+                    drs[ck] += vol_j * vdotg
+                    KPAIR(i, j, ck, vol_j, dv, cg, st, sc, Gs)
+                else:
+                    vol_j = vol[j]
+                    drs[ck] += vol_j * (f * vr)
+                    KPAIR(i, j, ck, vol_j, dv, gw, st, sc, Gs)
+                inv_rr = irho[i] * irho[j]  # symmetric in i, j: pair terms stay antisymmetric to the bit
+                s = -m[j] * ((p[i] + p[j]) * inv_rr)
+                for a in range(DIM):
+                    accs[sk, a] += s * gw[a]
+                PAIR(i, j, sk, r, r2, hij, inv_rr, dx, dv, gw, st, sc, accs)
+            if WALLS:
+                for w_ in range(NW):
+                    an = accs[1 + w_, int(wall_tab[w_, 0])] * wall_tab[w_, 1]
+                    if an > 0.0:  # the wall pushes: in contact
+                        wall_an[i, w_] = an
+                        drs[0] += drs[1 + w_]
+                        for a in range(DIM):
+                            accs[0, a] += accs[1 + w_, a]
+                            for b_ in range(DIM):
+                                Gs[0, a, b_] += Gs[1 + w_, a, b_]
+                    else:
+                        wall_an[i, w_] = 0.0
+            drho[i] = rho_i * drs[0]
+            mu_max[i] = 0.0
+            for a in range(DIM):
+                dxdt[i, a] = v[i, a]
+                dvdt[i, a] = accs[0, a]
+            FIN(i, st, sc, accs[0], out)
+            KFIN(i, st, sc, Gs[0], kout)
+            if BOUND and boundary[i] != 0:
+                for a in range(DIM):
+                    dvdt[i, a] = 0.0
+
+    @njit(cache=True)
+    def strain_rates(n_own, st, wall_an, drho, dS, counters):
+        """Only the velocity-gradient part of `rates`: drho (kg/m^3/s) and dS (Pa/s) of owned rows.
+
+        Mirror rows of a non-adhesive wall count where the pair approaches or the last `rates` found that wall
+        in contact (wall_an[i, k] > 0), as in `rates`."""
+        x, v, h, vol, offsets, index = st[X], st[V], st[H], st[VOL], st[OFFSETS], st[INDEX]
+        wall_of, wall_tab, rho = st[WALL_OF], st[WALL_TAB], st[RHO]
+        Gs = np.zeros((1, DIM, DIM))
+        gw = np.zeros(DIM)
+        cg = np.zeros(DIM)
+        dv = np.zeros(DIM)
+        sc = np.zeros(NSC)
+        kout = (drho, dS)
+        for i in range(n_own):
+            ROW(i, st, sc, counters)
+            for a in range(DIM):
+                for b_ in range(DIM):
+                    Gs[0, a, b_] = 0.0
+            dr = 0.0
+            for k in range(offsets[i], offsets[i + 1]):
+                j = index[k]
+                r2 = 0.0
+                vr = 0.0
+                for a in range(DIM):
+                    d = x[i, a] - x[j, a]
+                    dv[a] = v[i, a] - v[j, a]
+                    r2 += d * d
+                    vr += dv[a] * d
+                if WALLS:
+                    wk = wall_of[j]
+                    if wk >= 0 and wall_tab[wk, 2] == 0.0 and wall_an[i, wk] <= 0.0 and vr >= 0.0:
+                        continue
+                r = math.sqrt(r2)
+                hij = 0.5 * (h[i] + h[j])
+                if r == 0.0 or r >= SUPPORT * hij:
+                    continue
+                f = dw_dr(r, hij, DIM, KIND) / r
+                for a in range(DIM):
+                    gw[a] = f * (x[i, a] - x[j, a])
+                if CORRECTED:
+                    GRAD(i, gw, cg, st)
+                else:
+                    for a in range(DIM):
+                        cg[a] = gw[a]
+                vol_j = vol[j]
+                for a in range(DIM):
+                    dr += vol_j * dv[a] * cg[a]
+                KPAIR(i, j, 0, vol_j, dv, cg, st, sc, Gs)
+            drho[i] = rho[i] * dr
+            KFIN(i, st, sc, Gs[0], kout)
+
+    return Loops(prepare, tuple(before), rates, strain_rates)
+
+
+def state(opts: Options, arrays: dict) -> tuple:
+    """The loops' state tuple from named arrays (core names first, then the effects' `at` order)."""
+    order = sorted(dict(opts.at).items(), key=lambda kv: kv[1])
+    return tuple(arrays[name] for name, _ in order)
+
+
+_ = (CORE, C, np)
