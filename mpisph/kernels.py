@@ -45,6 +45,20 @@ def w(r, h, dim, kind):
 
 
 @njit(cache=True)
+def w_shape(q, kind):
+    """Dimensionless kernel shape (W = norm(h) * w_shape(r/h)); 0 for q >= 2."""
+    if q >= 2.0:
+        return 0.0
+    if kind != WENDLAND_C2:
+        if q < 1.0:
+            return 1.0 - 1.5 * q * q + 0.75 * q * q * q
+        t = 2.0 - q
+        return 0.25 * t * t * t
+    t = 1.0 - 0.5 * q
+    return t * t * t * t * (1.0 + 2.0 * q)
+
+
+@njit(cache=True)
 def dw_dr(r, h, dim, kind):
     """Radial derivative dW/dr in 1/m^(dim+1); grad_i W_ij = dW/dr * r_ij / r."""
     q = r / h

@@ -42,7 +42,7 @@ from numba import njit
 from .effects import (CORE, IRHO, MAT, OFFSETS, INDEX, P, RHO, TABLE, VOL, WALL_OF, WALL_TAB, Build, C, H, M,
                       V, X, by_name)
 from .effects.compose import compose, stable, term
-from .kernels import SUPPORT, dw_dr, dw_shape, norm
+from .kernels import SUPPORT, dw_dr, dw_shape, norm, w, w_shape
 from .physics.eos import p_wave_speed, pressure
 
 #: LLVM flags for the pair loop: fused multiply-add and reciprocal multiplication only (no NaN/inf
@@ -138,6 +138,7 @@ def make_loops(opts: Options) -> Loops:
     WALLS = NW > 0
     BOUND = opts.boundary
     NSC = max(opts.n_scratch, 1)
+    NEEDS_W = any(e.needs_w for e, _ in effs)  # W(r, h_ij) once per pair for every effect that reads it
 
     @njit(cache=True)
     def prepare(n_all, st):
@@ -173,7 +174,8 @@ def make_loops(opts: Options) -> Loops:
             rho_i = rho[i]
             hi = h[i]
             inv_hi = 1.0 / hi
-            fac_i = norm(hi, DIM, KIND) * inv_hi  # dW/dr = fac * dw_shape(q) for pairs of equal h
+            norm_i = norm(hi, DIM, KIND)
+            fac_i = norm_i * inv_hi  # dW/dr = fac * dw_shape(q) and W = norm * w_shape(q) for pairs of equal h
             ROW(i, st, sc, counters)
             for w_ in range(NW + 1):
                 drs[w_] = 0.0
@@ -203,10 +205,16 @@ def make_loops(opts: Options) -> Loops:
                         sk = 1 + wk
                         if vr >= 0.0:
                             ck = sk
+                wr = 0.0
                 if h[j] == hi:
-                    f = fac_i * dw_shape(r * inv_hi, KIND) / r
+                    q = r * inv_hi
+                    f = fac_i * dw_shape(q, KIND) / r
+                    if NEEDS_W:
+                        wr = norm_i * w_shape(q, KIND)
                 else:
                     f = dw_dr(r, hij, DIM, KIND) / r
+                    if NEEDS_W:
+                        wr = w(r, hij, DIM, KIND)
                 for a in range(DIM):
                     gw[a] = f * dx[a]
                 if CORRECTED:
@@ -225,7 +233,7 @@ def make_loops(opts: Options) -> Loops:
                 s = -m[j] * ((p[i] + p[j]) * inv_rr)
                 for a in range(DIM):
                     accs[sk, a] += s * gw[a]
-                PAIR(i, j, sk, r, r2, hij, inv_rr, dx, dv, gw, st, sc, accs)
+                PAIR(i, j, sk, r, r2, hij, wr, inv_rr, dx, dv, gw, st, sc, accs)
             if WALLS:
                 for w_ in range(NW):
                     an = accs[1 + w_, int(wall_tab[w_, 0])] * wall_tab[w_, 1]

@@ -48,7 +48,9 @@ def test_bench_solver_smoke(tmp_path):
         assert isinstance(res[key], float) and math.isfinite(res[key]) and res[key] > 0, (key, res[key])
     assert set(res["stages_s_per_step"]) == set(STAGES) == set(res["stages_cpu_s_per_step"])
     assert all(math.isfinite(v) and v >= 0 for v in res["stages_cpu_s_per_step"].values())
-    assert res["stages_cpu_s_per_step"]["fused_rates"] > 0 and res["stages_cpu_s_per_step"]["neighbours"] > 0
+    assert res["stages_cpu_s_per_step"]["fused_rates"] > 0
+    # Verlet lists: the neighbour stage has a cost exactly on the timed steps that rebuilt the lists
+    assert (res["stages_cpu_s_per_step"]["neighbours"] > 0) == (res["neighbour_rebuilds_in_timed_steps"] > 0)
     assert res["particles"] == SIDE ** 3
     # predictor-corrector evaluates the rates twice per step
     assert res["rates_evaluations_per_step"] == 2

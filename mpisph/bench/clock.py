@@ -67,6 +67,7 @@ def timed_steps(sim, clock: StageClock, steps: int) -> dict:
     before = clock.snapshot()
     sim_t0 = dict(sim.timings)
     n_pairs0 = sim.n_pairs
+    builds0 = sim.n_halo_builds
     n = sim.p.n_local
     walls, cpus = [], []
     for _ in range(steps):
@@ -83,7 +84,8 @@ def timed_steps(sim, clock: StageClock, steps: int) -> dict:
     return {"wall_s": wall, "cpu_s": cpu, "steps": steps, "n": n, "stages_s": st, "stages_cpu_s": st_cpu,
             "step_cpu_median_s": statistics.median(cpus), "step_wall_median_s": statistics.median(walls),
             "kernel_calls": clock.calls["fused_rates"] - before["calls"]["fused_rates"],
-            "pairs": clock.pairs - before["pairs"], "sim_pairs": sim.n_pairs - n_pairs0}
+            "pairs": clock.pairs - before["pairs"], "sim_pairs": sim.n_pairs - n_pairs0,
+            "neighbour_rebuilds": sim.n_halo_builds - builds0}
 
 
 def _split(d: dict, total: float, halo: float, commit: float) -> dict:
@@ -92,7 +94,8 @@ def _split(d: dict, total: float, halo: float, commit: float) -> dict:
           "fused_rates": d["fused_rates"], "strain_rates": d["strain_rates"],
           "rates_other": max(d["rates_call"] - d["neighbours"] - d["prepare"] - d["contact_alpha"]
                              - d["fused_rates"], 0.0),
-          "halo": halo, "commit": commit}
+          # the step's neighbour search runs inside the halo build (Simulation.halo): counted once, as neighbours
+          "halo": max(halo - d["neighbours"], 0.0), "commit": commit}
     st["integrator_other"] = max(total - sum(st.values()), 0.0)
     return st
 

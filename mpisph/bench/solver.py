@@ -140,6 +140,7 @@ def bench_solver(n: int = 30000, steps: int = 5, repeats: int = 5, integrator: s
         "step_cpu_median_s": r["step_cpu_median_s"],
         "cpu_share": r["cpu_s"] / r["wall_s"],
         "rates_evaluations_per_step": r["kernel_calls"] / steps,
+        "neighbour_rebuilds_in_timed_steps": r["neighbour_rebuilds"],
         "stages_s_per_step": {k: v / steps for k, v in r["stages_s"].items()},
         "stages_cpu_s_per_step": {k: v / steps for k, v in r["stages_cpu_s"].items()},
         "stages_cpu_fraction": {k: v / r["cpu_s"] for k, v in r["stages_cpu_s"].items()},
@@ -179,7 +180,8 @@ def _print_solver(r: dict, targets: dict) -> None:
     print(f"  neighbour search: {r['neighbour_search_pairs_per_cpu_s']:.3e} pairs per CPU-s")
     print(f"  whole steps: {r['particle_steps_per_cpu_s']:.3e} particle-steps per CPU-s, "
           f"{r['particle_steps_per_s']:.3e} per wall-s ({r['step_cpu_s'] * 1e3:.1f} ms CPU, {r['step_s'] * 1e3:.1f} ms "
-          f"wall per step, {r['rates_evaluations_per_step']:.0f} rate evaluations/step)")
+          f"wall per step, {r['rates_evaluations_per_step']:.0f} rate evaluations/step, "
+          f"{r['neighbour_rebuilds_in_timed_steps']} neighbour-list rebuilds in the timed steps)")
     print(f"    {'stage':<17} {'CPU ms/step':>11} {'share':>7} {'wall ms/step':>13}")
     for k, v in r["stages_cpu_s_per_step"].items():
         print(f"    {k:<17} {v * 1e3:11.2f} {100 * r['stages_cpu_fraction'][k]:6.1f}% "

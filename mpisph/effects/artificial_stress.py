@@ -12,7 +12,7 @@ import numpy as np
 from ..kernels import w
 from ..materials import ConfigError
 from ..physics.artificial_stress import artificial_stress_tensor
-from .base import P, PARAMS, Build, Effect
+from .base import H, P, PARAMS, Build, Effect
 from .base import M as MASS
 from .compose import stable, term
 
@@ -43,14 +43,33 @@ class ArtificialStress(Effect):
             artificial_stress_tensor(sig, params[P0], DIM, Rr[i])
         return stable(prepare, "astress.prepare|" + b.key("artificial_stress"))
 
-    def pair(self, b: Build):
-        DIM, KIND, R, P0 = b.dim, b.kernel, b.at["R"], b.par["artificial_stress"]
-        AS_N = b.options["artificial_stress"][1]
+    def row(self, b: Build):
+        DIM, KIND, P0, S0 = b.dim, b.kernel, b.par["artificial_stress"], b.sc["artificial_stress"]
 
         @term
-        def pair(i, j, sk, r, r2, hij, inv_rr, dx, dv, gw, st, sc, accs):
-            Rr, params, m = st[R], st[PARAMS], st[MASS]
-            fn = (w(r, hij, DIM, KIND) / w(params[P0 + 1], hij, DIM, KIND)) ** AS_N
+        def row(i, st, sc, counters):
+            h, params = st[H], st[PARAMS]
+            sc[S0] = 1.0 / w(params[P0 + 1], h[i], DIM, KIND)  # 1/W(dp, h_i), for the pairs of equal h
+        return stable(row, "astress.row|" + b.key("artificial_stress"))
+
+    def pair(self, b: Build):
+        DIM, KIND, R, P0, S0 = b.dim, b.kernel, b.at["R"], b.par["artificial_stress"], b.sc["artificial_stress"]
+        AS_N = b.options["artificial_stress"][1]
+        N_INT = int(AS_N) if AS_N == int(AS_N) and 1 <= AS_N <= 8 else 0  # small integer n: products, no pow
+
+        @term
+        def pair(i, j, sk, r, r2, hij, wr, inv_rr, dx, dv, gw, st, sc, accs):
+            Rr, params, m, h = st[R], st[PARAMS], st[MASS], st[H]
+            if h[j] == h[i]:
+                ratio = wr * sc[S0]
+            else:
+                ratio = wr / w(params[P0 + 1], hij, DIM, KIND)
+            if N_INT > 0:
+                fn = ratio
+                for _ in range(N_INT - 1):
+                    fn *= ratio
+            else:
+                fn = ratio ** AS_N
             mj = m[j]
             for a in range(DIM):
                 s = 0.0
@@ -61,4 +80,5 @@ class ArtificialStress(Effect):
 
 
 EFFECT = ArtificialStress("artificial_stress", __doc__.splitlines()[0], params={"epsilon": 0.3, "exponent": 4.0},
-                          positive=("epsilon",), stage_arrays={"R": "tensor"}, reads=("Slim", "R"))
+                          positive=("epsilon",), stage_arrays={"R": "tensor"}, reads=("Slim", "R"), scratch=1,
+                          needs_w=True)

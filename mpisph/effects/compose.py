@@ -16,7 +16,7 @@ from numba import njit
 term = njit(cache=True, inline="always")
 
 #: argument count of each kind of term (see mpisph.effects)
-ARITY = {"prepare": 2, "row": 4, "gradient": 4, "kinematic_pair": 9, "pair": 13, "kinematic_finish": 5,
+ARITY = {"prepare": 2, "row": 4, "gradient": 4, "kinematic_pair": 9, "pair": 14, "kinematic_finish": 5,
          "finish": 5, "before_pairs": 2}
 
 
@@ -72,11 +72,11 @@ def chain(kind: str, f, g):
         def h(a0, a1, a2, a3, a4, a5, a6, a7, a8):
             f(a0, a1, a2, a3, a4, a5, a6, a7, a8)
             g(a0, a1, a2, a3, a4, a5, a6, a7, a8)
-    elif n == 13:
+    elif n == 14:
         @term
-        def h(a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11, a12):
-            f(a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11, a12)
-            g(a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11, a12)
+        def h(a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11, a12, a13):
+            f(a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11, a12, a13)
+            g(a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11, a12, a13)
     else:  # pragma: no cover - ARITY lists every kind
         raise ValueError(kind)
     return stable(h, f"chain:{kind}({_ident(f)},{_ident(g)})")
@@ -108,10 +108,10 @@ def _make_noops():
         pass
 
     @term
-    def n13(a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11, a12):
+    def n14(a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11, a12, a13):
         pass
 
-    by_arity = {2: n2, 4: n4, 5: n5, 9: n9, 13: n13}
+    by_arity = {2: n2, 4: n4, 5: n5, 9: n9, 14: n14}
     for n, d in by_arity.items():
         stable(d, f"noop{n}")
     return {kind: by_arity[n] for kind, n in ARITY.items()}

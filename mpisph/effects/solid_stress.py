@@ -73,7 +73,7 @@ class SolidStress(Effect):
         DIM, SL = b.dim, b.at["Slim"]
 
         @term
-        def pair(i, j, sk, r, r2, hij, inv_rr, dx, dv, gw, st, sc, accs):
+        def pair(i, j, sk, r, r2, hij, wr, inv_rr, dx, dv, gw, st, sc, accs):
             Sl, m = st[SL], st[MASS]
             mj = m[j]
             for a in range(DIM):

@@ -99,7 +99,7 @@ class Viscosity(Effect):
         AL = b.at["alpha"] if CONTACT else 0
 
         @term
-        def pair(i, j, sk, r, r2, hij, inv_rr, dx, dv, gw, st, sc, accs):
+        def pair(i, j, sk, r, r2, hij, wr, inv_rr, dx, dv, gw, st, sc, accs):
             table, mat, c, rho, m, alpha = st[TABLE], st[MAT], st[C], st[RHO], st[MASS], st[AL]
             vr = 0.0
             for a in range(DIM):

@@ -5,7 +5,6 @@
 from __future__ import annotations
 
 
-from ..kernels import w
 from .base import PARAMS, RHO, Build, Effect
 from .base import M as MASS
 from .compose import stable, term
@@ -28,12 +27,12 @@ class Xsph(Effect):
         return stable(row, "xsph.row|" + b.key("xsph"))
 
     def pair(self, b: Build):
-        DIM, KIND, S0 = b.dim, b.kernel, b.sc["xsph"]
+        DIM, S0 = b.dim, b.sc["xsph"]
 
         @term
-        def pair(i, j, sk, r, r2, hij, inv_rr, dx, dv, gw, st, sc, accs):
+        def pair(i, j, sk, r, r2, hij, wr, inv_rr, dx, dv, gw, st, sc, accs):
             rho, m = st[RHO], st[MASS]
-            wij = w(r, hij, DIM, KIND) * m[j] / (0.5 * (rho[i] + rho[j]))
+            wij = wr * m[j] / (0.5 * (rho[i] + rho[j]))
             for a in range(DIM):
                 sc[S0 + a] -= wij * dv[a]
         return stable(pair, "xsph.pair|" + b.key("xsph"))
@@ -50,4 +49,4 @@ class Xsph(Effect):
         return stable(finish, "xsph.finish|" + b.key("xsph"))
 
 
-EFFECT = Xsph("xsph", __doc__.splitlines()[0], params={"epsilon": 0.5}, scratch=3)
+EFFECT = Xsph("xsph", __doc__.splitlines()[0], params={"epsilon": 0.5}, scratch=3, needs_w=True)

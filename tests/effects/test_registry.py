@@ -39,7 +39,7 @@ class PairCount(Effect):
         S0 = b.sc["toy"]
 
         @njit(cache=True)
-        def pair(i, j, sk, r, r2, hij, inv_rr, dx, dv, gw, st, sc, accs):
+        def pair(i, j, sk, r, r2, hij, wr, inv_rr, dx, dv, gw, st, sc, accs):
             sc[S0] += 1.0
         return stable(pair, "toy.pair|" + b.key("toy"))
 
