@@ -1,4 +1,4 @@
-"""Per-material parameters: scene-file defaults, validation, and the float64 table the numba kernels read.
+"""Per-material parameters: scene-file defaults, validation, and the float64 table the compiled loops read.
 
 The table has one row per material and the columns named by the integer constants below (numba treats
 these module globals as compile-time constants). EOS kinds: linear elastic p = K0 (rho/rho0 - 1);

@@ -144,11 +144,11 @@ def make_loops(opts: Options) -> Loops:
     def prepare(n_all, st):
         """Per-row stage quantities: p (Pa), c (m/s), 1/rho, V; then the effects' prepare terms."""
         rho, m, table, mat = st[RHO], st[M], st[TABLE], st[MAT]
-        p, c, irho, vol = st[P], st[C], st[IRHO], st[VOL]
+        pres, c, irho, vol = st[P], st[C], st[IRHO], st[VOL]
         for i in range(n_all):
             row = table[mat[i]]
             rho0p_i, k_i = EOS(i, st)
-            p[i] = pressure(rho[i], rho0p_i, k_i, row)
+            pres[i] = pressure(rho[i], rho0p_i, k_i, row)
             c[i] = p_wave_speed(rho[i], k_i, row, DIM, False)
             irho[i] = 1.0 / rho[i]
             vol[i] = m[i] * irho[i]
@@ -157,7 +157,7 @@ def make_loops(opts: Options) -> Loops:
     @njit(cache=True, fastmath=FAST)
     def rates(n_own, st, boundary, dxdt, dvdt, drho, dS, mu_max, wall_an, counters):
         """Fill dxdt (m/s), dvdt (m/s^2), drho (kg/m^3/s), dS (Pa/s), mu_max (m/s), wall_an (m/s^2) of owned rows."""
-        x, v, m, h, rho, p = st[X], st[V], st[M], st[H], st[RHO], st[P]
+        x, v, m, h, rho, pres = st[X], st[V], st[M], st[H], st[RHO], st[P]
         irho, vol, offsets, index = st[IRHO], st[VOL], st[OFFSETS], st[INDEX]
         wall_of, wall_tab = st[WALL_OF], st[WALL_TAB]
         Gs = np.zeros((NW + 1, DIM, DIM))
@@ -230,7 +230,7 @@ def make_loops(opts: Options) -> Loops:
                     drs[ck] += vol_j * (f * vr)
                     KPAIR(i, j, ck, vol_j, dv, gw, st, sc, Gs)
                 inv_rr = irho[i] * irho[j]  # symmetric in i, j: pair terms stay antisymmetric to the bit
-                s = -m[j] * ((p[i] + p[j]) * inv_rr)
+                s = -m[j] * ((pres[i] + pres[j]) * inv_rr)
                 for a in range(DIM):
                     accs[sk, a] += s * gw[a]
                 PAIR(i, j, sk, r, r2, hij, wr, inv_rr, dx, dv, gw, st, sc, accs)

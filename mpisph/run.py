@@ -128,7 +128,7 @@ def run_scene(scene: dict | None, out_dir: str | Path, comm=None, max_steps: int
 
     if writer is not None:
         writer(sim, force=True)
-    # the first step compiles the scene's kernels (numba, cached on disk): timed apart from the rest
+    # the first step compiles the scene's loops (numba, cached on disk): timed apart from the rest
     t_first = time.perf_counter()
     first_steps = 0
     t0 = None

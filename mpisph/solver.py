@@ -35,8 +35,6 @@ class Derivatives:
     timings: dict = field(default_factory=dict)
 
 
-Rates = Derivatives  # the name used before the effect registry
-
 
 class Evaluation:
     """What the stages of one evaluation share: the rows, the domain, the walls and the loops' state."""
@@ -48,7 +46,7 @@ class Evaluation:
         wall_of, wall_tab = solver._wall_rows(walls)
         offsets, index = solver.nb
         arrays = {"x": p.x, "v": p.v, "m": p.m, "h": p.h, "rho": p.rho, "mat": p.mat, "table": pl.table,
-                  "p": np.empty(n_all), "c": np.empty(n_all), "irho": np.empty(n_all), "vol": np.empty(n_all),
+                  "pressure": np.empty(n_all), "c": np.empty(n_all), "irho": np.empty(n_all), "vol": np.empty(n_all),
                   "params": pl.params, "offsets": offsets, "index": index, "wall_of": wall_of,
                   "wall_tab": wall_tab}
         for name, kind in pl.stage_arrays.items():
@@ -166,7 +164,7 @@ class LocalSolver:
             stage.run(self, ev)
         self.last = ev
         self.last_wall_rows = ev.wall_rows
-        self.last_pressure = ev.arrays["p"]
+        self.last_pressure = ev.arrays["pressure"]
         self.last_wall_an = ev.wall_an
         n = p.n_local
         alpha = p.alpha if self.opts.get("viscosity")[:1] == ("contact",) else None

@@ -32,7 +32,7 @@ class Walls:
     def __init__(self, walls: list[dict], dim: int):
         self.walls = [("xyz".index(w["axis"]), float(w["position"]), w["side"] == "below", bool(w["slip"]))
                       for w in walls]
-        #: per wall (axis, normal sign into the fluid, 1 if adhesive, contact alpha): read by the kernels
+        #: per wall (axis, normal sign into the fluid, 1 if adhesive, contact alpha): read by the pair loop
         self.table = np.array([[a, 1.0 if below else -1.0, 1.0 if w.get("adhesion", False) else 0.0,
                                 float(w.get("alpha", 0.0))]
                                for (a, _, below, _), w in zip(self.walls, walls)]).reshape(len(walls), 4)

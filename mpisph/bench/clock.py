@@ -1,6 +1,6 @@
 """The stage clock of the benchmarks: timing wrappers on one LocalSolver's pieces (the solver files stay untouched).
 
-`StageClock` wraps the solver's neighbour search and kernels (instance attributes, found by name) with timers;
+`StageClock` wraps the solver's neighbour search and compiled loops (instance attributes, found by name) with timers;
 `timed_steps` advances a Simulation and splits its wall and CPU time into the stages of `STAGES`.
 """
 from __future__ import annotations
@@ -15,10 +15,10 @@ STAGES = ("neighbours", "prepare", "contact_alpha", "fused_rates", "strain_rates
 
 
 class StageClock:
-    """Wraps the solver's neighbour search and kernels (instance attributes) with timers.
+    """Wraps the solver's neighbour search and compiled loops (instance attributes) with timers.
 
-    `t[name]` accumulates seconds, `calls[name]` counts calls, `pairs` the directed pairs the fused kernel
-    visited, `last_kernel_args` the arguments of its last call (to replay the kernel alone).
+    `t[name]` accumulates seconds, `calls[name]` counts calls, `pairs` the directed pairs the pair loop
+    visited, `last_loop_args` the arguments of its last call (to replay the loop alone).
     """
 
     PIECES = {"neighbours": "neighbours", "prepare": "prepare", "contact_alpha": "contact_alpha",
@@ -30,29 +30,29 @@ class StageClock:
         self.cpu = dict.fromkeys(self.t, 0.0)
         self.calls = dict.fromkeys(self.t, 0)
         self.pairs = 0
-        self.last_kernel_args = None
+        self.last_loop_args = None
         if not hasattr(solver, "pair_loop"):
             raise RuntimeError("bench: LocalSolver has no attribute 'pair_loop' (the compiled pair loop)")
         for attr, name in self.PIECES.items():
             if hasattr(solver, attr):
                 setattr(solver, attr, self._timed(getattr(solver, attr), name, attr == "pair_loop"))
 
-    def _timed(self, fn, name: str, is_kernel: bool):
+    def _timed(self, fn, name: str, is_loop: bool):
         def timed(*args, **kwargs):
             t0, c0 = time.perf_counter(), time.thread_time()
             out = fn(*args, **kwargs)
             self.t[name] += time.perf_counter() - t0
             self.cpu[name] += time.thread_time() - c0
             self.calls[name] += 1
-            if is_kernel:
-                self.pairs += self.kernel_pairs(args)
-                self.last_kernel_args = args
+            if is_loop:
+                self.pairs += self.loop_pairs(args)
+                self.last_loop_args = args
             return out
         timed.original = fn
         return timed
 
-    def kernel_pairs(self, args) -> int:
-        """Directed pairs of one kernel call: offsets[-1] of its CSR lists (argument 1, else solver.nb)."""
+    def loop_pairs(self, args) -> int:
+        """Directed pairs of one pair-loop call: offsets[-1] of its CSR lists (argument 1, else solver.nb)."""
         offs = args[1] if len(args) > 1 and isinstance(args[1], np.ndarray) and args[1].dtype == np.int64 else None
         if offs is None:
             offs = self.solver.nb[0]
@@ -83,7 +83,7 @@ def timed_steps(sim, clock: StageClock, steps: int) -> dict:
     st_cpu = _split(dc, cpu, st["halo"], st["commit"])
     return {"wall_s": wall, "cpu_s": cpu, "steps": steps, "n": n, "stages_s": st, "stages_cpu_s": st_cpu,
             "step_cpu_median_s": statistics.median(cpus), "step_wall_median_s": statistics.median(walls),
-            "kernel_calls": clock.calls["fused_rates"] - before["calls"]["fused_rates"],
+            "loop_calls": clock.calls["fused_rates"] - before["calls"]["fused_rates"],
             "pairs": clock.pairs - before["pairs"], "sim_pairs": sim.n_pairs - n_pairs0,
             "neighbour_rebuilds": sim.n_halo_builds - builds0}
 

@@ -1,6 +1,6 @@
 """`python -m mpisph bench effects`: cost per particle-step of the effects switched on one after the other (or,
 with --isolated, each on top of the porous baseline) on two porous spheres, and the same scene with every other
-effect `false` versus absent: both resolve to the same compiled `Options`, hence the same kernel and the same cost.
+effect `false` versus absent: both resolve to the same compiled `Options`, hence the same compiled loops and the same cost.
 """
 from __future__ import annotations
 
@@ -58,7 +58,7 @@ def _cost(sc: dict, steps: int) -> dict:
             "fused_rates_cpu_us_per_particle_step": 1e6 * r["stages_cpu_s"]["fused_rates"] / ps,
             "neighbours_cpu_us_per_particle_step": 1e6 * r["stages_cpu_s"]["neighbours"] / ps,
             "cpu_share": r["cpu_s"] / r["wall_s"],
-            "pairs_per_particle": r["pairs"] / max(r["kernel_calls"], 1) / r["n"], "particles": r["n"],
+            "pairs_per_particle": r["pairs"] / max(r["loop_calls"], 1) / r["n"], "particles": r["n"],
             "stages": list(sim.pl.stages), "options": sim.pl.options}
 
 
@@ -93,12 +93,12 @@ def bench_effects(n: int = 5000, steps: int = 5, isolated: bool = False, quiet: 
         ca.append(_cost(sa, steps)["cpu_us_per_particle_step"])
         cb.append(_cost(sb, steps)["cpu_us_per_particle_step"])
     off = {"effects_absent": absent, "effects_explicit_off": explicit, "same_options": oa == ob,
-           "same_kernels": make_loops(oa) is make_loops(ob), "same_resolved_scene": sa == sb,
+           "same_loops": make_loops(oa) is make_loops(ob), "same_resolved_scene": sa == sb,
            "absent_cpu_us_per_particle_step": min(ca), "explicit_off_cpu_us_per_particle_step": min(cb),
            "explicit_off_over_absent": min(cb) / min(ca), "absent_all_runs": ca, "explicit_off_all_runs": cb,
-           # six runs of one compiled kernel on one scene: the run-to-run noise of every figure in the table
+           # six runs of one compiled loop on one scene: the run-to-run noise of every figure in the table
            "spread_of_identical_runs": (max(ca + cb) - min(ca + cb)) / min(ca + cb)}
-    say(f"  off vs absent: same Options {off['same_options']}, same kernels {off['same_kernels']}, same resolved "
+    say(f"  off vs absent: same Options {off['same_options']}, same compiled loops {off['same_loops']}, same resolved "
         f"scene {off['same_resolved_scene']}; {off['absent_cpu_us_per_particle_step']:.2f} vs "
         f"{off['explicit_off_cpu_us_per_particle_step']:.2f} CPU-us/particle-step, best of 3 "
         f"(ratio {off['explicit_off_over_absent']:.3f}); spread of these 6 identical runs "

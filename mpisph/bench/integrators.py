@@ -53,7 +53,7 @@ def bench_integrators(n: int = 1000, t_end: float = 2.0e-4, courant: float = 0.3
     dx = 1.0e-4
     say(f"bench integrators: elastic collision of two rubber spheres closing at 2 m/s, about {n} particles, "
         f"t_end {t_end:.2e} s, Courant {courant} and {courant / 2}")
-    for integ in ("predictor_corrector", "leapfrog"):  # warm-up: load every kernel both integrators call
+    for integ in ("predictor_corrector", "leapfrog"):  # warm-up: load every compiled loop both integrators call
         _collision(integ, courant, n, 2e-6)
     rows = []
     for integ in ("predictor_corrector", "leapfrog"):

@@ -1,7 +1,7 @@
 """`python -m mpisph bench solver`: a 3D elastic block (linear EOS, solid stress; cubic lattice, h/dx 1.3, about
 80 neighbours inside).
 
-Directed neighbour pairs per second of the fused `rates` kernel (inside the steps, and replayed alone on the
+Directed neighbour pairs per second of the compiled pair loop (inside the steps, and replayed alone on the
 captured arguments), particle-steps per second of whole steps, time per step split by stage, peak memory per
 particle, and two reference loops over the same neighbour lists: `gather` (sum m_j, the cost of the irregular
 reads alone) and `minimal_pair` (sum m_j grad W_ij . v_ij, the ceiling of a pair loop on this machine).
@@ -76,7 +76,7 @@ def bench_solver(n: int = 30000, steps: int = 5, repeats: int = 5, integrator: s
     clock = StageClock(sim.solver)
     say(f"bench solver: {n} particles, 3D elastic block, h/dx 1.3, {integrator}, effects {', '.join(sim.pl.stages)}")
     t0 = time.perf_counter()
-    sim.advance()  # warm-up: loads (or compiles) every kernel of the step
+    sim.advance()  # warm-up: loads (or compiles) every compiled loop of the step
     gather, minimal = make_reference_loops(opts.dim, opts.kernel)
     tiny = np.zeros(2, dtype=np.int64)
     gather(1, tiny, tiny, np.zeros(1), np.zeros(1))
@@ -87,11 +87,11 @@ def bench_solver(n: int = 30000, steps: int = 5, repeats: int = 5, integrator: s
     r = timed_steps(sim, clock, steps)
     wall_step, cpu_step = r["wall_s"] / steps, r["cpu_s"] / steps
 
-    # the fused kernel alone, replayed on the arguments of its last call
-    kargs = clock.last_kernel_args
-    raw_kernel = sim.solver.pair_loop.original
-    k_pairs = clock.kernel_pairs(kargs)
-    kw, kc = repeat(lambda: raw_kernel(*kargs), repeats)
+    # the pair loop alone, replayed on the arguments of its last call
+    kargs = clock.last_loop_args
+    raw_loop = sim.solver.pair_loop.original
+    k_pairs = clock.loop_pairs(kargs)
+    kw, kc = repeat(lambda: raw_loop(*kargs), repeats)
     # the reference loops and the neighbour search on precomputed lists of the current state
     p = sim.p
     search = sim.solver.neighbours.original
@@ -119,7 +119,7 @@ def bench_solver(n: int = 30000, steps: int = 5, repeats: int = 5, integrator: s
 
     res = {
         "particles": n,
-        "pairs_per_particle": r["pairs"] / max(r["kernel_calls"], 1) / n,
+        "pairs_per_particle": r["pairs"] / max(r["loop_calls"], 1) / n,
         # per core = per CPU-second of this (single-threaded) process; wall figures suffer from other load
         "fused_rates_pairs_per_cpu_s": k_pairs / min(kc),
         "fused_rates_pairs_per_s": k_pairs / min(kw),
@@ -139,7 +139,7 @@ def bench_solver(n: int = 30000, steps: int = 5, repeats: int = 5, integrator: s
         "step_cpu_s": cpu_step,
         "step_cpu_median_s": r["step_cpu_median_s"],
         "cpu_share": r["cpu_s"] / r["wall_s"],
-        "rates_evaluations_per_step": r["kernel_calls"] / steps,
+        "rates_evaluations_per_step": r["loop_calls"] / steps,
         "neighbour_rebuilds_in_timed_steps": r["neighbour_rebuilds"],
         "stages_s_per_step": {k: v / steps for k, v in r["stages_s"].items()},
         "stages_cpu_s_per_step": {k: v / steps for k, v in r["stages_cpu_s"].items()},

@@ -33,9 +33,9 @@ class ArtificialStress(Effect):
 
         @term
         def prepare(i, st):
-            Sl, p, params, Rr = st[SL], st[P], st[PARAMS], st[R]
+            Sl, pres, params, Rr = st[SL], st[P], st[PARAMS], st[R]
             sig = np.empty((DIM, DIM))
-            pi = p[i]
+            pi = pres[i]
             for a in range(DIM):
                 for c in range(DIM):
                     sig[a, c] = Sl[i, a, c]

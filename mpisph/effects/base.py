@@ -6,7 +6,7 @@ import contextlib
 from dataclasses import dataclass, field
 
 #: indices of the core arrays in the loop's state tuple `st`
-CORE = ("x", "v", "m", "h", "rho", "mat", "table", "p", "c", "irho", "vol", "params", "offsets", "index",
+CORE = ("x", "v", "m", "h", "rho", "mat", "table", "pressure", "c", "irho", "vol", "params", "offsets", "index",
         "wall_of", "wall_tab")
 X, V, M, H, RHO, MAT, TABLE, P, C, IRHO, VOL, PARAMS, OFFSETS, INDEX, WALL_OF, WALL_TAB = range(len(CORE))
 

@@ -1,1 +1,1 @@
-"""Local physics kernels (numba): equations of state, strength relations, plasticity; no MPI here."""
+"""Local physics functions (numba): equations of state, strength relations, plasticity; no MPI here."""

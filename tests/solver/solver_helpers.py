@@ -38,7 +38,7 @@ def make_sim(dim: int, bodies: list[dict], materials: dict | None = None, effect
 
 
 def rates_now(sim: Simulation):
-    """(particles with ghosts, Rates) at the current state, without stepping."""
+    """(particles with ghosts, Derivatives) at the current state, without stepping."""
     q = sim.halo()
     return q, sim.evaluate(q)
 
