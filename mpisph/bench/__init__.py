@@ -1,4 +1,4 @@
-"""Benchmarks: `python -m mpisph bench [solver|effects|integrators|all|scaling] [options]`, one module each.
+"""Benchmarks: `python -m mpisph bench [solver|effects|integrators|all|scaling|peer] [options]`, one module each.
 
 Each benchmark prints its figures and merges them, under its own name, into a JSON file (default
 runs/bench/bench.json, `--out FILE` or `--out DIR/`; `record.py`). They measure; they never gate anything (CI and
@@ -11,6 +11,7 @@ recorded beside them.
 - `effects.py`: cost per particle-step of each effect, and an effect that is off against one never named;
 - `integrators.py`: predictor_corrector vs leapfrog, cost and energy error (`energy.py`);
 - `scaling.py`: 1 vs 2 ranks against the machine's ceiling and a weak-scaling model (multi-rank subprocesses).
+- `peer.py`: mpisph against PySPH 1.0b2 on PySPH's rings example (both as one-core subprocesses, alternated).
 
 The scenes are built in code (`scenes.py`); `scaling` finds its shipped scene through `mpisph.jobs`, so every
 command runs from any directory.
@@ -73,6 +74,9 @@ def main(argv: list[str]) -> int:
     if argv and argv[0] == "scaling":  # multi-rank runs as subprocesses: mpisph.bench.scaling
         from .scaling import main as scaling_main
         return scaling_main(argv[1:])
+    if argv and argv[0] == "peer":  # PySPH 1.0b2 and mpisph as subprocesses: mpisph.bench.peer
+        from .peer import main as peer_main
+        return peer_main(argv[1:], str(DEFAULT_OUT))
     if not argv or argv[0].startswith("-") and argv[0] not in ("-h", "--help"):
         argv = ["solver"] + argv
     args = _parser().parse_args(argv)
