@@ -9,6 +9,7 @@ Everything else (stress, viscosity, artificial stress, XSPH, gravity, the tensor
 EOS) is an effect's term, composed in registry order; an effect that is off is not compiled in.
 
 Three compiled loops per frozen `Options` (`make_loops`, cached in memory and by numba on disk):
+All three are compiled without numba's reference counting (they allocate nothing; see `work_arrays`).
 - `prepare(n_all, st)`: every row (owned and ghost): p (Pa) and c (m/s) from the EOS, 1/rho and V = m/rho,
   then the effects' `prepare` terms (stage deviator, von Mises, artificial stress tensor);
 - `rates(n_own, st, ...)`: the owned rows, gather form, neighbours in their fixed order;
@@ -137,10 +138,9 @@ def make_loops(opts: Options) -> Loops:
     NW = opts.n_walls
     WALLS = NW > 0
     BOUND = opts.boundary
-    NSC = max(opts.n_scratch, 1)
     NEEDS_W = any(e.needs_w for e, _ in effs)  # W(r, h_ij) once per pair for every effect that reads it
 
-    @njit(cache=True)
+    @njit(cache=True, _nrt=False)
     def prepare(n_all, st):
         """Per-row stage quantities: p (Pa), c (m/s), 1/rho, V; then the effects' prepare terms."""
         rho, m, table, mat = st[RHO], st[M], st[TABLE], st[MAT]
@@ -154,20 +154,13 @@ def make_loops(opts: Options) -> Loops:
             vol[i] = m[i] * irho[i]
             PREP(i, st)
 
-    @njit(cache=True, fastmath=FAST)
-    def rates(n_own, st, boundary, dxdt, dvdt, drho, dS, mu_max, wall_an, counters):
+    @njit(cache=True, fastmath=FAST, _nrt=False)
+    def rates(n_own, st, boundary, dxdt, dvdt, drho, dS, mu_max, wall_an, counters, work):
         """Fill dxdt (m/s), dvdt (m/s^2), drho (kg/m^3/s), dS (Pa/s), mu_max (m/s), wall_an (m/s^2) of owned rows."""
         x, v, m, h, rho, pres = st[X], st[V], st[M], st[H], st[RHO], st[P]
         irho, vol, offsets, index = st[IRHO], st[VOL], st[OFFSETS], st[INDEX]
         wall_of, wall_tab = st[WALL_OF], st[WALL_TAB]
-        Gs = np.zeros((NW + 1, DIM, DIM))
-        accs = np.zeros((NW + 1, DIM))
-        drs = np.zeros(NW + 1)
-        gw = np.zeros(DIM)
-        cg = np.zeros(DIM)
-        dv = np.zeros(DIM)
-        dx = np.zeros(DIM)
-        sc = np.zeros(NSC)
+        Gs, accs, drs, gw, cg, dv, dx, sc = work
         out = (dxdt, dvdt, mu_max)
         kout = (drho, dS)
         for i in range(n_own):
@@ -257,26 +250,22 @@ def make_loops(opts: Options) -> Loops:
                 for a in range(DIM):
                     dvdt[i, a] = 0.0
 
-    @njit(cache=True)
-    def strain_rates(n_own, st, wall_an, drho, dS, counters):
+    @njit(cache=True, _nrt=False)
+    def strain_rates(n_own, st, wall_an, drho, dS, counters, work):
         """Only the velocity-gradient part of `rates`: drho (kg/m^3/s) and dS (Pa/s) of owned rows.
 
         Mirror rows of a non-adhesive wall count where the pair approaches or the last `rates` found that wall
         in contact (wall_an[i, k] > 0), as in `rates`."""
         x, v, h, vol, offsets, index = st[X], st[V], st[H], st[VOL], st[OFFSETS], st[INDEX]
         wall_of, wall_tab, rho = st[WALL_OF], st[WALL_TAB], st[RHO]
-        Gs = np.zeros((1, DIM, DIM))
-        gw = np.zeros(DIM)
-        cg = np.zeros(DIM)
-        dv = np.zeros(DIM)
-        sc = np.zeros(NSC)
+        Gs, _, _, gw, cg, dv, _, sc = work
         kout = (drho, dS)
         for i in range(n_own):
             ROW(i, st, sc, counters)
             for a in range(DIM):
                 for b_ in range(DIM):
                     Gs[0, a, b_] = 0.0
-            dr = 0.0
+            dr = 0.0  # only sink 0 of the work arrays is used here
             for k in range(offsets[i], offsets[i + 1]):
                 j = index[k]
                 r2 = 0.0
@@ -310,6 +299,16 @@ def make_loops(opts: Options) -> Loops:
             KFIN(i, st, sc, Gs[0], kout)
 
     return Loops(prepare, tuple(before), rates, strain_rates)
+
+
+def work_arrays(opts: Options) -> tuple:
+    """The pair loops' work arrays: the sinks (velocity gradient, acceleration, continuity; one per wall + 1),
+    four vectors and the effects' scratch. The loops are compiled without numba's reference counting
+    (`_nrt=False`: an array taken from the state tuple inside a term would otherwise cost two atomic operations
+    per pair), so they allocate nothing themselves."""
+    nw, d = opts.n_walls + 1, opts.dim
+    return (np.zeros((nw, d, d)), np.zeros((nw, d)), np.zeros(nw), np.zeros(d), np.zeros(d), np.zeros(d),
+            np.zeros(d), np.zeros(max(opts.n_scratch, 1)))
 
 
 def state(opts: Options, arrays: dict) -> tuple:

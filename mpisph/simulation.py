@@ -19,6 +19,7 @@ the same steps as the uninterrupted run (bitwise resume).
 """
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -197,6 +198,8 @@ class Simulation:
         names = list(self.pl.integrated) + list(self.pl.checked)
         for name in names:
             arr = p.arrays[name]
+            if math.isfinite(float(arr.sum())):  # a NaN or inf makes the sum non-finite (so may an overflow)
+                continue
             a = arr.reshape(len(p), int(np.prod(arr.shape[1:])))  # not -1: a rank may own no particle
             ok = np.isfinite(a).all(axis=1)
             if not ok.all():

@@ -15,7 +15,7 @@ import numpy as np
 
 from . import neighbours
 from .materials import RIGID as _RIGID
-from .pair_loop import make_loops, state
+from .pair_loop import make_loops, state, work_arrays
 from .rigid import rigid_accelerations
 
 
@@ -60,7 +60,10 @@ class Evaluation:
 
 
 def field_shape_of(kind: str, n: int, dim: int) -> tuple[int, ...]:
-    return {"scalar": (n,), "vector": (n, dim), "tensor": (n, dim, dim)}[kind]
+    """Shape of a stage array: one row per particle ("scalar", "vector", "tensor"), or a single work buffer for
+    the loops, which allocate nothing ("matrix": (1, d, d); "triple": (1, 3), "matrix3": (1, 3, 3))."""
+    return {"scalar": (n,), "vector": (n, dim), "tensor": (n, dim, dim), "matrix": (1, dim, dim), "triple": (1, 3),
+            "matrix3": (1, 3, 3)}[kind]
 
 
 class NeighbourStage:
@@ -111,7 +114,7 @@ class PairStage:
         ev.wall_an = np.empty((n, opts.n_walls))
         boundary = p.boundary if opts.boundary else np.zeros(0, dtype=np.int8)
         solver.pair_loop(n, ev.st, boundary, ev.dxdt, ev.dvdt, ev.drho, ev.dS, ev.mu_max, ev.wall_an,
-                           solver.counters)
+                         solver.counters, work_arrays(opts))
 
 
 class RigidStage:
@@ -196,7 +199,7 @@ class LocalSolver:
         n, dim = p.n_local, p.dim
         drho = np.empty(n)
         dS = np.empty((n, dim, dim)) if self.opts.on("solid_stress") else np.zeros((0, dim, dim))
-        self.strain_loop(n, ev.st, ev.wall_an, drho, dS, self.counters)
+        self.strain_loop(n, ev.st, ev.wall_an, drho, dS, self.counters, work_arrays(self.opts))
         if self.pl.rigid_bodies:
             self._freeze_rigid(p, drho, dS)
         return drho, dS if self.opts.on("solid_stress") else None

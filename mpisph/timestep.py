@@ -10,7 +10,10 @@ A step below `dt_min` stops the run with a message naming the limiting particle 
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from numba import njit
 
 from .materials import ALPHA, BETA
 
@@ -26,23 +29,53 @@ def candidate(p, rates, table, numerics: dict, h_max: float, skin: float, moved:
     n = p.n_local
     if n == 0:
         return np.inf, -1, 2
-    h = p.h[:n]
     mat = p.mat[:n]
     alpha = rates.alpha if rates.alpha is not None else table[mat, ALPHA]
-    c = rates.c
-    sig = c + 1.2 * (alpha * c + table[mat, BETA] * rates.mu_max)
-    with np.errstate(divide="ignore"):
-        dt_c = np.where(c > 0, numerics["courant"] * h / np.where(c > 0, c, 1.0), np.inf)
-        dt_v = np.where(sig > 0, h / np.where(sig > 0, sig, 1.0), np.inf)
-        amag = np.sqrt(np.einsum("ij,ij->i", rates.dvdt, rates.dvdt))
-        dt_a = np.where(amag > 0, numerics["accel_factor"] * np.sqrt(h / np.where(amag > 0, amag, 1.0)), np.inf)
-    vmax = float(np.sqrt(np.max(np.einsum("ij,ij->i", p.v[:n], p.v[:n]))))
+    lim = _particle_limits(p.h[:n], rates.c, alpha, table[mat, BETA], rates.mu_max, rates.dvdt, p.v[:n],
+                           float(numerics["courant"]), float(numerics["accel_factor"]))
+    (dt_c, i_c), (dt_a, i_a), (dt_v, i_v), (v2max, i_fast) = lim
+    vmax = math.sqrt(v2max)
     halo = (0.5 * skin * h_max - moved) / vmax if vmax > 0 and skin > 0 else np.inf
-    cands = [dt_c.min(), dt_a.min(), numerics["dt_max"], halo, dt_v.min()]
+    cands = [dt_c, dt_a, numerics["dt_max"], halo, dt_v]
     k = int(np.argmin(cands))
-    per_particle = {0: dt_c, 1: dt_a, 4: dt_v}
-    i = int(np.argmin(per_particle[k])) if k in per_particle else int(np.argmax(np.abs(p.v[:n]).sum(1)))
+    i = {0: i_c, 1: i_a, 4: i_v}.get(k, i_fast)
     return float(cands[k]), int(p.gid[i]), k
+
+
+@njit(cache=True)
+def _particle_limits(h, c, alpha, beta, mu_max, dvdt, v, courant, accel):
+    """((min dt, first particle) of the sound-speed, acceleration and viscosity limits, (max |v|^2, particle
+    with the largest sum |v_a|)) over the rows, in one pass; inf where a limit does not apply."""
+    n, dim = dvdt.shape
+    dtc, dta, dtv = np.inf, np.inf, np.inf
+    ic = ia = iv = ifast = 0
+    v2max, v1max = 0.0, -1.0
+    for i in range(n):
+        if c[i] > 0.0:
+            t = courant * h[i] / c[i]
+            if t < dtc:
+                dtc, ic = t, i
+        sig = c[i] + 1.2 * (alpha[i] * c[i] + beta[i] * mu_max[i])
+        if sig > 0.0:
+            t = h[i] / sig
+            if t < dtv:
+                dtv, iv = t, i
+        a2 = 0.0
+        v2 = 0.0
+        v1 = 0.0
+        for a in range(dim):
+            a2 += dvdt[i, a] * dvdt[i, a]
+            v2 += v[i, a] * v[i, a]
+            v1 += abs(v[i, a])
+        if a2 > 0.0:
+            t = accel * math.sqrt(h[i] / math.sqrt(a2))
+            if t < dta:
+                dta, ia = t, i
+        if v2 > v2max:
+            v2max = v2
+        if v1 > v1max:
+            v1max, ifast = v1, i
+    return (dtc, ic), (dta, ia), (dtv, iv), (v2max, ifast)
 
 
 def global_step(p, rates, table, numerics: dict, h_max: float, skin: float, domain, step: int,

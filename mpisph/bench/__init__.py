@@ -3,11 +3,11 @@
 Each benchmark prints its figures and merges them, under its own name, into a JSON file (default
 runs/bench/bench.json, `--out FILE` or `--out DIR/`; `record.py`). They measure; they never gate anything (CI and
 tests do not compare timings). One rank, one numba thread, after a warm-up step (warm cache). Headline figures use
-the CPU time of this process (`time.thread_time` around kernels, `time.process_time` around steps; `clock.py`): on
+the CPU time of this process (`time.thread_time` around compiled loops, `time.process_time` around steps; `clock.py`): on
 a shared machine the wall clock also counts the time other processes held the core. Wall-clock figures are
 recorded beside them.
 
-- `solver.py`: pair rate of the fused kernel, step rate, time per stage and memory on an elastic block;
+- `solver.py`: pair rate of the pair loop, step rate, time per stage and memory on an elastic block;
 - `effects.py`: cost per particle-step of each effect, and an effect that is off against one never named;
 - `integrators.py`: predictor_corrector vs leapfrog, cost and energy error (`energy.py`);
 - `scaling.py`: 1 vs 2 ranks against the machine's ceiling and a weak-scaling model (multi-rank subprocesses).
@@ -54,8 +54,9 @@ def _parser() -> argparse.ArgumentParser:
     common.add_argument("--quiet", action="store_true", help="print nothing but the output path")
     s = sub.add_parser("solver", parents=[common], help="pair rate, step rate, stages, memory (default)")
     s.add_argument("--n", type=_positive_int, default=30000, help="particles in the block (default 30000)")
-    s.add_argument("--steps", type=_positive_int, default=5, help="timed steps (default 5)")
-    s.add_argument("--repeats", type=_positive_int, default=5, help="replays of the kernels alone (default 5)")
+    s.add_argument("--steps", type=_positive_int, default=40,
+                   help="timed steps (default 40: with Verlet lists most steps reuse the lists; time some rebuilds)")
+    s.add_argument("--repeats", type=_positive_int, default=5, help="replays of the compiled loops alone (default 5)")
     s.add_argument("--integrator", choices=("predictor_corrector", "leapfrog"), default="predictor_corrector")
     e = sub.add_parser("effects", parents=[common], help="cost per particle-step of each effect")
     e.add_argument("--n", type=_positive_int, default=5000, help="particles (default 5000)")

@@ -62,7 +62,7 @@ def make_reference_loops(dim: int, kind: int):
     return gather, minimal_pair
 
 
-def bench_solver(n: int = 30000, steps: int = 5, repeats: int = 5, integrator: str = "predictor_corrector",
+def bench_solver(n: int = 30000, steps: int = 40, repeats: int = 5, integrator: str = "predictor_corrector",
                  quiet: bool = False) -> dict:
     from ..simulation import Simulation
     say = (lambda *a: None) if quiet else (lambda *a: print(*a, flush=True))

@@ -7,11 +7,10 @@ the exponent n from the scene's [artificial_stress] table, dp the smallest initi
 """
 from __future__ import annotations
 
-import numpy as np
 
 from ..kernels import w
 from ..materials import ConfigError
-from ..physics.artificial_stress import artificial_stress_tensor
+from ..physics.artificial_stress import artificial_stress_tensor_into
 from .base import H, P, PARAMS, Build, Effect
 from .base import M as MASS
 from .compose import stable, term
@@ -29,18 +28,19 @@ class ArtificialStress(Effect):
             raise ConfigError("effects.artificial_stress = true: needs effects.solid_stress = true")
 
     def prepare(self, b: Build):
-        DIM, SL, R, P0 = b.dim, b.at["Slim"], b.at["R"], b.par["artificial_stress"]
+        DIM, SL, R, SIG, P0 = b.dim, b.at["Slim"], b.at["R"], b.at["sigma"], b.par["artificial_stress"]
+        EVAL, EVEC = b.at["eigenvalues"], b.at["eigenvectors"]
 
         @term
         def prepare(i, st):
-            Sl, pres, params, Rr = st[SL], st[P], st[PARAMS], st[R]
-            sig = np.empty((DIM, DIM))
+            Sl, pres, params, Rr, sg = st[SL], st[P], st[PARAMS], st[R], st[SIG]
+            sig = sg[0]
             pi = pres[i]
             for a in range(DIM):
                 for c in range(DIM):
                     sig[a, c] = Sl[i, a, c]
                 sig[a, a] -= pi
-            artificial_stress_tensor(sig, params[P0], DIM, Rr[i])
+            artificial_stress_tensor_into(sig, params[P0], DIM, Rr[i], st[EVAL][0], st[EVEC][0])
         return stable(prepare, "astress.prepare|" + b.key("artificial_stress"))
 
     def row(self, b: Build):
@@ -80,5 +80,7 @@ class ArtificialStress(Effect):
 
 
 EFFECT = ArtificialStress("artificial_stress", __doc__.splitlines()[0], params={"epsilon": 0.3, "exponent": 4.0},
-                          positive=("epsilon",), stage_arrays={"R": "tensor"}, reads=("Slim", "R"), scratch=1,
+                          positive=("epsilon",), stage_arrays={"R": "tensor", "sigma": "matrix",
+                                                                   "eigenvalues": "triple", "eigenvectors": "matrix3"},
+                          reads=("Slim", "R", "sigma", "eigenvalues", "eigenvectors"), scratch=1,
                           needs_w=True)

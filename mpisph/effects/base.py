@@ -46,7 +46,8 @@ class Effect:
     positive: tuple = ()  # keys of `params` that must be > 0
     fields: tuple = ()
     integrated: tuple = ()
-    stage_arrays: dict = field(default_factory=dict)  # name -> "scalar" | "vector" | "tensor" (rows: n_all)
+    stage_arrays: dict = field(default_factory=dict)  # name -> "scalar" | "vector" | "tensor" (rows: n_all), or a
+    # single work buffer (the loops allocate nothing): "matrix" (1, d, d), "triple" (1, 3), "matrix3" (1, 3, 3)
     reads: tuple = ()  # array names (fields or any effect's stage arrays) the terms read through st
     halo: dict = field(default_factory=dict)  # stage name -> fields it produces that ghosts need
     scratch: int = 0  # float slots per owned row in sc

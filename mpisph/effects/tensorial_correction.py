@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 
 from ..kernels import SUPPORT, dw_dr
 from ..physics.correction import safeguarded_inverse_transpose
@@ -24,13 +23,16 @@ class TensorialCorrection(Effect):
         return ("correction",)
 
     def row(self, b: Build):
-        DIM, KIND, CM = b.dim, b.kernel, b.at["Cm"]
+        DIM, KIND, CM, MM = b.dim, b.kernel, b.at["Cm"], b.at["Mm"]
         OFF, IDX = b.at["offsets"], b.at["index"]
 
         @term
         def row(i, st, sc, counters):
             x, h, m, irho, offsets, index, Cm = st[X], st[H], st[M], st[IRHO], st[OFF], st[IDX], st[CM]
-            Mm = np.zeros((DIM, DIM))
+            Mm = st[MM][0]
+            for a in range(DIM):
+                for c in range(DIM):
+                    Mm[a, c] = 0.0
             for k in range(offsets[i], offsets[i + 1]):
                 j = index[k]
                 r2 = 0.0
@@ -63,5 +65,5 @@ class TensorialCorrection(Effect):
         return stable(gradient, "tcorr.gradient|" + b.key("tensorial_correction"))
 
 
-EFFECT = TensorialCorrection("tensorial_correction", __doc__.splitlines()[0], reads=("offsets", "index", "Cm"),
-                             stage_arrays={"Cm": "tensor"})
+EFFECT = TensorialCorrection("tensorial_correction", __doc__.splitlines()[0], reads=("offsets", "index", "Cm", "Mm"),
+                             stage_arrays={"Cm": "tensor", "Mm": "matrix"})

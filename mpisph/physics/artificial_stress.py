@@ -21,7 +21,12 @@ def symmetric_eigen3(a, vals, vecs):
 
     `a` is left unchanged; a = vecs diag(vals) vecs^T to round-off.
     """
-    m = a.copy()
+    symmetric_eigen3_inplace(a.copy(), vals, vecs)
+
+
+@njit(cache=True)
+def symmetric_eigen3_inplace(m, vals, vecs):
+    """`symmetric_eigen3` that overwrites `m` (allocates nothing)."""
     for i in range(3):
         for j in range(3):
             vecs[i, j] = 1.0 if i == j else 0.0
@@ -63,6 +68,13 @@ def symmetric_eigen3(a, vals, vecs):
 @njit(cache=True)
 def artificial_stress_tensor(sig, eps, dim, out):
     """Write R = -eps * (positive part of sig) (Pa, dim x dim, symmetric `sig`) into `out`."""
+    artificial_stress_tensor_into(sig.copy(), eps, dim, out, np.empty(3), np.empty((3, 3)))  # sig unchanged
+
+
+@njit(cache=True)
+def artificial_stress_tensor_into(sig, eps, dim, out, vals, vecs):
+    """`artificial_stress_tensor` with the eigen-decomposition's work arrays given (vals (3,), vecs (3, 3); 3D
+    only), for loops that allocate nothing; `sig` is overwritten in 3D."""
     if dim == 2:
         a, b, c = sig[0, 0], sig[0, 1], sig[1, 1]
         if b == 0.0 and a == c:
@@ -83,9 +95,7 @@ def artificial_stress_tensor(sig, eps, dim, out):
         out[0, 1] = (r1 - r2) * cs * sn
         out[1, 0] = out[0, 1]
         return
-    vals = np.empty(3)
-    vecs = np.empty((3, 3))
-    symmetric_eigen3(sig, vals, vecs)
+    symmetric_eigen3_inplace(sig, vals, vecs)
     for a_ in range(3):
         for b in range(3):
             s = 0.0

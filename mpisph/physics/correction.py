@@ -36,23 +36,25 @@ def safeguarded_inverse_transpose(Mm, dim, out):
             out[1, 1] = Mm[0, 0] * inv
             out[0, 1] = -Mm[1, 0] * inv
             out[1, 0] = -Mm[0, 1] * inv
-    else:
-        a = Mm.T.copy()
-        det = (a[0, 0] * (a[1, 1] * a[2, 2] - a[1, 2] * a[2, 1])
-               - a[0, 1] * (a[1, 0] * a[2, 2] - a[1, 2] * a[2, 0])
-               + a[0, 2] * (a[1, 0] * a[2, 1] - a[1, 1] * a[2, 0]))
+    else:  # a = M^T, read in place (no copy: the pair loops allocate nothing)
+        a00, a01, a02 = Mm[0, 0], Mm[1, 0], Mm[2, 0]
+        a10, a11, a12 = Mm[0, 1], Mm[1, 1], Mm[2, 1]
+        a20, a21, a22 = Mm[0, 2], Mm[1, 2], Mm[2, 2]
+        det = (a00 * (a11 * a22 - a12 * a21)
+               - a01 * (a10 * a22 - a12 * a20)
+               + a02 * (a10 * a21 - a11 * a20))
         ok = det != 0.0 and math.isfinite(det)
         if ok:
             inv = 1.0 / det
-            out[0, 0] = (a[1, 1] * a[2, 2] - a[1, 2] * a[2, 1]) * inv
-            out[0, 1] = (a[0, 2] * a[2, 1] - a[0, 1] * a[2, 2]) * inv
-            out[0, 2] = (a[0, 1] * a[1, 2] - a[0, 2] * a[1, 1]) * inv
-            out[1, 0] = (a[1, 2] * a[2, 0] - a[1, 0] * a[2, 2]) * inv
-            out[1, 1] = (a[0, 0] * a[2, 2] - a[0, 2] * a[2, 0]) * inv
-            out[1, 2] = (a[0, 2] * a[1, 0] - a[0, 0] * a[1, 2]) * inv
-            out[2, 0] = (a[1, 0] * a[2, 1] - a[1, 1] * a[2, 0]) * inv
-            out[2, 1] = (a[0, 1] * a[2, 0] - a[0, 0] * a[2, 1]) * inv
-            out[2, 2] = (a[0, 0] * a[1, 1] - a[0, 1] * a[1, 0]) * inv
+            out[0, 0] = (a11 * a22 - a12 * a21) * inv
+            out[0, 1] = (a02 * a21 - a01 * a22) * inv
+            out[0, 2] = (a01 * a12 - a02 * a11) * inv
+            out[1, 0] = (a12 * a20 - a10 * a22) * inv
+            out[1, 1] = (a00 * a22 - a02 * a20) * inv
+            out[1, 2] = (a02 * a10 - a00 * a12) * inv
+            out[2, 0] = (a10 * a21 - a11 * a20) * inv
+            out[2, 1] = (a01 * a20 - a00 * a21) * inv
+            out[2, 2] = (a00 * a11 - a01 * a10) * inv
     if ok:
         if abs(1.0 / det) < DET_MIN:  # det C = 1 / det M
             ok = False
