@@ -255,6 +255,13 @@ class MPIDomain:
         self._waited(t0)
         return out
 
+    def maxima(self, xs) -> np.ndarray:
+        """Element-wise global maxima of a few numbers, in one reduction (exact)."""
+        t0 = time.perf_counter()
+        out = -self._reduce.min(-np.asarray(xs, dtype=np.float64))
+        self._waited(t0)
+        return out
+
     def sum(self, x):
         """Global sum of a number or an array (diagnostics only: the order of addition depends on the ranks)."""
         t0 = time.perf_counter()

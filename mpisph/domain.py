@@ -73,6 +73,10 @@ class SerialDomain:
     def max(self, x: float) -> float:
         return float(x)
 
+    def maxima(self, xs) -> np.ndarray:
+        """Element-wise global maxima of a few numbers, in one reduction."""
+        return np.asarray(xs, dtype=np.float64)
+
     def sum(self, x):
         return x
 

@@ -131,7 +131,7 @@ class Simulation:
         return tuple(k for k in self.p.names if k not in self.CONSTANT_FIELDS)
 
     def _needs_rebuild(self) -> bool:
-        """True on every rank when the lists must be rebuilt (collective: two max reductions); sets `moved`."""
+        """True on every rank when the lists must be rebuilt (collective: one reduction); sets `moved`."""
         if self._q is None or self.force_rebuild or self.skin == 0.0 or not self.numerics["verlet"]:
             return True
         n = self.p.n_local
@@ -139,10 +139,11 @@ class Simulation:
         v = self.p.v[:n]
         moved = float(np.sqrt(np.max(np.einsum("ij,ij->i", d, d)))) if n else 0.0
         vmax = float(np.sqrt(np.max(np.einsum("ij,ij->i", v, v)))) if n else 0.0
-        self.moved = self.domain.max(moved)
+        moved_g, vmax_g = self.domain.maxima([moved, vmax])
+        self.moved = float(moved_g)
         budget = 0.5 * self.skin * self.h_max - self.moved
         dt = self.dt if self.dt_next is None else self.dt_next  # leapfrog knows this step's dt already
-        return budget <= 1.25 * self.domain.max(vmax) * dt
+        return budget <= 1.25 * float(vmax_g) * dt
 
     def refresh(self, q: Particles, names) -> None:
         t0 = time.perf_counter()
