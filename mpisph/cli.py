@@ -9,7 +9,7 @@ import argparse
 import os
 import sys
 
-COMMANDS = ("run", "bench", "convert", "render", "study")
+COMMANDS = ("run", "bench", "convert", "render", "study", "map")
 
 
 def _run_parser() -> argparse.ArgumentParser:
@@ -88,6 +88,9 @@ def dispatch(argv: list[str], comm) -> int:
     if cmd == "study":
         from .study import main as study_main
         return study_main(rest, comm)
+    if cmd == "map":
+        from .collision_map import main as map_main
+        return map_main(rest, comm)
     return {"run": cmd_run, "bench": cmd_bench, "convert": cmd_convert, "render": cmd_render}[cmd](rest, comm)
 
 

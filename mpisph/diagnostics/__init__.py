@@ -10,6 +10,9 @@
   the end of the run); the normalised deceleration curve h'(t') is recorded for comparison with -sin(t' pi/2).
 - `fragmentation` (seed 5.1.2): at the end, the projectile mass within 2 h of the target (stuck) and the mass
   distribution of fragments (connected sets of projectile particles within kernel support of each other).
+- `outcome` (`python -m mpisph map`, docs/COLLISION_MAP.md): the collision outcome of any projectile on a wall,
+  plate or second body -- sticking, bouncing (e), mass transfer, fragmentation with partial sticking, or undecided
+  -- from the bounce and fragmentation definitions; checked during a run by the map's stop rule.
 """
 from __future__ import annotations
 

@@ -1,0 +1,492 @@
+"""`python -m mpisph map JOB --vary KEY=... [--vary KEY=...]`: the collision-outcome map.
+
+Runs the scene over the grid of one or two scene keys; each case runs until its outcome is decided
+(`mpisph.diagnostics.outcome`: the same decided class, stuck fraction and restitution at `--persist` consecutive
+checks, one check every `--check` crossing times tau = 2 R / v0), capped at `--cap` crossing times (or `--t-max`
+seconds, or `--max-steps`); a case that reaches the cap undecided is recorded as `undecided` with the class it
+leans to (`provisional`: the class of its last check). The job's own scene.t_end is not used.
+
+Values: `KEY=v1,v2,...` (as `study`), `KEY=log:LO:HI:N` (N values, log-spaced) or `KEY=lin:LO:HI:N`. Besides any
+scene key (`materials.dust.phi0`, `bodies.aggregate.spacing`, ...) two keys of the projectile are understood:
+`impact_speed` (m/s, along the projectile's velocity in the job) and `projectile_radius` (m, the sphere's radius
+with its centre moved so that the gap to the wall stays the job's).
+
+Under `mpirun -n N` the cases run side by side on split communicators (as `study`): min(N, cases left) groups.
+Every finished case writes `OUT/case_NNN/outcome.json` (atomically); a map started again on the same OUT keeps
+the finished cases and runs only the others. At the end: `OUT/map.csv`, `OUT/map.json` (with the seed's and the
+lab's statements compared with the map, where the axes are impact speed and filling factor) and `OUT/map.png`.
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .materials import ConfigError
+from .study import cases, parse_vary
+
+DERIVED = ("impact_speed", "projectile_radius")
+CSV_COLUMNS = ("case", "outcome", "provisional", "restitution", "stuck_mass_fraction", "transferred_mass_fraction",
+               "sliding_mass_fraction", "unsettled_mass_fraction", "n_fragments", "largest_fragment_mass_fraction",
+               "largest_receding_mass_fraction", "decided", "time_s", "cap_s", "crossing_time_s", "steps",
+               "particles", "ranks", "cpu_time_s", "wall_time_s", "first_step_s", "failed")
+
+# The seed's and the lab's statements (Guettler et al. 2009): where they sit in (impact speed, filling factor) and
+# what they say. "projectile": the dust aggregate of the map, or another projectile (then only placed, not compared).
+STATEMENTS = (
+    {"label": "seed 5.1.1 + lab: bounces, e ~ 0.2", "speed": (0.2, 0.2), "phi": (0.15, 0.15),
+     "outcome": ("bouncing", "mass_transfer"), "restitution": (0.15, 0.25), "projectile": "aggregate, 1 mm"},
+    {"label": "lab (seed 5.1.2): fragments, ~10 % sticks", "speed": (1.0, math.inf), "phi": (0.35, 0.35),
+     "outcome": ("fragmentation",), "stuck": (0.02, 0.3), "projectile": "aggregate, 1 mm, glass plate"},
+    {"label": "glass bead intrudes (seed 4, lab)", "speed": (0.1, 1.0), "phi": (0.15, 0.15),
+     "outcome": ("sticking",), "projectile": "glass bead, 1 mm, into a dust target"},
+)
+
+
+def parse_grid(items: list[str]) -> list[tuple[str, list[str]]]:
+    """--vary items -> [(key, [values as text])]; ranges `log:LO:HI:N` and `lin:LO:HI:N` expanded."""
+    out = []
+    for it in items:
+        if "=" not in it:
+            raise ConfigError(f"--vary {it!r}: expected KEY=v1,v2,... or KEY=log:LO:HI:N or KEY=lin:LO:HI:N")
+        key, vals = (s.strip() for s in it.split("=", 1))
+        if "," in key:
+            raise ConfigError(f"--vary {it!r}: the map varies one key per --vary (keys varied together: `study`)")
+        if vals.startswith(("log:", "lin:")):
+            parts = vals.split(":")
+            try:
+                lo, hi, n = float(parts[1]), float(parts[2]), int(parts[3])
+                if len(parts) != 4:
+                    raise ValueError
+            except (ValueError, IndexError):
+                raise ConfigError(f"--vary {key}={vals}: a range is {parts[0]}:LO:HI:N "
+                                  f"(numbers, N an integer)") from None
+            if n < 1 or (n > 1 and not hi > lo) or (parts[0] == "log" and not lo > 0):
+                raise ConfigError(f"--vary {key}={vals}: allowed N >= 1, HI > LO"
+                                  + (", LO > 0" if parts[0] == "log" else ""))
+            grid = np.geomspace(lo, hi, n) if parts[0] == "log" else np.linspace(lo, hi, n)
+            out.append((key, [f"{v:.6g}" for v in grid]))
+        else:
+            out.extend(parse_vary([f"{key}={vals}"]))
+    if not 1 <= len(out) <= 2:
+        raise ConfigError(f"--vary given {len(out)} times: a map takes one or two keys")
+    if len(out) == 2 and out[0][0] == out[1][0]:
+        raise ConfigError(f"--vary {out[0][0]}: the same key twice")
+    for key, values in out:
+        if key in DERIVED:
+            for v in values:
+                try:
+                    ok = float(v) > 0
+                except ValueError:
+                    ok = False
+                if not ok:
+                    raise ConfigError(f"--vary {key}={v}: {key} must be a number > 0")
+    return out
+
+
+def projectile_index(raw_scene: dict) -> int:
+    names = [b["name"] for b in raw_scene["bodies"]]
+    proj = raw_scene["diagnostics"].get("projectile") or ""
+    return names.index(proj) if proj in names else 0
+
+
+def expand(base: dict, settings: list[str]) -> list[str]:
+    """A case's settings as --set overrides: the derived keys (impact_speed, projectile_radius) become the
+    projectile's velocity, radius and centre, computed from the resolved job `base`."""
+    out = []
+    b = base["bodies"][projectile_index(base)]
+    name = b["name"]
+    for kv in settings:
+        key, val = kv.split("=", 1)
+        if key == "impact_speed":
+            v = np.asarray(b["velocity"], dtype=float)
+            if not np.linalg.norm(v) > 0:
+                raise ConfigError(f"--vary impact_speed: bodies.{name}.velocity is zero in the job (no direction)")
+            vel = v / np.linalg.norm(v) * float(val)
+            out.append(f"bodies.{name}.velocity=[{','.join(f'{c:.9g}' for c in vel)}]")
+        elif key == "projectile_radius":
+            if b["shape"] not in ("sphere", "circle") or not base["walls"]:
+                raise ConfigError(f"--vary projectile_radius: needs a sphere or circle projectile and a wall "
+                                  f"(bodies.{name}.shape = {b['shape']!r}, {len(base['walls'])} walls)")
+            w = base["walls"][0]
+            a, s = "xyz".index(w["axis"]), 1.0 if w["side"] == "below" else -1.0
+            gap = (b["center"][a] - w["position"]) * s - b["radius"]
+            c = list(b["center"])
+            c[a] = w["position"] + s * (gap + float(val))
+            out += [f"bodies.{name}.radius={float(val):.9g}",
+                    f"bodies.{name}.center=[{','.join(f'{x:.9g}' for x in c)}]"]
+        else:
+            out.append(kv)
+    return out
+
+
+def crossing_time(scene: dict) -> float:
+    """tau = 2 R / v0 of the projectile (R: radius, or half the largest edge of a box), s."""
+    b = scene["bodies"][projectile_index(scene)]
+    r = b["radius"] if b["shape"] in ("sphere", "circle", "ring") else 0.5 * max(b["size"])
+    v = float(np.linalg.norm(b["velocity"]))
+    if not v > 0:
+        raise ConfigError(f"map: bodies.{b['name']}.velocity = {b['velocity']}: the projectile must move")
+    return 2.0 * r / v
+
+
+def run_case(scene: dict, comm=None, check: float = 0.025, cap: float = 12.0, t_max: float | None = None,
+             max_steps: int | None = None, persist: int = 3, target: str | None = None, label: str = "",
+             log_every: float = 60.0) -> dict:
+    """Run one case until its outcome is decided or the cap; returns the last outcome with the cost (collective).
+    Every `log_every` wall seconds (at a check) the case's root prints where it is."""
+    from .diagnostics.outcome import Monitor, StopRule
+    from .run import make_domain
+    from .simulation import NonFiniteError, Simulation
+    from .timestep import StepCollapse
+    tau = crossing_time(scene)
+    t_cap = cap * tau if t_max is None else min(t_max, cap * tau)
+    max_steps = scene["scene"]["max_steps"] if max_steps is None else max_steps
+    wall0, cpu0 = time.perf_counter(), time.process_time()
+    domain = make_domain(scene, comm)
+    sim = Simulation(scene, domain)
+    mon = Monitor(sim, target)
+    rule = StopRule(persist)
+    next_check = check * tau
+    first = None
+    failed, res, decided = "", None, False
+    last_log = wall0
+    try:
+        while sim.t < t_cap * (1 - 1e-12) and sim.step < max_steps:
+            sim.advance()
+            if first is None:
+                first = time.perf_counter() - wall0
+            if sim.t >= next_check:
+                next_check += check * tau
+                res = mon.check(sim)
+                if rule.update(res):
+                    decided = True
+                    break
+                if time.perf_counter() - last_log > log_every and domain.is_root:
+                    last_log = time.perf_counter()
+                    print(f"map: case {label}: t = {sim.t:.3g} s ({sim.t / t_cap:.0%} of the cap), step {sim.step}, "
+                          f"{res['outcome']} (leans {res['provisional']}), {last_log - wall0:.0f} s", flush=True)
+    except (NonFiniteError, StepCollapse) as e:  # every rank together
+        failed = str(e).splitlines()[0]
+    if not decided or res is None:
+        res = mon.check(sim)
+    if not decided:  # the cap came first: what the last check found is only what the case leans to
+        res = {**res, "outcome": "undecided",
+               "provisional": res["outcome"] if res["outcome"] != "undecided" else res["provisional"]}
+    cpu = time.process_time() - cpu0
+    return {**res, "decided": decided, "time_s": sim.t, "cap_s": t_cap, "crossing_time_s": tau, "steps": sim.step,
+            "particles": int(domain.sum(float(sim.p.n_local))), "ranks": domain.size,
+            "cpu_time_s": domain.sum(cpu), "wall_time_s": time.perf_counter() - wall0, "first_step_s": first or 0.0,
+            "failed": failed}
+
+
+def _work(scene: dict) -> float:
+    """A case's expected cost, for the ETA: particles^(4/3) (the steps grow as the spacing shrinks). Not the
+    crossing time: measured, a slow case is decided within a few contact times, a fast one takes smaller steps."""
+    from .geometry import lattice_points
+    n = sum(len(lattice_points(b, scene["scene"]["dim"])[0]) for b in scene["bodies"])
+    return float(n) ** (4.0 / 3.0)
+
+
+def _write_atomic(path: Path, text: str) -> None:
+    tmp = path.with_name(path.name + f".tmp{os.getpid()}")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def _done(out: Path, k: int, identity: dict) -> dict | None:
+    """The finished case k in `out`, or None; a case of another map (job, --set, values or stop options) is an
+    error rather than a result to keep."""
+    f = out / f"case_{k:03d}" / "outcome.json"
+    if not f.is_file():
+        return None
+    rec = json.loads(f.read_text())
+    theirs = rec.get("identity", {"settings": rec.get("settings")})
+    if theirs != identity:
+        diff = ", ".join(f"{key} {theirs.get(key)!r} (this map: {identity[key]!r})" for key in identity
+                         if theirs.get(key) != identity[key])
+        raise ConfigError(f"map: {f} holds another case: {diff}; use another --out")
+    return rec
+
+
+def main(argv: list[str], comm=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m mpisph map")
+    ap.add_argument("job")
+    ap.add_argument("--vary", action="append", default=[], required=True,
+                    metavar="KEY=V1,V2,...|KEY=log:LO:HI:N|KEY=lin:LO:HI:N",
+                    help="a scene key (or impact_speed, projectile_radius) and its values; one or two --vary")
+    ap.add_argument("--set", dest="overrides", action="append", default=[])
+    ap.add_argument("--out", default=None)
+    ap.add_argument("--check", type=float, default=0.025, help="check interval, in crossing times 2R/v0")
+    ap.add_argument("--persist", type=int, default=3, help="consecutive checks that must agree")
+    ap.add_argument("--cap", type=float, default=12.0, help="cap, in crossing times 2R/v0")
+    ap.add_argument("--t-max", type=float, default=None, help="cap in simulated seconds (the smaller cap wins)")
+    ap.add_argument("--max-steps", type=int, default=None, help="cap in steps per case")
+    ap.add_argument("--target", default=None, help="target body (default: the first wall, else the other body)")
+    args = ap.parse_args(argv)
+    for name, val, ok in (("--check", args.check, args.check > 0), ("--cap", args.cap, args.cap > 0),
+                          ("--persist", args.persist, args.persist >= 1),
+                          ("--t-max", args.t_max, args.t_max is None or args.t_max > 0),
+                          ("--max-steps", args.max_steps, args.max_steps is None or args.max_steps >= 1)):
+        if not ok:
+            raise ConfigError(f"{name} = {val}: allowed " + (">= 1" if name in ("--persist", "--max-steps") else "> 0"))
+    from . import scene as scene_mod
+    from .cli import _scene_path
+    from .run import default_out_dir
+    path = _scene_path(args.job)
+    vary = parse_grid(args.vary)
+    grid = cases(vary)
+    base = scene_mod.load(path, args.overrides)
+    scenes = []
+    for c in grid:  # validate every case before running any; the error names the key and value
+        try:
+            scenes.append(scene_mod.load(path, args.overrides + expand(base, c) + ["output.every_time=0",
+                                                                                   "output.every_steps=0"]))
+        except ConfigError as e:
+            raise ConfigError(f"--vary {' '.join(c)}: {e}") from None
+        crossing_time(scenes[-1])
+    out = Path(args.out or default_out_dir(base).with_name(base["scene"]["name"] + "_map"))
+    rank = comm.rank if comm is not None else 0
+    size = comm.size if comm is not None else 1
+    if rank == 0:
+        out.mkdir(parents=True, exist_ok=True)
+    stop = {"check": args.check, "persist": args.persist, "cap": args.cap, "t_max": args.t_max,
+            "max_steps": args.max_steps, "target": args.target}
+    ident = [{"settings": c, "job": path.name, "set": args.overrides, "stop": stop} for c in grid]
+    todo = [k for k in range(len(grid)) if _done(out, k, ident[k]) is None] if rank == 0 else None
+    todo = comm.bcast(todo, root=0) if comm is not None else todo
+    n_groups = max(1, min(size, len(todo)))
+    color = rank * n_groups // size  # contiguous blocks of ranks: a case's ranks share a node where they can
+    sub = comm.Split(color, rank) if comm is not None else None
+    if rank == 0:
+        _write_atomic(out / "map_spec.json", json.dumps({"job": str(path), "vary": vary, "set": args.overrides,
+                                                          "cases": grid}, indent=1))
+        print(f"map: {len(grid)} cases ({len(grid) - len(todo)} already done in {out}), {len(todo)} to run on "
+              f"{n_groups} group(s) of {size // n_groups}+ rank(s)", flush=True)
+    t0 = time.perf_counter()
+    work = [_work(sc) for sc in scenes]
+    todo0 = set(todo)
+    for k in todo[color::n_groups]:
+        rec = run_case(scenes[k], sub, check=args.check, cap=args.cap, t_max=args.t_max, max_steps=args.max_steps,
+                       persist=args.persist, target=args.target, label=str(k))
+        if sub is None or sub.rank == 0:
+            rec = {"case": k, "settings": grid[k], **{kv.split("=", 1)[0]: kv.split("=", 1)[1] for kv in grid[k]},
+                   **rec, "identity": ident[k]}
+            d = out / f"case_{k:03d}"
+            d.mkdir(parents=True, exist_ok=True)
+            (d / "scene.toml").write_text(scene_mod.to_toml(scenes[k]))
+            _write_atomic(d / "outcome.json", json.dumps(rec, indent=1, default=float))
+            fin = [j for j in range(len(grid)) if (out / f"case_{j:03d}" / "outcome.json").is_file()]
+            n_done = len(fin)
+            w_new = sum(work[j] for j in fin if j in todo0)  # finished in this session, by every group
+            w_left = sum(work[j] for j in range(len(grid)) if j not in fin)
+            eta = (time.perf_counter() - t0) * w_left / w_new if w_new > 0 else float("nan")
+            print(f"map: case {k} ({', '.join(grid[k])}): {_describe(rec)}; {rec['cpu_time_s']:.1f} CPU-s, "
+                  f"{rec['steps']} steps to t = {rec['time_s']:.3g} s; {n_done}/{len(grid)} done, "
+                  f"ETA {eta / 60:.1f} min", flush=True)
+    if comm is not None:
+        comm.Barrier()
+    if rank != 0:
+        return 0
+    rows = [_done(out, k, ident[k]) for k in range(len(grid))]
+    keys = [k for k, _ in vary]
+    write_csv(out / "map.csv", rows, keys)
+    checks = compare_statements(rows, keys)
+    _write_atomic(out / "map.json", json.dumps({"job": str(path), "vary": vary, "set": args.overrides,
+                                                "rows": rows, "statements": checks}, indent=1, default=float))
+    plot(rows, vary, out / "map.png", title=f"{base['scene']['name']}: {base['bodies'][projectile_index(base)]['name']}"
+         f" ({rows[0]['particles']} particles)")
+    for c in checks:
+        print(f"map: {c['label']}: {c['verdict']}" + (f" ({c['detail']})" if c["detail"] else ""))
+    cpu = sum(r["cpu_time_s"] for r in rows)
+    print(f"map: {len(grid)} cases, {cpu:.0f} CPU-s in all ({cpu / 3600:.3g} CPU-h); {out / 'map.csv'}, "
+          f"{out / 'map.png'}")
+    return 0
+
+
+def _describe(r: dict) -> str:
+    o = r["outcome"]
+    if r.get("failed"):
+        return f"failed ({r['failed']})"
+    s = f"{o}" + ("" if o != "undecided" else f" (leans {r['provisional']})")
+    if o in ("bouncing", "mass_transfer") or r["provisional"] in ("bouncing", "mass_transfer"):
+        s += f", e = {r['restitution']:.3f}"
+    return s + f", stuck {r['stuck_mass_fraction']:.2f}, {r['n_fragments']} fragments"
+
+
+def write_csv(path: Path, rows: list[dict], keys: list[str]) -> None:
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=["case", *keys, *CSV_COLUMNS[1:]], extrasaction="ignore")
+        w.writeheader()
+        w.writerows(rows)
+
+
+def _axes(keys: list[str]):
+    """(speed key, filling-factor key) of the map, or None where the axes are not these two."""
+    speed = next((k for k in keys if k == "impact_speed"), None)
+    phi = next((k for k in keys if k.endswith(".phi0")), None)
+    return speed, phi
+
+
+def compare_statements(rows: list[dict], keys: list[str]) -> list[dict]:
+    """Each statement against the map's cases inside its (speed, phi) range: agrees / disagrees / not on the map."""
+    speed, phi = _axes(keys)
+    out = []
+    for st in STATEMENTS:
+        rec = {"label": st["label"], "projectile": st["projectile"], "verdict": "not on this map", "detail": "",
+               "cases": []}
+        if speed is None or phi is None:
+            out.append(rec)
+            continue
+        inside = [r for r in rows if st["speed"][0] * 0.999 <= float(r[speed]) <= st["speed"][1] * 1.001
+                  and st["phi"][0] - 1e-9 <= float(r[phi]) <= st["phi"][1] + 1e-9]
+        rec["cases"] = [r["case"] for r in inside]
+        if not inside:
+            out.append(rec)
+            continue
+        if st["projectile"].startswith("glass bead"):
+            rec["verdict"] = "placed only (another projectile)"
+            rec["detail"] = "map: " + ", ".join(f"{float(r[speed]):.3g} m/s {_describe(r)}" for r in inside)
+            out.append(rec)
+            continue
+        good = []
+        for r in inside:
+            ok = r["outcome"] in st["outcome"]
+            if ok and "restitution" in st:
+                ok = st["restitution"][0] <= r["restitution"] <= st["restitution"][1]
+            if ok and "stuck" in st:
+                ok = st["stuck"][0] <= r["stuck_mass_fraction"] <= st["stuck"][1]
+            good.append(ok)
+        rec["verdict"] = "agrees" if all(good) else ("disagrees" if not any(good) else "agrees in part")
+        rec["detail"] = "; ".join(f"{float(r[speed]):.3g} m/s: {_describe(r)}" for r in inside)
+        out.append(rec)
+    return out
+
+
+MARKERS = {"sticking": "o", "bouncing": "s", "mass_transfer": "D", "fragmentation": "*", "undecided": "X"}
+COLOURS = {"sticking": "tab:blue", "bouncing": "tab:green", "mass_transfer": "tab:olive",
+           "fragmentation": "tab:red", "undecided": "0.6"}
+
+
+def _edges(vals: np.ndarray, log: bool) -> np.ndarray:
+    v = np.log(vals) if log else vals
+    if len(v) == 1:
+        half = 0.5 if log else 0.5 * abs(v[0] or 1)
+        e = np.array([v[0] - half, v[0] + half])
+    else:
+        mid = 0.5 * (v[1:] + v[:-1])
+        e = np.concatenate([[2 * v[0] - mid[0]], mid, [2 * v[-1] - mid[-1]]])
+    return np.exp(e) if log else e
+
+
+def plot(rows: list[dict], vary, png: Path, title: str = "") -> None:
+    """Two panels over the grid: the outcome regions (cells coloured by class) with e written in and colouring
+    the markers of rebounds; the stuck mass fraction as colour. The statements are drawn where the axes allow."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import ListedColormap
+    kx = vary[0][0]
+    ky = vary[1][0] if len(vary) > 1 else None
+
+    def num(v):
+        try:
+            return float(v)
+        except ValueError:
+            return None
+    xs = [num(v) for v in vary[0][1]]
+    ys = [num(v) for v in vary[1][1]] if ky else [0.0]
+    if any(v is None for v in xs + ys):  # non-numeric values: plot by index
+        xs, ys = list(range(len(vary[0][1]))), list(range(len(vary[1][1]) if ky else 1))
+    xs, ys = np.array(xs, dtype=float), np.array(ys, dtype=float)
+    logx = bool(np.all(xs > 0) and len(xs) > 1 and xs.max() / xs.min() >= 10)
+    logy = bool(np.all(ys > 0) and len(ys) > 1 and ys.max() / ys.min() >= 10)
+    ny, nx = len(ys), len(xs)
+    cls = np.full((ny, nx), np.nan)
+    pts = []
+    for r in rows:
+        i = vary[0][1].index(r[kx])
+        j = vary[1][1].index(r[ky]) if ky else 0
+        o = "undecided" if r.get("failed") else r["outcome"]
+        cls[j, i] = list(MARKERS).index(o)
+        pts.append((xs[i], ys[j], o, r))
+    cmap = ListedColormap([COLOURS[o] for o in MARKERS])
+    fig, axes = plt.subplots(1, 2, figsize=(12.5, 5.2))
+    ex, ey = _edges(xs, logx), _edges(ys, logy)
+    for ax, what in zip(axes, ("restitution", "stuck_mass_fraction")):
+        ax.pcolormesh(ex, ey, cls, cmap=cmap, vmin=-0.5, vmax=len(MARKERS) - 0.5, alpha=0.25, shading="flat")
+        for o in MARKERS:
+            sel = [p for p in pts if p[2] == o]
+            if not sel:
+                continue
+            if what == "restitution":
+                c = [p[3]["restitution"] if o in ("bouncing", "mass_transfer") else np.nan for p in sel]
+                kw = dict(cmap="viridis", vmin=0.0, vmax=0.5)
+            else:
+                c = [p[3]["stuck_mass_fraction"] for p in sel]
+                kw = dict(cmap="magma_r", vmin=0.0, vmax=1.0)
+            sc = ax.scatter([p[0] for p in sel], [p[1] for p in sel], c=c, marker=MARKERS[o], s=170,
+                            edgecolors="k", linewidths=0.8, plotnonfinite=True, label=o.replace("_", " "), **kw)
+            for p in sel:
+                r = p[3]
+                rebound = "bouncing" in (p[2], r.get("provisional")) or "mass_transfer" in (p[2], r.get("provisional"))
+                if what == "restitution":
+                    lab = (f"e={r['restitution']:.2f}" if rebound else "stick" if p[2] == "sticking" else
+                           f"{r['n_fragments']} fr")
+                else:
+                    lab = f"s={r['stuck_mass_fraction']:.2f}"
+                if p[2] == "undecided":
+                    lab += f"\n(leans {r.get('provisional', '?')[:5]})"
+                ax.annotate(lab, (p[0], p[1]), textcoords="offset points", xytext=(0, -20), ha="center", fontsize=7)
+        fig.colorbar(matplotlib.cm.ScalarMappable(norm=matplotlib.colors.Normalize(*((0, 0.5) if what == "restitution"
+                     else (0, 1))), cmap="viridis" if what == "restitution" else "magma_r"), ax=ax,
+                     label="coefficient of restitution e (rebounds)" if what == "restitution"
+                     else "stuck mass fraction")
+        _draw_statements(ax, kx, ky, ey)
+        ax.set_xscale("log" if logx else "linear")
+        ax.set_yscale("log" if logy else "linear")
+        ax.set_xlim(ex[0], ex[-1])
+        ax.set_ylim(ey[0], ey[-1])
+        ax.set_xlabel(kx + (" [m/s]" if kx == "impact_speed" else ""))
+        ax.set_ylabel(ky or "")
+        ax.set_title(("outcome, e" if what == "restitution" else "outcome, stuck fraction"), fontsize=10)
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=8, fontsize=8, frameon=False)
+    if all(_axes([kx, ky] if ky else [kx])):
+        fig.text(0.01, 0.075, "red: " + ";  ".join(f"{k + 1}: {st['label']} ({st['projectile']})"
+                                                   for k, st in enumerate(STATEMENTS)), fontsize=7, color="crimson")
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout(rect=(0, 0.1, 1, 1))
+    fig.savefig(png, dpi=110)
+    plt.close(fig)
+
+
+def _draw_statements(ax, kx, ky, ey):
+    """Each statement as a red numbered segment over its speed range at its filling factor (drawn a little
+    below it, one offset per statement, so that the map's markers stay visible)."""
+    keys = [kx, ky] if ky else [kx]
+    speed, phi = _axes(keys)
+    if speed is None or phi is None:
+        return
+    span = (ey[-1] - ey[0]) if kx == speed else 0.0
+    for k, st in enumerate(STATEMENTS):
+        lo, hi = st["speed"]
+        hi = hi if math.isfinite(hi) else 1e3
+        p = st["phi"][0] - (0.0 if lo == hi else 0.03 + 0.02 * k) * span
+        seg_x = [lo, hi] if lo != hi else [lo]
+        seg_y = [p] * len(seg_x)
+        if kx != speed:
+            seg_x, seg_y = seg_y, seg_x
+        if len(seg_x) == 2:
+            ax.plot(seg_x, seg_y, "-", color="crimson", lw=2.0, alpha=0.7)
+        else:
+            ax.plot(seg_x, seg_y, "o", ms=20, mfc="none", mec="crimson", mew=2.0)
+        ax.annotate(str(k + 1), (seg_x[0], seg_y[0]), textcoords="offset points", xytext=(-12, 2 if lo != hi else 8),
+                    color="crimson", fontsize=9, fontweight="bold")
+

@@ -1,0 +1,131 @@
+"""`python -m mpisph map` (mpisph/collision_map.py): the grid syntax and its errors, the projectile keys, and a
+small map end to end (serial, restarted after a lost case, and on 2 ranks)."""
+import csv
+import json
+
+import numpy as np
+import pytest
+
+from mpisph import jobs, scene
+from mpisph.collision_map import compare_statements, expand, main, parse_grid
+from mpisph.materials import ConfigError
+
+# 3 particles per radius (123 particles), caps small enough for seconds per case
+TINY = ["--set", "bodies.aggregate.spacing=1.6666666666666666e-4", "--check", "0.05", "--persist", "2"]
+
+
+def test_ranges_expand_to_log_and_linear_values():
+    (k1, v1), (k2, v2) = parse_grid(["impact_speed=log:0.1:10:3", "materials.dust.phi0=lin:0.15:0.35:3"])
+    assert (k1, k2) == ("impact_speed", "materials.dust.phi0")
+    assert np.allclose([float(v) for v in v1], [0.1, 1.0, 10.0])
+    assert np.allclose([float(v) for v in v2], [0.15, 0.25, 0.35])
+    assert parse_grid(["impact_speed=0.2,1"]) == [("impact_speed", ["0.2", "1"])]
+
+
+@pytest.mark.parametrize("items, words", [
+    (["impact_speed=log:0:10:3"], ["impact_speed", "log:0:10:3", "LO > 0"]),
+    (["impact_speed=log:1:10:0"], ["impact_speed", "N >= 1"]),
+    (["impact_speed=lin:1:x:3"], ["impact_speed", "lin:LO:HI:N"]),
+    (["impact_speed=-1,2"], ["impact_speed=-1", "> 0"]),
+    (["a.b=1", "c.d=2", "e.f=3"], ["3 times", "one or two"]),
+    (["a.b=1", "a.b=2"], ["a.b", "twice"]),
+    (["a.b"], ["a.b", "KEY=v1,v2"]),
+])
+def test_a_bad_grid_is_one_line_naming_key_value_and_what_is_allowed(items, words):
+    with pytest.raises(ConfigError) as e:
+        parse_grid(items)
+    msg = str(e.value)
+    assert "\n" not in msg and all(w in msg for w in words), msg
+
+
+def test_an_unknown_scene_key_is_refused_before_any_case_runs(tmp_path):
+    with pytest.raises(ConfigError, match="phi00") as e:
+        main(["map_aggregate_wall", "--vary", "impact_speed=1", "--vary", "materials.dust.phi00=0.1,0.2",
+              "--out", str(tmp_path / "m")])
+    assert "allowed" in str(e.value) and not (tmp_path / "m").exists()
+    with pytest.raises(ConfigError, match="--cap = 0"):
+        main(["map_aggregate_wall", "--vary", "impact_speed=1", "--cap", "0", "--out", str(tmp_path / "m")])
+
+
+def test_impact_speed_keeps_the_direction_and_projectile_radius_the_gap():
+    base = scene.load(jobs.path("map_aggregate_wall"))
+    sc = scene.load(jobs.path("map_aggregate_wall"), expand(base, ["impact_speed=3.5", "projectile_radius=2e-4"]))
+    b = sc["bodies"][0]
+    assert b["velocity"] == pytest.approx([0.0, 0.0, -3.5])
+    assert b["radius"] == pytest.approx(2e-4)
+    gap0 = base["bodies"][0]["center"][2] - base["bodies"][0]["radius"]
+    assert b["center"][2] - b["radius"] == pytest.approx(gap0)
+
+
+def test_statements_are_compared_where_the_map_has_cases():
+    rows = [{"case": 0, "impact_speed": "0.2", "materials.dust.phi0": "0.15", "outcome": "bouncing",
+             "provisional": "bouncing", "restitution": 0.21, "stuck_mass_fraction": 0.0, "n_fragments": 1},
+            {"case": 1, "impact_speed": "5", "materials.dust.phi0": "0.35", "outcome": "fragmentation",
+             "provisional": "fragmentation", "restitution": 0.1, "stuck_mass_fraction": 0.6, "n_fragments": 9}]
+    checks = compare_statements(rows, ["impact_speed", "materials.dust.phi0"])
+    assert [c["verdict"] for c in checks] == ["agrees", "disagrees", "placed only (another projectile)"]
+    assert checks[1]["cases"] == [1]
+    assert all(c["verdict"] == "not on this map" for c in compare_statements(rows, ["impact_speed", "x.y"]))
+
+
+@pytest.mark.slow
+def test_a_small_map_decides_its_cases_and_a_restart_keeps_the_finished_ones(tmp_path, capsys):
+    """2 cases of the map's scene at its 4 particles per radius (251 particles): the 0.2 m/s aggregate bounces
+    with the lab's e (0.202 measured, the bounce diagnostic's value at this resolution), the 10 m/s one breaks up
+    into many pieces; each case stops when decided, long before the cap. A map started again on the same folder
+    runs nothing; with one outcome lost (a killed map) it runs that case only and finds the same outcome to the
+    last bit."""
+    out = tmp_path / "m"
+    args = ["map_aggregate_wall", "--vary", "impact_speed=0.2,10", "--vary", "materials.dust.phi0=0.15",
+            "--out", str(out)]
+    assert main(args) == 0
+    rows = list(csv.DictReader(open(out / "map.csv")))
+    assert [r["impact_speed"] for r in rows] == ["0.2", "10"]
+    assert rows[0]["outcome"] == "bouncing" and 0.15 < float(rows[0]["restitution"]) < 0.25
+    assert rows[1]["outcome"] == "fragmentation" and int(rows[1]["n_fragments"]) > 20
+    assert float(rows[1]["largest_fragment_mass_fraction"]) < 0.5
+    for r in rows:
+        assert r["decided"] == "True" and float(r["time_s"]) < float(r["cap_s"])
+    assert (out / "map.png").stat().st_size > 10_000
+    first = json.loads((out / "case_001" / "outcome.json").read_text())
+    capsys.readouterr()
+    assert main(args) == 0
+    assert "2 already done" in capsys.readouterr().out
+    (out / "case_001" / "outcome.json").unlink()
+    assert main(args) == 0
+    log = capsys.readouterr().out
+    assert "1 already done" in log and "1 to run" in log and "case 1 (" in log and "case 0 (" not in log
+    again = json.loads((out / "case_001" / "outcome.json").read_text())
+    for k in ("outcome", "restitution", "stuck_mass_fraction", "fragment_mass_fractions", "steps", "time_s"):
+        assert again[k] == first[k], k
+
+
+def test_a_folder_holding_another_map_is_refused(tmp_path):
+    """A finished case is kept only if it is this map's: same values, job, --set and stop options."""
+    out = tmp_path / "m"
+    (out / "case_000").mkdir(parents=True)
+    (out / "case_000" / "outcome.json").write_text(json.dumps({"settings": ["impact_speed=9"]}))
+    with pytest.raises(ConfigError, match="another case"):
+        main(["map_aggregate_wall", "--vary", "impact_speed=1", "--out", str(out)])
+    ident = {"settings": ["impact_speed=1"], "job": "map_aggregate_wall.toml", "set": [],
+             "stop": {"check": 0.025, "persist": 3, "cap": 12.0, "t_max": None, "max_steps": None, "target": None}}
+    (out / "case_000" / "outcome.json").write_text(json.dumps({"identity": ident}))
+    with pytest.raises(ConfigError, match=r"cap.*20\.0"):
+        main(["map_aggregate_wall", "--vary", "impact_speed=1", "--cap", "20", "--out", str(out)])
+    with pytest.raises(ConfigError, match="set"):
+        main(["map_aggregate_wall", "--vary", "impact_speed=1", "--set", "materials.dust.K0=2e4", "--out", str(out)])
+
+
+@pytest.mark.slow
+def test_map_on_two_ranks_runs_the_cases_side_by_side_with_the_serial_results(mpi, tmp_path):
+    args = ["map", "map_aggregate_wall", "--vary", "impact_speed=0.5,4", "--vary", "materials.dust.phi0=0.25",
+            *TINY, "--cap", "1.5"]
+    mpi.checked(mpi.run_mpisph(*args, "--out", tmp_path / "a", timeout=600))
+    res = mpi.checked(mpi.run_mpisph(*args, "--out", tmp_path / "b", ranks=2, timeout=600))
+    assert "2 group(s)" in res.stdout
+    a = json.loads((tmp_path / "a" / "map.json").read_text())["rows"]
+    b = json.loads((tmp_path / "b" / "map.json").read_text())["rows"]
+    for ra, rb in zip(a, b):
+        assert rb["ranks"] == 1
+        for k in ("outcome", "restitution", "stuck_mass_fraction", "steps", "time_s"):
+            assert rb[k] == ra[k], k
