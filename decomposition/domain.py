@@ -279,9 +279,14 @@ class MPIDomain:
         if len(values) != len(keys):
             raise ValueError(f"ordered_sum: {len(values)} value rows for {len(keys)} keys: allowed equal lengths")
         k = int(np.prod(values.shape[1:], dtype=np.int64))
-        all_keys = exchange.allgatherv(self.comm, keys)
-        all_values = exchange.allgatherv(self.comm, values.reshape(-1)).reshape(len(all_keys), k)
-        out = ordered_sum_local(all_keys, all_values) if len(all_keys) else np.zeros(k)
+        if np.any(np.abs(keys) > 2 ** 53):
+            raise ValueError("ordered_sum: keys beyond 2^53 cannot travel as float64; allowed |key| <= 2^53")
+        rows = np.empty((len(keys), 1 + k))  # the keys travel with the values in one gather (exact below 2^53)
+        rows[:, 0] = keys
+        rows[:, 1:] = values.reshape(len(keys), k)
+        every = exchange.allgatherv(self.comm, rows.reshape(-1)).reshape(-1, 1 + k)
+        all_keys = every[:, 0].astype(np.int64)
+        out = ordered_sum_local(all_keys, np.ascontiguousarray(every[:, 1:])) if len(all_keys) else np.zeros(k)
         self._waited(t0)
         return out
 

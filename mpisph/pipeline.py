@@ -24,6 +24,7 @@ class Pipeline:
     fields: tuple[str, ...]  # allocated per-particle fields
     integrated: tuple[str, ...]  # fields advanced by the integrator (and refreshed on ghosts after a predictor)
     checked: tuple[str, ...]  # fields whose finiteness is checked after each step
+    ghost_fields: tuple[str, ...]  # changing fields the loops read on ghost rows (refreshed at each step's start)
     stage_arrays: dict  # name -> "scalar" | "vector" | "tensor": scratch arrays of one evaluation (all rows)
     halo: dict  # stage name -> fields it produces that the ghosts need before the next stage
     params: np.ndarray  # the effects' scalar parameters (see Options.par)
@@ -47,6 +48,7 @@ def build(scene: dict) -> Pipeline:
     fields = list(CORE_FIELDS)
     integrated = ["x", "v", "rho"]
     checked = []
+    ghost_fields = ["x", "v", "rho"]
     stage_arrays: dict = {}
     halo: dict = {}
     at = {name: i for i, name in enumerate(CORE)}
@@ -59,6 +61,7 @@ def build(scene: dict) -> Pipeline:
         fields += [f for f in e.fields_for(o) if f not in fields]
         integrated += [f for f in e.integrated if f not in integrated]
         checked += [f for f in e.checked if f not in checked]
+        ghost_fields += [f for f in e.ghost_fields if f not in ghost_fields]
         stage_arrays.update(e.stage_arrays)
         for stage, names in e.halo_for(o).items():
             halo[stage] = tuple(names)
@@ -87,7 +90,7 @@ def build(scene: dict) -> Pipeline:
         effects=tuple((e.name, o) for e, o in enabled),
         at=tuple(at.items()), sc=tuple(sc.items()), par=tuple(par.items()), n_scratch=n_scratch,
     )
-    return Pipeline(opts, tuple(fields), tuple(integrated), tuple(checked), stage_arrays, halo,
+    return Pipeline(opts, tuple(fields), tuple(integrated), tuple(checked), tuple(ghost_fields), stage_arrays, halo,
                     np.asarray(params, dtype=float), table, int(scene["numerics"]["max_neighbours"]), rigid_ids,
                     tuple(stages))
 

@@ -123,12 +123,12 @@ class Simulation:
         self.timings["halo"] += time.perf_counter() - t0
         return q
 
-    #: fields that never change after the start: a refresh between rebuilds leaves them alone
-    CONSTANT_FIELDS = ("gid", "m", "h", "mat", "boundary", "body")
-
     @property
     def _moving_fields(self) -> tuple[str, ...]:
-        return tuple(k for k in self.p.names if k not in self.CONSTANT_FIELDS)
+        """What a refresh between rebuilds sends to ghosts and mirrors: the changing fields the loops read there
+        (x, v, rho and the effects' `ghost_fields`); constant fields (gid, m, h, mat, ...) travelled with the build,
+        and fields read on owned rows only (rho_c+-, work, alpha before its stage) stay home."""
+        return self.pl.ghost_fields
 
     def _needs_rebuild(self) -> bool:
         """True on every rank when the lists must be rebuilt (collective: one reduction); sets `moved`."""

@@ -41,7 +41,7 @@ class Bounce:
         ok = sim.pl.options.on("porosity") and all(sim.pl.table[int(k), EOS] == EOS_KINDS["sirono"] for k in mats)
         self.track_energy = sim.domain.min(1.0 if ok else 0.0) > 0  # same decision on every rank
         self.e_el_max, self.e_kin_end, self.e_kin0 = 0.0, None, None
-        v, energies = self._state(sim, sel)
+        v, energies, _ = self._state(sim, sel)
         self.v0 = v[self.axis] * self.sign
         if energies is not None:
             self.e_kin0 = energies[1]
@@ -49,15 +49,13 @@ class Bounce:
     def update(self, sim):
         p = sim.p
         sel = self.body.mask(p)
-        d = (p.x[: p.n_local][sel, self.axis] - self.plane) * self.sign
-        touching = sim.domain.max(1.0 if (len(d) and d.min() < self.reach) else 0.0) > 0
+        v, energies, touching = self._state(sim, sel)  # one collective per step
         if touching and self.contact_start is None:
             self.contact_start = sim.t
         if not touching and self.contact_start is not None and self.contact_end is None:
             self.contact_end = sim.t
         if touching:
             self.contact_end = None
-        v, energies = self._state(sim, sel)
         self.t.append(sim.t)
         self.vn.append(v[self.axis] * self.sign)
         rho_s = sim.pl.table[p.mat[: p.n_local][sel], 1]
@@ -68,11 +66,17 @@ class Bounce:
             self.e_kin_end = energies[1]
 
     def _state(self, sim, sel):
-        """(centre-of-mass velocity, (elastic, kinetic) energy in J or None), in one collective sum."""
-        if not self.track_energy:
-            return self.body.state(sim)[1], None
-        _, v, energies = self.body.state(sim, self._energy_columns(sim, sel))
-        return v, energies
+        """(centre-of-mass velocity, (elastic, kinetic) energy in J or None, touching), in one collective sum.
+
+        touching: some projectile particle is within `reach` of the wall plane (the count of such particles is
+        a column of the same sum, exact in floating point)."""
+        p = sim.p
+        d = (p.x[: p.n_local][sel, self.axis] - self.plane) * self.sign
+        cols = [(d < self.reach).astype(np.float64)[:, None]]
+        if self.track_energy:
+            cols.append(self._energy_columns(sim, sel))
+        _, v, extra = self.body.state(sim, np.hstack(cols))
+        return v, (extra[1:] if self.track_energy else None), bool(extra[0] > 0)
 
     def _energy_columns(self, sim, sel):
         """Per particle of the projectile: recoverable elastic energy V_i (p_i^2 / (2 K_i) + S_i:S_i / (4 mu_i)),

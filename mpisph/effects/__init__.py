@@ -6,7 +6,8 @@ declares
 - its scene key `effects.<name>` (a bool, or one of `choices`) and its own table `[<name>]` of parameters with
   defaults (`params`), which the scene schema is derived from;
 - `options(scene)`: its compile-time constants (hashable), which become part of the pipeline's `Options`;
-- `fields` (per-particle, allocated and migrated), `integrated` (advanced by the integrator, refreshed on ghosts
+- `fields` (per-particle, allocated and migrated), `ghost_fields` (those its terms read on ghost rows, refreshed
+  there at the start of every step), `integrated` (advanced by the integrator, refreshed on ghosts
   after a predictor), `stage_arrays` (scratch per evaluation, one row per owned + ghost row) and the halo fields
   it produces in a stage (`halo`);
 - numba factories for its terms, each called with a `Build` (the constants of the composed loop) and returning
