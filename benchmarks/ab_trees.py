@@ -4,7 +4,7 @@
         --steps 200 --rounds 2 [--set KEY=VALUE ...] [--out runs/bench/ab.json]
 
 Each round runs `python -m mpisph run JOB --max-steps STEPS` under `mpiexec -n RANKS` for tree A, then for tree
-B (PYTHONPATH = the tree, so its own `mpisph` is imported; one numba thread per rank; a numba cache folder per
+B (a shipped scene's name is taken from each tree's own jobs/ folder) (PYTHONPATH = the tree, so its own `mpisph` is imported; one numba thread per rank; a numba cache folder per
 tree, warmed by a first, untimed 2-step run of each). From each run's summary.json it takes the steps after the
 first (the first step loads the compiled code) and reports seconds per step, particle-steps per second, the CPU
 seconds of the rank processes (getrusage of the children), the ratio A/B per round and its median, and the load
@@ -26,6 +26,8 @@ from pathlib import Path
 
 def run_once(tree: Path, job: str, ranks: int, steps: int, sets: list[str], cache: Path) -> dict:
     out = Path(tempfile.mkdtemp(prefix="ab_"))
+    own = tree / "jobs" / f"{job}.toml"  # each tree runs its own version of a shipped scene
+    job = str(own) if own.is_file() else job
     cmd = [sys.executable, "-m", "mpisph", "run", job, "--max-steps", str(steps), "--quiet", "--out", str(out),
            "--set", "output.every_time=0", "--set", "output.every_steps=0", *sum((["--set", s] for s in sets), [])]
     if ranks > 1:

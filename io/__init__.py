@@ -3,7 +3,7 @@
 `snapshot` is the API (write_snapshot, read_snapshot, ...); the format it shares with its writers is in
 `snapshot_format`, the three layouts' writers in `writer_single`, `writer_virtual` and `writer_mpio`, atomic
 publishing in `atomic`, the deferral of SIGTERM/SIGINT during a write in `signals`. When to write is the driver's
-business (`mpisph.run.OutputSchedule`). Only `snapshot` is imported here; `vtu` needs meshio and `render` the
+business (`mpisph.app.run.OutputSchedule`). Only `snapshot` is imported here; `vtu` needs meshio and `render` the
 optional pyvista.
 """
 from .snapshot import (

@@ -1,6 +1,6 @@
-"""`python -m mpisph`: see `mpisph.cli`."""
+"""`python -m mpisph`: see `mpisph.app.cli`."""
 import sys
 
-from .cli import main
+from .app.cli import main
 
 sys.exit(main())

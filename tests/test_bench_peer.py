@@ -5,7 +5,7 @@ import math
 import numpy as np
 from mpi_helpers import run_mpisph
 
-from mpisph.bench import peer
+from mpisph.app.bench import peer
 from mpisph.geometry import build_bodies
 
 

@@ -1,4 +1,4 @@
-"""`python -m mpisph map` (mpisph/collision_map.py): the grid syntax and its errors, the projectile keys, and a
+"""`python -m mpisph map` (mpisph/app/collision_map.py): the grid syntax and its errors, the projectile keys, and a
 small map end to end (serial, restarted after a lost case, and on 2 ranks)."""
 import csv
 import json
@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from mpisph import jobs, scene
-from mpisph.collision_map import compare_statements, expand, main, parse_grid
+from mpisph.app.collision_map import compare_statements, expand, main, parse_grid
 from mpisph.materials import ConfigError
 
 # 3 particles per radius (123 particles), caps small enough for seconds per case

@@ -6,7 +6,7 @@ import warnings
 import pytest
 from mpi_helpers import ROOT
 
-from mpisph import cli
+from mpisph.app import cli
 from mpisph.decomposition.errors import run_guarded
 from mpisph.errors import MAX_CHARS, error_line, one_line
 from mpisph.io.snapshot import SnapshotError

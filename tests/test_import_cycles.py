@@ -83,7 +83,7 @@ def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
 
 def test_no_import_cycles():
     mods = modules(PACKAGES)
-    assert {"mpisph.cli", "mpisph.study", "mpisph.io.snapshot", "mpisph.decomposition.errors"} <= set(mods)
+    assert {"mpisph.app.cli", "mpisph.app.study", "mpisph.io.snapshot", "mpisph.decomposition.errors"} <= set(mods)
     found = cycles(import_graph(mods))
     assert not found, "import cycles: " + "; ".join(" <-> ".join(c) for c in found)
 
@@ -101,3 +101,30 @@ def test_a_cycle_is_found(tmp_path):
     graph = import_graph(modules({"mpisph": pkg}))
     assert graph["mpisph.d"] == {"mpisph.a", "mpisph"}
     assert cycles(graph) == [["mpisph.a", "mpisph.sub.b"], ["mpisph.sub", "mpisph.sub.c"]]
+
+
+def _raw_imports(path: Path) -> set[str]:
+    names = set()
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(node, ast.Import):
+            names |= {a.name.split(".")[0] for a in node.names}
+        elif isinstance(node, ast.ImportFrom) and not node.level and node.module:
+            names.add(node.module.split(".")[0])
+    return names
+
+
+def test_the_folders_show_the_layers():
+    """The core (mpisph/ outside app/) imports neither the drivers (mpisph.app), the MPI layer
+    (mpisph.decomposition, mpi4py) nor the I/O (mpisph.io, h5py, meshio); the drivers are all under mpisph.app
+    (`python -m mpisph`, mpisph/__main__.py, only hands over to mpisph.app.cli)."""
+    mods = modules(PACKAGES)
+    graph = import_graph(mods)
+    outer = ("mpisph.app", "mpisph.io", "mpisph.decomposition", "mpisph.jobs")
+    core = [m for m in mods if m.startswith("mpisph") and not m.startswith(outer) and m != "mpisph.__main__"]
+    assert {"mpisph.pair_loop", "mpisph.solver", "mpisph.effects", "mpisph.simulation"} <= set(core)
+    assert {"mpisph.app.cli", "mpisph.app.run", "mpisph.app.study", "mpisph.app.bench"} <= set(mods)
+    bad = {m: sorted(t for t in graph[m] if t.startswith(("mpisph.app", "mpisph.io", "mpisph.decomposition")))
+           for m in core}
+    assert not {m: t for m, t in bad.items() if t}, bad
+    third = {m: _raw_imports(mods[m][0]) & {"mpi4py", "h5py", "meshio", "pyvista"} for m in core}
+    assert not {m: t for m, t in third.items() if t}, third

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from mpisph.bench import scaling
+from mpisph.app.bench import scaling
 
 ROOT = Path(__file__).resolve().parents[1]
 ENV = {**os.environ, "NUMBA_NUM_THREADS": "1", "PYTHONNOUSERSITE": "1"}

@@ -1,10 +1,10 @@
-"""mpisph.run.OutputSchedule: when the driver writes a snapshot (every simulated interval and/or every N steps)."""
+"""mpisph.app.run.OutputSchedule: when the driver writes a snapshot (every simulated interval and/or every N steps)."""
 import math
 
 import numpy as np
 import pytest
 
-from mpisph.run import OutputSchedule
+from mpisph.app.run import OutputSchedule
 
 
 def test_output_schedule_by_time_survives_rounding():

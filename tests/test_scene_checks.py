@@ -7,7 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mpisph import cli, diagnostics, jobs, scene
+from mpisph import diagnostics, jobs, scene
+from mpisph.app import cli
 from mpisph.materials import ConfigError
 from mpisph.scene_checks import SceneWarning, Shape, gap
 

@@ -1,8 +1,8 @@
-"""Keys varied together in `python -m mpisph study` (mpisph/study.py parse_vary/cases/vary_keys)."""
+"""Keys varied together in `python -m mpisph study` (mpisph/app/study.py parse_vary/cases/vary_keys)."""
 import pytest
 
 from mpisph.materials import ConfigError
-from mpisph.study import cases, parse_vary, vary_keys
+from mpisph.app.study import cases, parse_vary, vary_keys
 
 
 def test_keys_varied_together_move_in_step_and_cross_the_other_keys():
@@ -29,7 +29,7 @@ def test_study_runs_the_grid_and_reports_deviation_and_cost(tmp_path):
     reference (last) case exactly 0 for the reference itself, the lab deviation, and the Pareto PNG."""
     import csv
 
-    from mpisph.study import main
+    from mpisph.app.study import main
     out = tmp_path / "s"
     rc = main(["default", "--vary", "numerics.courant=0.2,0.3", "--max-steps", "5", "--out", str(out),
                "--set", "bodies.aggregate.radius=0.25e-3", "--set", "output.every_time=0",

@@ -14,7 +14,7 @@ import json
 import pytest
 
 from mpisph import jobs, scene
-from mpisph.run import run_scene
+from mpisph.app.run import run_scene
 
 pytestmark = pytest.mark.slow  # the module fixtures run whole bounces (6 ms of simulated time)
 

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from mpisph import jobs, scene
-from mpisph.run import run_scene
+from mpisph.app.run import run_scene
 
 pytestmark = pytest.mark.slow  # every test reads a module fixture that runs a whole impact
 

@@ -11,7 +11,7 @@ import pytest
 from stability_helpers import DX, RHO_S, all_finite, dust_sim, kinetic
 
 from mpisph import scene as scene_mod
-from mpisph.run import run_scene
+from mpisph.app.run import run_scene
 from mpisph.timestep import StepCollapse
 
 R = 0.5e-3  # m

@@ -22,7 +22,7 @@ import numpy as np
 
 from mpisph import scene
 from mpisph.decomposition import run_guarded
-from mpisph.run import make_domain
+from mpisph.app.run import make_domain
 from mpisph.simulation import Simulation
 
 

@@ -25,12 +25,6 @@ def _run_parser() -> argparse.ArgumentParser:
     return ap
 
 
-def _scene_path(job: str | None):
-    """Kept for callers not yet moved to `mpisph.jobs.scene_file`, which resolves JOB for every command."""
-    from .jobs import scene_file
-    return scene_file(job)
-
-
 def _comm():
     """COMM_WORLD when started under an MPI launcher with several ranks, else None (mpi4py not imported)."""
     launched = any(k in os.environ for k in ("PMI_RANK", "PMI_SIZE", "OMPI_COMM_WORLD_SIZE", "PMIX_RANK",
@@ -42,10 +36,10 @@ def _comm():
 
 
 def cmd_run(argv: list[str], comm) -> int:
-    from . import scene as scene_mod
+    from .. import scene as scene_mod
     from .run import default_out_dir, run_scene
     args = _run_parser().parse_args(argv)
-    from .materials import ConfigError
+    from ..materials import ConfigError
     if args.max_steps is not None and args.max_steps < 0:
         raise ConfigError(f"--max-steps = {args.max_steps}: must be >= 0")
     if args.resume:
@@ -54,7 +48,7 @@ def cmd_run(argv: list[str], comm) -> int:
         run_scene(None, args.out or args.resume, comm=comm, max_steps=args.max_steps, quiet=args.quiet,
                   resume=args.resume)
         return 0
-    from .jobs import scene_file
+    from ..jobs import scene_file
     sc = scene_mod.load(scene_file(args.job), args.overrides)
     out = args.out or sc["output"]["dir"] or default_out_dir(sc)
     run_scene(sc, out, comm=comm, max_steps=args.max_steps, quiet=args.quiet)
@@ -67,12 +61,12 @@ def cmd_bench(argv: list[str], comm) -> int:
 
 
 def cmd_convert(argv: list[str], comm) -> int:
-    from .io.vtu import main_convert
+    from ..io.vtu import main_convert
     return main_convert(argv)
 
 
 def cmd_render(argv: list[str], comm) -> int:
-    from .io.render import main_render
+    from ..io.render import main_render
     return main_render(argv, comm)
 
 
@@ -98,7 +92,7 @@ def _show_scene_warnings(comm) -> None:
     """Print scene warnings as one line `mpisph: warning: ...`, once (rank 0: every rank resolves the scene)."""
     import warnings
 
-    from .scene_checks import SceneWarning
+    from ..scene_checks import SceneWarning
     default = warnings.showwarning
 
     def show(message, category, filename, lineno, file=None, line=None):
@@ -127,7 +121,7 @@ def main(argv: list[str] | None = None) -> int:
         rank = comm.rank if comm is not None else 0
         collective = _is_collective(e)
         if comm is None or not collective or rank == 0:
-            from .errors import error_line
+            from ..errors import error_line
             print(error_line(e, None if comm is None or collective else rank), file=sys.stderr, flush=True)
             if os.environ.get("MPISPH_TRACEBACK"):
                 import traceback
@@ -142,7 +136,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def _is_collective(e: BaseException) -> bool:
     """Errors that every rank raises together (bad input, global checks): printed by rank 0 only."""
-    from .materials import ConfigError
-    from .simulation import NonFiniteError
-    from .timestep import StepCollapse
+    from ..materials import ConfigError
+    from ..simulation import NonFiniteError
+    from ..timestep import StepCollapse
     return isinstance(e, (ConfigError, NonFiniteError, StepCollapse, FileNotFoundError))

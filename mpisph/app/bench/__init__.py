@@ -72,10 +72,10 @@ def _parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str]) -> int:
     argv = list(argv)
-    if argv and argv[0] == "scaling":  # multi-rank runs as subprocesses: mpisph.bench.scaling
+    if argv and argv[0] == "scaling":  # multi-rank runs as subprocesses: mpisph.app.bench.scaling
         from .scaling import main as scaling_main
         return scaling_main(argv[1:])
-    if argv and argv[0] == "peer":  # PySPH 1.0b2 and mpisph as subprocesses: mpisph.bench.peer
+    if argv and argv[0] == "peer":  # PySPH 1.0b2 and mpisph as subprocesses: mpisph.app.bench.peer
         from .peer import main as peer_main
         return peer_main(argv[1:], str(DEFAULT_OUT))
     if not argv or argv[0].startswith("-") and argv[0] not in ("-h", "--help"):

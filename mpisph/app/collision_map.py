@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .materials import ConfigError
+from ..materials import ConfigError
 from .study import cases, parse_vary
 
 DERIVED = ("impact_speed", "projectile_radius")
@@ -141,10 +141,10 @@ def run_case(scene: dict, comm=None, check: float = 0.025, cap: float = 12.0, t_
              log_every: float = 60.0) -> dict:
     """Run one case until its outcome is decided or the cap; returns the last outcome with the cost (collective).
     Every `log_every` wall seconds (at a check) the case's root prints where it is."""
-    from .diagnostics.outcome import Monitor, StopRule
+    from ..diagnostics.outcome import Monitor, StopRule
     from .run import make_domain
-    from .simulation import NonFiniteError, Simulation
-    from .timestep import StepCollapse
+    from ..simulation import NonFiniteError, Simulation
+    from ..timestep import StepCollapse
     tau = crossing_time(scene)
     t_cap = cap * tau if t_max is None else min(t_max, cap * tau)
     max_steps = scene["scene"]["max_steps"] if max_steps is None else max_steps
@@ -189,7 +189,7 @@ def run_case(scene: dict, comm=None, check: float = 0.025, cap: float = 12.0, t_
 def _work(scene: dict) -> float:
     """A case's expected cost, for the ETA: particles^(4/3) (the steps grow as the spacing shrinks). Not the
     crossing time: measured, a slow case is decided within a few contact times, a fast one takes smaller steps."""
-    from .geometry import lattice_points
+    from ..geometry import lattice_points
     n = sum(len(lattice_points(b, scene["scene"]["dim"])[0]) for b in scene["bodies"])
     return float(n) ** (4.0 / 3.0)
 
@@ -236,10 +236,10 @@ def main(argv: list[str], comm=None) -> int:
                           ("--max-steps", args.max_steps, args.max_steps is None or args.max_steps >= 1)):
         if not ok:
             raise ConfigError(f"{name} = {val}: allowed " + (">= 1" if name in ("--persist", "--max-steps") else "> 0"))
-    from . import scene as scene_mod
-    from .cli import _scene_path
+    from .. import scene as scene_mod
+    from ..jobs import scene_file
     from .run import default_out_dir
-    path = _scene_path(args.job)
+    path = scene_file(args.job)
     vary = parse_grid(args.vary)
     grid = cases(vary)
     base = scene_mod.load(path, args.overrides)

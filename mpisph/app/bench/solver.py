@@ -18,7 +18,7 @@ import tracemalloc
 import numpy as np
 from numba import njit
 
-from ..kernels import dw_dr
+from ...kernels import dw_dr
 from .clock import StageClock, repeat, timed_steps
 from .scenes import block_scene
 
@@ -64,7 +64,7 @@ def make_reference_loops(dim: int, kind: int):
 
 def bench_solver(n: int = 30000, steps: int = 40, repeats: int = 5, integrator: str = "predictor_corrector",
                  quiet: bool = False) -> dict:
-    from ..simulation import Simulation
+    from ...simulation import Simulation
     say = (lambda *a: None) if quiet else (lambda *a: print(*a, flush=True))
     n_req = n
     sc = block_scene(n, integrator)

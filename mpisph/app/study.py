@@ -17,8 +17,8 @@ import json
 import math
 from pathlib import Path
 
-from .errors import one_line
-from .materials import ConfigError
+from ..errors import one_line
+from ..materials import ConfigError
 
 
 def parse_vary(items: list[str]) -> list[tuple[str, list[str]]]:
@@ -105,11 +105,11 @@ def main(argv: list[str], comm=None) -> int:
                     help="a lab figure to compare a diagnostic with, e.g. coefficient_of_restitution=0.2")
     ap.add_argument("--metric", default=None, help="diagnostic plotted as error (default: the first one)")
     args = ap.parse_args(argv)
-    from . import scene as scene_mod
-    from .jobs import scene_file
+    from .. import scene as scene_mod
+    from ..jobs import scene_file
     from .run import default_out_dir, run_scene
-    from .simulation import NonFiniteError
-    from .timestep import StepCollapse
+    from ..simulation import NonFiniteError
+    from ..timestep import StepCollapse
     path = scene_file(args.job)
     vary = parse_vary(args.vary)
     grid = cases(vary)
@@ -195,7 +195,7 @@ def _print_table(rows, keys, metric):
 
 
 def _plot(rows, metric, path, ref_k):
-    from .plotting import pyplot
+    from ..plotting import pyplot
     plt = pyplot()
     key = f"{metric}.rel_dev_from_reference"
     pts = [(r["wall_time_s"], abs(r.get(key, float("nan"))), r["case"]) for r in rows

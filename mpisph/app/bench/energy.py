@@ -11,7 +11,7 @@ import time
 
 import numpy as np
 
-from .. import materials as M
+from ... import materials as M
 
 
 def kinetic_energy(sim) -> float:

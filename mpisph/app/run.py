@@ -12,19 +12,19 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__
-from .scene import to_toml
-from .neighbours import NeighbourError
-from .simulation import NonFiniteError, Simulation
-from .timestep import StepCollapse
+from .. import __version__
+from ..scene import to_toml
+from ..neighbours import NeighbourError
+from ..simulation import NonFiniteError, Simulation
+from ..timestep import StepCollapse
 
 
 def make_domain(scene: dict, comm=None):
     """SerialDomain on one rank, MPIDomain (decomposition package) on several."""
     if comm is None or comm.size == 1:
-        from .domain import SerialDomain
+        from ..domain import SerialDomain
         return SerialDomain()
-    from .decomposition.domain import MPIDomain
+    from ..decomposition.domain import MPIDomain
     dec = scene["decomposition"]
     axis = dec["axis"] if dec["axis"] == "auto" else "xyz".index(dec["axis"])
     weights = _work_weights if dec["weights"] == "neighbours" else None
@@ -76,9 +76,9 @@ def resume_state(resume_dir: str | Path, comm=None):
     """(scene, particles share of this rank, meta) of the last complete snapshot in `resume_dir`."""
     import tomllib
 
-    from .io.snapshot import SnapshotError, latest_snapshot, read_snapshot_rows
-    from .particles import Particles
-    from .scene import resolve
+    from ..io.snapshot import SnapshotError, latest_snapshot, read_snapshot_rows
+    from ..particles import Particles
+    from ..scene import resolve
     path = latest_snapshot(resume_dir)
     if path is None:
         raise SnapshotError(f"--resume {str(resume_dir)!r}: no complete mpisph snapshot in that folder")
@@ -115,7 +115,7 @@ def run_scene(scene: dict | None, out_dir: str | Path, comm=None, max_steps: int
     writer = _snapshot_writer(scene, out, domain, resumed=meta)
     progress = Progress(sim, t_end, max_steps, quiet, scene["output"]["log_every"])
     if diagnostics is None:
-        from .diagnostics import for_scene
+        from ..diagnostics import for_scene
         diagnostics = for_scene(scene)
     diag = diagnostics(sim) if diagnostics is not None else None
 
@@ -263,14 +263,14 @@ def _snapshot_writer(scene: dict, out: Path, domain, resumed: dict | None = None
     if cfg["every_time"] <= 0 and cfg["every_steps"] <= 0:
         return None
     try:
-        from .io.snapshot import write_snapshot
+        from ..io.snapshot import write_snapshot
     except ImportError:  # the io layer is optional for a bare solver install
         return None
     sched = OutputSchedule(cfg["every_time"] or None, cfg["every_steps"] or None)
     toml_text = to_toml(scene)
     state = {"index": 0, "last_step": -1}
     if resumed is not None:
-        from .io.snapshot import list_snapshots, snapshot_index
+        from ..io.snapshot import list_snapshots, snapshot_index
         done = list_snapshots(out)
         state["index"] = snapshot_index(done[-1]) + 1 if done else 0
         state["last_step"] = int(resumed["step"])

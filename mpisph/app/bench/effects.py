@@ -15,7 +15,7 @@ BASELINE = "solid_stress"
 def effect_steps():
     """(label, effects added, material keys added), applied one after the other: the baseline (solid stress,
     linear EOS), then every other effect of the registry in its order, switched on as its `bench` says."""
-    from .. import effects
+    from ... import effects
     steps = [("baseline: solid stress, linear EOS", {BASELINE: True}, {})]
     for e in effects.REGISTRY:
         if e.name == BASELINE:
@@ -45,7 +45,7 @@ def _effect_scenes(isolated: bool):
 
 def _cost(sc: dict, steps: int) -> dict:
     """One Simulation of `sc`: a warm-up step, then `steps` timed steps; cost per particle-step."""
-    from ..simulation import Simulation
+    from ...simulation import Simulation
     sim = Simulation(sc)
     clock = StageClock(sim.solver)
     sim.advance()
@@ -63,8 +63,8 @@ def _cost(sc: dict, steps: int) -> dict:
 
 
 def bench_effects(n: int = 5000, steps: int = 5, isolated: bool = False, quiet: bool = False) -> dict:
-    from .. import effects
-    from ..pair_loop import make_loops
+    from ... import effects
+    from ...pair_loop import make_loops
     say = (lambda *a: None) if quiet else (lambda *a: print(*a, flush=True))
     dx, speed = 1.0e-3, 0.5
     mode = "isolated (each on top of the porous baseline)" if isolated else "cumulative (one after the other)"
@@ -111,7 +111,7 @@ def bench_effects(n: int = 5000, steps: int = 5, isolated: bool = False, quiet: 
 
 
 def _pipeline_options(sc: dict):
-    from .. import pipeline
+    from ... import pipeline
     return pipeline.build(sc).options
 
 

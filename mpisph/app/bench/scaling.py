@@ -25,7 +25,7 @@ DEFAULT_JOB = "bouncing_aggregate"  # a shipped scene's name, not a path: the co
 def scene_file(job: str) -> Path:
     """The absolute path of `job` (`mpisph.jobs.scene_file`: a TOML file or a shipped scene's name), so that every
     run of the benchmark reads the same file whatever its working directory."""
-    from ..jobs import scene_file as resolve
+    from ...jobs import scene_file as resolve
     return resolve(job).resolve()
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from .. import scene as scene_mod
+from ... import scene as scene_mod
 
 
 def block_scene(n: int, integrator: str = "predictor_corrector") -> dict:
