@@ -116,17 +116,11 @@ def make_loops(opts: Options) -> Loops:
     b = _build(opts, eos[0] if eos else _no_eos_state)
     EOS = b.eos_state
     terms = {kind: [getattr(e, kind)(b) for e, _ in effs] for kind in
-             ("prepare", "row", "gradient", "kinematic_pair", "pair", "kinematic_finish", "finish")}
-    grads = [g for g in terms["gradient"] if g is not None]
-    if len(grads) > 1:
-        raise ValueError("two effects replace the kernel gradient")
-    PREP, ROW, KPAIR, PAIR, KFIN, FIN = (compose(k, [t for t in terms[k] if t is not None]) for k in
-                                         ("prepare", "row", "kinematic_pair", "pair", "kinematic_finish",
-                                          "finish"))
-    GRAD = grads[0] if grads else None
-    CORRECTED = GRAD is not None
-    if GRAD is None:
-        GRAD = compose("gradient", [])
+             ("prepare", "row", "kinematic_pair", "pair", "correct", "kinematic_correct", "kinematic_finish",
+              "finish")}
+    PREP, ROW, KPAIR, PAIR, CORR, KCORR, KFIN, FIN = (
+        compose(k, [t for t in terms[k] if t is not None]) for k in
+        ("prepare", "row", "kinematic_pair", "pair", "correct", "kinematic_correct", "kinematic_finish", "finish"))
     before = []
     for e, o in effs:
         f = e.before_pairs(b)
@@ -210,18 +204,9 @@ def make_loops(opts: Options) -> Loops:
                         wr = w(r, hij, DIM, KIND)
                 for a in range(DIM):
                     gw[a] = f * dx[a]
-                if CORRECTED:
-                    GRAD(i, gw, cg, st)
-                    vdotg = 0.0
-                    for a in range(DIM):
-                        vdotg += dv[a] * cg[a]
-                    vol_j = vol[j]
-                    drs[ck] += vol_j * vdotg
-                    KPAIR(i, j, ck, vol_j, dv, cg, st, sc, Gs)
-                else:
-                    vol_j = vol[j]
-                    drs[ck] += vol_j * (f * vr)
-                    KPAIR(i, j, ck, vol_j, dv, gw, st, sc, Gs)
+                vol_j = vol[j]
+                drs[ck] += vol_j * (f * vr)
+                KPAIR(i, j, ck, vol_j, dv, gw, st, sc, Gs)
                 inv_rr = irho[i] * irho[j]  # symmetric in i, j: pair terms stay antisymmetric to the bit
                 s = -m[j] * ((pres[i] + pres[j]) * inv_rr)
                 for a in range(DIM):
@@ -239,6 +224,7 @@ def make_loops(opts: Options) -> Loops:
                                 Gs[0, a, b_] += Gs[1 + w_, a, b_]
                     else:
                         wall_an[i, w_] = 0.0
+            CORR(i, st, sc, Gs, drs, counters)  # corrections of the summed gradients (tensorial correction)
             drho[i] = rho_i * drs[0]
             mu_max[i] = 0.0
             for a in range(DIM):
@@ -258,14 +244,14 @@ def make_loops(opts: Options) -> Loops:
         in contact (wall_an[i, k] > 0), as in `rates`."""
         x, v, h, vol, offsets, index = st[X], st[V], st[H], st[VOL], st[OFFSETS], st[INDEX]
         wall_of, wall_tab, rho = st[WALL_OF], st[WALL_TAB], st[RHO]
-        Gs, _, _, gw, cg, dv, _, sc = work
+        Gs, _, drs, gw, cg, dv, _, sc = work
         kout = (drho, dS)
         for i in range(n_own):
             ROW(i, st, sc, counters)
             for a in range(DIM):
                 for b_ in range(DIM):
                     Gs[0, a, b_] = 0.0
-            dr = 0.0  # only sink 0 of the work arrays is used here
+            drs[0] = 0.0  # only sink 0 of the work arrays is used here
             for k in range(offsets[i], offsets[i + 1]):
                 j = index[k]
                 r2 = 0.0
@@ -286,16 +272,11 @@ def make_loops(opts: Options) -> Loops:
                 f = dw_dr(r, hij, DIM, KIND) / r
                 for a in range(DIM):
                     gw[a] = f * (x[i, a] - x[j, a])
-                if CORRECTED:
-                    GRAD(i, gw, cg, st)
-                else:
-                    for a in range(DIM):
-                        cg[a] = gw[a]
                 vol_j = vol[j]
-                for a in range(DIM):
-                    dr += vol_j * dv[a] * cg[a]
-                KPAIR(i, j, 0, vol_j, dv, cg, st, sc, Gs)
-            drho[i] = rho[i] * dr
+                drs[0] += vol_j * (f * vr)
+                KPAIR(i, j, 0, vol_j, dv, gw, st, sc, Gs)
+            KCORR(i, st, sc, Gs, drs, counters)
+            drho[i] = rho[i] * drs[0]
             KFIN(i, st, sc, Gs[0], kout)
 
     return Loops(prepare, tuple(before), rates, strain_rates)

@@ -16,10 +16,12 @@ declares
     `before_pairs(n_own, st)`                      a stage over the owned rows (then a halo refresh)
     `prepare(i, st)`                               every row, before the pair loop (EOS-side work)
     `row(i, st, sc, counters)`                     each owned row, before its pairs (reset scratch)
-    `gradient(i, gw, cg, st)`                      replaces the kernel gradient cg by a corrected one
     `kinematic_pair(i, j, ck, vol_j, dv, cg, st, sc, Gs)`   velocity-gradient terms (rates and strain pass)
     `pair(i, j, sk, r, r2, hij, wr, inv_rr, dx, dv, gw, st, sc, accs)`   momentum and other pair terms
                                                    (rates); wr = W(r, h_ij) where an effect `needs_w`, else 0
+    `correct(i, st, sc, Gs, drs, counters)`        after the pairs (rates): corrects the summed velocity
+                                                   gradient Gs[0] and continuity drs[0] (tensorial correction)
+    `kinematic_correct(...)`                       the same in the strain pass
     `kinematic_finish(i, st, sc, G, out)`          after the pairs (rates and strain pass), out = (drho, dS)
     `finish(i, st, sc, acc, out)`                  after the pairs (rates), out = (dxdt, dvdt, mu_max)
   and Python hooks `commit(sim, q)` (after a step) and `check(scene)` (combinations it needs).

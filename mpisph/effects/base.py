@@ -107,7 +107,10 @@ class Effect:
     def row(self, b: Build):
         return None
 
-    def gradient(self, b: Build):
+    def correct(self, b: Build):
+        return None
+
+    def kinematic_correct(self, b: Build):
         return None
 
     def kinematic_pair(self, b: Build):

@@ -16,7 +16,8 @@ from numba import njit
 term = njit(cache=True, inline="always")
 
 #: argument count of each kind of term (see mpisph.effects)
-ARITY = {"prepare": 2, "row": 4, "gradient": 4, "kinematic_pair": 9, "pair": 14, "kinematic_finish": 5,
+ARITY = {"prepare": 2, "row": 4, "correct": 6, "kinematic_correct": 6, "kinematic_pair": 9, "pair": 14,
+         "kinematic_finish": 5,
          "finish": 5, "before_pairs": 2}
 
 
@@ -67,6 +68,11 @@ def chain(kind: str, f, g):
         def h(a0, a1, a2, a3, a4):
             f(a0, a1, a2, a3, a4)
             g(a0, a1, a2, a3, a4)
+    elif n == 6:
+        @term
+        def h(a0, a1, a2, a3, a4, a5):
+            f(a0, a1, a2, a3, a4, a5)
+            g(a0, a1, a2, a3, a4, a5)
     elif n == 9:
         @term
         def h(a0, a1, a2, a3, a4, a5, a6, a7, a8):
@@ -104,6 +110,10 @@ def _make_noops():
         pass
 
     @term
+    def n6(a0, a1, a2, a3, a4, a5):
+        pass
+
+    @term
     def n9(a0, a1, a2, a3, a4, a5, a6, a7, a8):
         pass
 
@@ -111,7 +121,7 @@ def _make_noops():
     def n14(a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11, a12, a13):
         pass
 
-    by_arity = {2: n2, 4: n4, 5: n5, 9: n9, 14: n14}
+    by_arity = {2: n2, 4: n4, 5: n5, 6: n6, 9: n9, 14: n14}
     for n, d in by_arity.items():
         stable(d, f"noop{n}")
     return {kind: by_arity[n] for kind, n in ARITY.items()}

@@ -1,17 +1,19 @@
 """Tensorial correction: kernel gradients made exact for linear fields (SPEC section 1; Randles & Libersky 1996).
 
-C_i = (M_i^T)^-1 with M_i^ab = sum_j V_j (x_j - x_i)^a dW_ij/dx_i^b, computed per owned row before its pairs (stage array Cm);
-the continuity and velocity-gradient terms use C_i grad W_ij (the momentum terms keep grad W_ij, so that they
-stay antisymmetric). The safeguard's resets (`mpisph.physics.correction`) are counted in counters[0].
+C_i = (M_i^T)^-1 with M_i^ab = sum_j V_j (x_j - x_i)^a dW_ij/dx_i^b; the continuity and velocity-gradient terms
+use C_i grad W_ij (the momentum terms keep grad W_ij, so that they stay antisymmetric). The safeguard's resets
+(`mpisph.physics.correction`) are counted in counters[0].
+
+C_i is constant over row i's pairs, so it is applied to the sums once the pairs are done instead of pair by pair:
+with R_i^ab = sum_j V_j v_ij^a (grad W_ij)^b (the uncorrected sums, R = -G_raw),
+  G_i^ac = -sum_j V_j v_ij^a (C_i grad W_ij)^c = sum_b G_raw^ab C^cb,   div_i = sum_j V_j v_ij . C_i grad W_ij = sum_ab C^ab R^ab.
+M_i is summed in the same pass over the pairs (no pass of its own), C_i is kept in the stage array Cm for the
+strain pass, whose positions are those of the rates call.
 """
 from __future__ import annotations
 
-import math
-
-
-from ..kernels import SUPPORT, dw_dr
 from ..physics.correction import safeguarded_inverse_transpose
-from .base import H, IRHO, M, X, Build, Effect
+from .base import VOL, Build, Effect
 from .compose import stable, term
 
 
@@ -23,47 +25,72 @@ class TensorialCorrection(Effect):
         return ("correction",)
 
     def row(self, b: Build):
-        DIM, KIND, CM, MM = b.dim, b.kernel, b.at["Cm"], b.at["Mm"]
-        OFF, IDX = b.at["offsets"], b.at["index"]
+        DIM, MM = b.dim, b.at["Mm"]
 
         @term
         def row(i, st, sc, counters):
-            x, h, m, irho, offsets, index, Cm = st[X], st[H], st[M], st[IRHO], st[OFF], st[IDX], st[CM]
             Mm = st[MM][0]
             for a in range(DIM):
                 for c in range(DIM):
                     Mm[a, c] = 0.0
-            for k in range(offsets[i], offsets[i + 1]):
-                j = index[k]
-                r2 = 0.0
-                for a in range(DIM):
-                    r2 += (x[i, a] - x[j, a]) ** 2
-                r = math.sqrt(r2)
-                hij = 0.5 * (h[i] + h[j])
-                if r == 0.0 or r >= SUPPORT * hij:
-                    continue
-                f = dw_dr(r, hij, DIM, KIND) / r
-                vj = m[j] * irho[j]
-                for a in range(DIM):
-                    for c in range(DIM):
-                        Mm[a, c] += vj * (x[j, a] - x[i, a]) * f * (x[i, c] - x[j, c])
-            if safeguarded_inverse_transpose(Mm, DIM, Cm[i]):
-                counters[0] += 1
         return stable(row, "tcorr.row|" + b.key("tensorial_correction"))
 
-    def gradient(self, b: Build):
-        DIM, CM = b.dim, b.at["Cm"]
+    def pair(self, b: Build):
+        DIM, MM = b.dim, b.at["Mm"]
 
         @term
-        def gradient(i, gw, cg, st):
-            Cm = st[CM]
-            for a in range(DIM):
-                s = 0.0
+        def pair(i, j, sk, r, r2, hij, wr, inv_rr, dx, dv, gw, st, sc, accs):
+            Mm, vol = st[MM][0], st[VOL]
+            vj = vol[j]
+            for a in range(DIM):  # M^ab += V_j (x_j - x_i)^a (grad W_ij)^b, dx = x_i - x_j
                 for c in range(DIM):
-                    s += Cm[i, a, c] * gw[c]
-                cg[a] = s
-        return stable(gradient, "tcorr.gradient|" + b.key("tensorial_correction"))
+                    Mm[a, c] -= vj * dx[a] * gw[c]
+        return stable(pair, "tcorr.pair|" + b.key("tensorial_correction"))
+
+    def kinematic_pair(self, b: Build):
+        if "solid_stress" in b.options:
+            return None  # solid stress sums the raw velocity gradient already
+        DIM = b.dim
+
+        @term
+        def kinematic_pair(i, j, ck, vol_j, dv, cg, st, sc, Gs):
+            for a in range(DIM):
+                for c in range(DIM):
+                    Gs[ck, a, c] -= vol_j * dv[a] * cg[c]
+        return stable(kinematic_pair, "tcorr.kinematic_pair|" + b.key("tensorial_correction"))
+
+    def correct(self, b: Build):
+        return self._apply(b, compute=True)
+
+    def kinematic_correct(self, b: Build):
+        return self._apply(b, compute=False)
+
+    def _apply(self, b: Build, compute: bool):
+        DIM, CM, MM = b.dim, b.at["Cm"], b.at["Mm"]
+        COMPUTE = compute
+
+        @term
+        def correct(i, st, sc, Gs, drs, counters):
+            Cm, tmp = st[CM], st[MM][0]
+            C = Cm[i]
+            if COMPUTE:
+                if safeguarded_inverse_transpose(tmp, DIM, C):
+                    counters[0] += 1
+            G = Gs[0]
+            div = 0.0
+            for a in range(DIM):
+                for c in range(DIM):
+                    div -= C[a, c] * G[a, c]  # R = -G_raw
+                    s = 0.0
+                    for b_ in range(DIM):
+                        s += G[a, b_] * C[c, b_]
+                    tmp[a, c] = s
+            drs[0] = div
+            for a in range(DIM):
+                for c in range(DIM):
+                    G[a, c] = tmp[a, c]
+        return stable(correct, f"tcorr.correct{int(compute)}|" + b.key("tensorial_correction"))
 
 
-EFFECT = TensorialCorrection("tensorial_correction", __doc__.splitlines()[0], reads=("offsets", "index", "Cm", "Mm"),
+EFFECT = TensorialCorrection("tensorial_correction", __doc__.splitlines()[0], reads=("Cm", "Mm"),
                              stage_arrays={"Cm": "tensor", "Mm": "matrix"})
