@@ -39,6 +39,18 @@ def stress_rate(i, G, mu_i, Slim, dS, dim):
             dS[i, a, b] = 2.0 * mu_i * e + rot
 
 
+def velocity_gradient_term(b: Build, key: str):
+    """The pair term of the raw velocity gradient, G_raw^ac -= V_j v_ij^a (grad W_ij)^c, into sink ck."""
+    DIM = b.dim
+
+    @term
+    def kinematic_pair(i, j, ck, vol_j, dv, cg, st, sc, Gs):
+        for a in range(DIM):
+            for c in range(DIM):
+                Gs[ck, a, c] -= vol_j * dv[a] * cg[c]
+    return stable(kinematic_pair, key)
+
+
 class SolidStress(Effect):
     def options(self, scene):
         return (True,)
@@ -60,14 +72,7 @@ class SolidStress(Effect):
         return stable(prepare, "solid.prepare|" + b.key("solid_stress"))
 
     def kinematic_pair(self, b: Build):
-        DIM = b.dim
-
-        @term
-        def kinematic_pair(i, j, ck, vol_j, dv, cg, st, sc, Gs):
-            for a in range(DIM):
-                for c in range(DIM):
-                    Gs[ck, a, c] -= vol_j * dv[a] * cg[c]
-        return stable(kinematic_pair, "solid.kinematic_pair|" + b.key("solid_stress"))
+        return velocity_gradient_term(b, "solid.kinematic_pair|" + b.key("solid_stress"))
 
     def pair(self, b: Build):
         DIM, SL = b.dim, b.at["Slim"]

@@ -15,6 +15,7 @@ from __future__ import annotations
 from ..physics.correction import safeguarded_inverse_transpose
 from .base import VOL, Build, Effect
 from .compose import stable, term
+from .solid_stress import velocity_gradient_term
 
 
 class TensorialCorrection(Effect):
@@ -50,14 +51,7 @@ class TensorialCorrection(Effect):
     def kinematic_pair(self, b: Build):
         if "solid_stress" in b.options:
             return None  # solid stress sums the raw velocity gradient already
-        DIM = b.dim
-
-        @term
-        def kinematic_pair(i, j, ck, vol_j, dv, cg, st, sc, Gs):
-            for a in range(DIM):
-                for c in range(DIM):
-                    Gs[ck, a, c] -= vol_j * dv[a] * cg[c]
-        return stable(kinematic_pair, "tcorr.kinematic_pair|" + b.key("tensorial_correction"))
+        return velocity_gradient_term(b, "tcorr.kinematic_pair|" + b.key("tensorial_correction"))
 
     def correct(self, b: Build):
         return self._apply(b, compute=True)
