@@ -3,6 +3,8 @@
 Core terms (always present; SPEC section 1, seed eq. 1-3):
   continuity   d rho_i/dt = rho_i sum_j V_j v_ij . C_i grad W_ij                                   (seed eq. 1)
   momentum     dv_i/dt = -sum_j m_j (p_i + p_j)/(rho_i rho_j) grad W_ij + (the effects' pair terms)   (seed eq. 2)
+               (solid stress takes the pressure into its own term, (sigma_i + sigma_j)/(rho_i rho_j) . grad W_ij
+               with sigma = S - p I, one accumulation per pair instead of two: `Effect.absorbs_pressure`)
   dx_i/dt = v_i (+ the effects' finishing terms)
 with V_j = m_j / rho_j, v_ij = v_i - v_j and grad W_ij = grad_i W(|x_i - x_j|, h_ij), h_ij = (h_i + h_j)/2.
 Everything else (stress, viscosity, artificial stress, XSPH, gravity, the tensorial correction, porosity in the
@@ -132,7 +134,8 @@ def make_loops(opts: Options) -> Loops:
     NW = opts.n_walls
     WALLS = NW > 0
     BOUND = opts.boundary
-    NEEDS_W = any(e.needs_w for e, _ in effs)  # W(r, h_ij) once per pair for every effect that reads it
+    NEEDS_W = any(e.needs_w for e, _ in effs)
+    PRESSURE = not any(e.absorbs_pressure for e, _ in effs)  # the core pressure force, unless an effect's has it  # W(r, h_ij) once per pair for every effect that reads it
 
     @njit(cache=True, _nrt=False)
     def prepare(n_all, st):
@@ -208,9 +211,10 @@ def make_loops(opts: Options) -> Loops:
                 drs[ck] += vol_j * (f * vr)
                 KPAIR(i, j, ck, vol_j, dv, gw, st, sc, Gs)
                 inv_rr = irho[i] * irho[j]  # symmetric in i, j: pair terms stay antisymmetric to the bit
-                s = -m[j] * ((pres[i] + pres[j]) * inv_rr)
-                for a in range(DIM):
-                    accs[sk, a] += s * gw[a]
+                if PRESSURE:
+                    s = -m[j] * ((pres[i] + pres[j]) * inv_rr)
+                    for a in range(DIM):
+                        accs[sk, a] += s * gw[a]
                 PAIR(i, j, sk, r, r2, hij, wr, inv_rr, dx, dv, gw, st, sc, accs)
             if WALLS:
                 for w_ in range(NW):

@@ -54,6 +54,7 @@ class Effect:
     scratch: int = 0  # float slots per owned row in sc
     field_specs: tuple = ()  # particles.FieldSpec of new fields this effect introduces
     checked: tuple = ()  # fields, besides the integrated ones, whose finiteness is checked after each step
+    absorbs_pressure: bool = False  # its pair term adds the pressure force too (the core's is then left out)
     needs_w: bool = False  # its pair term reads the kernel value wr (computed once per pair for all effects)
     bench: tuple = (True, {})  # how `bench effects` switches it on: (value of effects.<name>, material keys)
 

@@ -13,7 +13,7 @@ from numba import njit
 
 from ..physics.eos import bulk_stiffness, p_wave_speed
 from ..physics.strength import shear_modulus
-from .base import C, MAT, RHO, TABLE, Build, Effect
+from .base import C, MAT, P, RHO, TABLE, Build, Effect
 from .base import M as MASS
 from .compose import stable, term
 
@@ -79,10 +79,11 @@ class SolidStress(Effect):
 
         @term
         def pair(i, j, sk, r, r2, hij, wr, inv_rr, dx, dv, gw, st, sc, accs):
-            Sl, m = st[SL], st[MASS]
+            Sl, m, pres = st[SL], st[MASS], st[P]
             mj = m[j]
-            for a in range(DIM):
-                s = 0.0
+            pp = pres[i] + pres[j]
+            for a in range(DIM):  # (sigma_i + sigma_j) . grad W with sigma = S - p I: the pressure force too
+                s = -pp * gw[a]
                 for c in range(DIM):
                     s += (Sl[i, a, c] + Sl[j, a, c]) * gw[c]
                 accs[sk, a] += mj * (s * inv_rr)
@@ -102,4 +103,5 @@ class SolidStress(Effect):
 
 
 EFFECT = SolidStress("solid_stress", __doc__.splitlines()[0], default=True, fields=("S",), integrated=("S",),
-                     stage_arrays={"Slim": "tensor"}, reads=("S", "Slim"), ghost_fields=("S",))
+                     stage_arrays={"Slim": "tensor"}, reads=("S", "Slim"), ghost_fields=("S",),
+                     absorbs_pressure=True)
