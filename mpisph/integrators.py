@@ -20,11 +20,19 @@ from __future__ import annotations
 
 import time
 
+import numpy as np
+
 from .rigid import rigidify
 
 
 def _saved(q, names):
     return {k: q.arrays[k][: q.n_local].copy() for k in names}
+
+
+def _axpy(out, y, a, k):
+    """out = y + a k in place, without temporaries (the same bits as `y + a * k`)."""
+    np.multiply(k, a, out=out)
+    out += y
 
 
 def _rate_of(k, name):
@@ -39,11 +47,11 @@ def predictor_corrector(sim) -> float:
     y0 = _saved(q, names)
     n = q.n_local
     for f in names:
-        q.arrays[f][:n] = y0[f] + 0.5 * dt * _rate_of(k1, f)
+        _axpy(q.arrays[f][:n], y0[f], 0.5 * dt, _rate_of(k1, f))
     sim.refresh(q, names)
     k2 = sim.evaluate(q)
     for f in names:
-        q.arrays[f][:n] = y0[f] + dt * _rate_of(k2, f)
+        _axpy(q.arrays[f][:n], y0[f], dt, _rate_of(k2, f))
     if sim.pl.rigid_bodies:
         rigidify(q, y0["x"], sim.domain, sim.pl.rigid_bodies)
     sim.commit(q, k2)

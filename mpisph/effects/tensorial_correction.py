@@ -43,9 +43,10 @@ class TensorialCorrection(Effect):
         def pair(i, j, sk, r, r2, hij, wr, inv_rr, dx, dv, gw, st, sc, accs):
             Mm, vol = st[MM][0], st[VOL]
             vj = vol[j]
-            for a in range(DIM):  # M^ab += V_j (x_j - x_i)^a (grad W_ij)^b, dx = x_i - x_j
-                for c in range(DIM):
-                    Mm[a, c] -= vj * dx[a] * gw[c]
+            for a in range(DIM):  # M^ab += V_j (x_j - x_i)^a (grad W_ij)^b, dx = x_i - x_j: symmetric
+                va = vj * dx[a]  # (grad W_ij = f dx), so the upper triangle is summed and mirrored after the pairs
+                for c in range(a, DIM):
+                    Mm[a, c] -= va * gw[c]
         return stable(pair, "tcorr.pair|" + b.key("tensorial_correction"))
 
     def kinematic_pair(self, b: Build):
@@ -68,6 +69,9 @@ class TensorialCorrection(Effect):
             Cm, tmp = st[CM], st[MM][0]
             C = Cm[i]
             if COMPUTE:
+                for a in range(DIM):
+                    for c in range(a):
+                        tmp[a, c] = tmp[c, a]
                 if safeguarded_inverse_transpose(tmp, DIM, C):
                     counters[0] += 1
             G = Gs[0]
