@@ -90,6 +90,7 @@ class Simulation:
         self.force_rebuild = False  # set after a snapshot: the next step rebuilds (see module docstring)
         self._q = None  # owned + ghost + mirror rows of the last build
         self._x_build = None  # owned positions at the last build (m)
+        self._p_view = None  # self.p when it is a view of the owned rows of the kept build
         self.moved = 0.0  # largest displacement since the last build over all ranks (m), at the step's start
 
     # ---- pieces the integrators call ---------------------------------------------------------------------
@@ -98,8 +99,9 @@ class Simulation:
         if not self._needs_rebuild():
             q = self._q
             n = q.n_local
-            for name, arr in self.p.arrays.items():
-                q.arrays[name][:n] = arr
+            if self.p is not self._p_view:  # owned rows that are not already q's own (see `commit`)
+                for name, arr in self.p.arrays.items():
+                    q.arrays[name][:n] = arr
             self.domain.refresh(q, self._moving_fields)
             if self.walls:
                 self.walls.refresh(q, self._moving_fields)
@@ -178,7 +180,12 @@ class Simulation:
             effect.commit(self, q, opts)
         if self.walls:
             self.n_reflected += self.walls.keep_inside(q, n)
-        self.p = q.owned()
+        if self.numerics["verlet"] and q is self._q:
+            # the owned rows stay in the kept build: views of them, so the next step that reuses the build
+            # needs no copy back (a rebuild makes new arrays from these)
+            self.p = self._p_view = Particles(q.dim, {k: a[:q.n_local] for k, a in q.arrays.items()})
+        else:
+            self.p = q.owned()
         self.timings["commit"] += time.perf_counter() - t0
 
     # ---- stepping ----------------------------------------------------------------------------------------
