@@ -42,8 +42,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from .effects import (CORE, IRHO, MAT, OFFSETS, INDEX, P, RHO, TABLE, VOL, WALL_OF, WALL_TAB, Build, C, H, M,
-                      V, X, by_name)
+from .effects import (IRHO, MAT, OFFSETS, INDEX, P, RHO, TABLE, VOL, WALL_OF, WALL_TAB, Build, C, H, M, V, X,
+                      by_name)
 from .effects.compose import compose, stable, term
 from .kernels import SUPPORT, dw_dr, dw_shape, norm, w, w_shape
 from .physics.eos import p_wave_speed, pressure
@@ -117,11 +117,8 @@ def make_loops(opts: Options) -> Loops:
         raise ValueError("two effects provide the EOS state")
     b = _build(opts, eos[0] if eos else _no_eos_state)
     EOS = b.eos_state
-    terms = {kind: [getattr(e, kind)(b) for e, _ in effs] for kind in
-             ("prepare", "row", "kinematic_pair", "pair", "correct", "kinematic_correct", "kinematic_finish",
-              "finish")}
     PREP, ROW, KPAIR, PAIR, CORR, KCORR, KFIN, FIN = (
-        compose(k, [t for t in terms[k] if t is not None]) for k in
+        compose(k, [t for t in (getattr(e, k)(b) for e, _ in effs) if t is not None]) for k in
         ("prepare", "row", "kinematic_pair", "pair", "correct", "kinematic_correct", "kinematic_finish", "finish"))
     before = []
     for e, o in effs:
@@ -134,8 +131,8 @@ def make_loops(opts: Options) -> Loops:
     NW = opts.n_walls
     WALLS = NW > 0
     BOUND = opts.boundary
-    NEEDS_W = any(e.needs_w for e, _ in effs)
-    PRESSURE = not any(e.absorbs_pressure for e, _ in effs)  # the core pressure force, unless an effect's has it  # W(r, h_ij) once per pair for every effect that reads it
+    NEEDS_W = any(e.needs_w for e, _ in effs)  # W(r, h_ij) once per pair for every effect that reads it
+    PRESSURE = not any(e.absorbs_pressure for e, _ in effs)  # the core pressure force, unless an effect's has it
 
     @njit(cache=True, _nrt=False)
     def prepare(n_all, st):
@@ -157,7 +154,7 @@ def make_loops(opts: Options) -> Loops:
         x, v, m, h, rho, pres = st[X], st[V], st[M], st[H], st[RHO], st[P]
         irho, vol, offsets, index = st[IRHO], st[VOL], st[OFFSETS], st[INDEX]
         wall_of, wall_tab = st[WALL_OF], st[WALL_TAB]
-        Gs, accs, drs, gw, cg, dv, dx, sc = work
+        Gs, accs, drs, gw, dv, dx, sc = work
         out = (dxdt, dvdt, mu_max)
         kout = (drho, dS)
         for i in range(n_own):
@@ -248,7 +245,7 @@ def make_loops(opts: Options) -> Loops:
         in contact (wall_an[i, k] > 0), as in `rates`."""
         x, v, h, vol, offsets, index = st[X], st[V], st[H], st[VOL], st[OFFSETS], st[INDEX]
         wall_of, wall_tab, rho = st[WALL_OF], st[WALL_TAB], st[RHO]
-        Gs, _, drs, gw, cg, dv, _, sc = work
+        Gs, _, drs, gw, dv, _, sc = work
         kout = (drho, dS)
         for i in range(n_own):
             ROW(i, st, sc, counters)
@@ -288,12 +285,12 @@ def make_loops(opts: Options) -> Loops:
 
 def work_arrays(opts: Options) -> tuple:
     """The pair loops' work arrays: the sinks (velocity gradient, acceleration, continuity; one per wall + 1),
-    four vectors and the effects' scratch. The loops are compiled without numba's reference counting
+    three vectors and the effects' scratch. The loops are compiled without numba's reference counting
     (`_nrt=False`: an array taken from the state tuple inside a term would otherwise cost two atomic operations
     per pair), so they allocate nothing themselves."""
     nw, d = opts.n_walls + 1, opts.dim
     return (np.zeros((nw, d, d)), np.zeros((nw, d)), np.zeros(nw), np.zeros(d), np.zeros(d), np.zeros(d),
-            np.zeros(d), np.zeros(max(opts.n_scratch, 1)))
+            np.zeros(max(opts.n_scratch, 1)))
 
 
 def state(opts: Options, arrays: dict) -> tuple:
@@ -301,5 +298,3 @@ def state(opts: Options, arrays: dict) -> tuple:
     order = sorted(dict(opts.at).items(), key=lambda kv: kv[1])
     return tuple(arrays[name] for name, _ in order)
 
-
-_ = (CORE, C, np)

@@ -1,6 +1,7 @@
 """From a resolved scene to the solver's pipeline, derived from the effect registry (`mpisph.effects`):
-the compiled options, the fields to allocate, the fields the integrator advances, the halo fields of each
-stage, where each effect's arrays, scratch and parameters sit, and the scalar parameters themselves.
+the compiled options, the fields to allocate, the fields the integrator advances, the fields ghosts need, where
+each effect's arrays, scratch and parameters sit, and the scalar parameters themselves. (The halo fields of an
+effect's own stage travel with its compiled stage: `mpisph.pair_loop.make_loops`.)
 
 Only what the scene enables is built: an effect that is off is absent from `Options` (its code is not compiled
 in), allocates no field and adds nothing to the halo exchange.
@@ -26,7 +27,6 @@ class Pipeline:
     checked: tuple[str, ...]  # fields whose finiteness is checked after each step
     ghost_fields: tuple[str, ...]  # changing fields the loops read on ghost rows (refreshed at each step's start)
     stage_arrays: dict  # name -> "scalar" | "vector" | "tensor": scratch arrays of one evaluation (all rows)
-    halo: dict  # stage name -> fields it produces that the ghosts need before the next stage
     params: np.ndarray  # the effects' scalar parameters (see Options.par)
     table: np.ndarray
     max_neighbours: int
@@ -50,7 +50,6 @@ def build(scene: dict) -> Pipeline:
     checked = []
     ghost_fields = ["x", "v", "rho"]
     stage_arrays: dict = {}
-    halo: dict = {}
     at = {name: i for i, name in enumerate(CORE)}
     sc: dict = {}
     par: dict = {}
@@ -63,8 +62,6 @@ def build(scene: dict) -> Pipeline:
         checked += [f for f in e.checked if f not in checked]
         ghost_fields += [f for f in e.ghost_fields if f not in ghost_fields]
         stage_arrays.update(e.stage_arrays)
-        for stage, names in e.halo_for(o).items():
-            halo[stage] = tuple(names)
         for name in e.reads_for(o):
             if name not in at:
                 at[name] = len(at)
@@ -90,7 +87,7 @@ def build(scene: dict) -> Pipeline:
         effects=tuple((e.name, o) for e, o in enabled),
         at=tuple(at.items()), sc=tuple(sc.items()), par=tuple(par.items()), n_scratch=n_scratch,
     )
-    return Pipeline(opts, tuple(fields), tuple(integrated), tuple(checked), tuple(ghost_fields), stage_arrays, halo,
+    return Pipeline(opts, tuple(fields), tuple(integrated), tuple(checked), tuple(ghost_fields), stage_arrays,
                     np.asarray(params, dtype=float), table, int(scene["numerics"]["max_neighbours"]), rigid_ids,
                     tuple(stages))
 

@@ -35,7 +35,6 @@ class Derivatives:
     timings: dict = field(default_factory=dict)
 
 
-
 class Evaluation:
     """What the stages of one evaluation share: the rows, the domain, the walls and the loops' state."""
 
@@ -56,7 +55,6 @@ class Evaluation:
                 arrays[name] = p.arrays[name]
         self.arrays = arrays
         self.st = state(pl.options, arrays)
-        self.wall_rows = (wall_of, wall_tab)
 
 
 def field_shape_of(kind: str, n: int, dim: int) -> tuple[int, ...]:
@@ -166,9 +164,6 @@ class LocalSolver:
         for stage in self.stages[1:]:
             stage.run(self, ev)
         self.last = ev
-        self.last_wall_rows = ev.wall_rows
-        self.last_pressure = ev.arrays["pressure"]
-        self.last_wall_an = ev.wall_an
         n = p.n_local
         alpha = p.alpha if self.opts.get("viscosity")[:1] == ("contact",) else None
         return Derivatives(ev.dxdt, ev.dvdt, ev.drho, ev.dS if self.opts.on("solid_stress") else None,

@@ -57,10 +57,6 @@ def _registry():
 REGISTRY: list[Effect] = _registry()
 
 
-def names() -> tuple[str, ...]:
-    return tuple(e.name for e in REGISTRY)
-
-
 def by_name(name: str) -> Effect:
     for e in REGISTRY:
         if e.name == name:

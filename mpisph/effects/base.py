@@ -102,6 +102,7 @@ class Effect:
         """njit (n_own, st): a stage over the owned rows before the pair loop; its `halo_for` stage fields
         are then refreshed on ghosts."""
         return None
+
     def prepare(self, b: Build):
         return None
 

@@ -3,7 +3,7 @@
 numba caches a closure on the pickled contents of its cells; a captured dispatcher pickles with a random
 per-process id, which would make every composed function miss the cache. `stable` gives each dispatcher an id
 derived from what it is (the effect, the term and the build), so the composition is found in the cache by the
-next process. The cache folder itself is keyed on the package's sources (`mpisph.numba_cache`).
+next process. The cache folder itself is keyed on the package's sources (`mpisph/__init__.py`).
 """
 from __future__ import annotations
 
@@ -17,8 +17,7 @@ term = njit(cache=True, inline="always")
 
 #: argument count of each kind of term (see mpisph.effects)
 ARITY = {"prepare": 2, "row": 4, "correct": 6, "kinematic_correct": 6, "kinematic_pair": 9, "pair": 14,
-         "kinematic_finish": 5,
-         "finish": 5, "before_pairs": 2}
+         "kinematic_finish": 5, "finish": 5, "before_pairs": 2}
 
 
 def stable(dispatcher, key: str):

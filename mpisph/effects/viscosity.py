@@ -10,8 +10,6 @@ mu_max (the largest |mu_ij| of an approaching pair with alpha_ij > 0) feeds the 
 """
 from __future__ import annotations
 
-import math
-
 
 from .. import materials as MT
 from ..kernels import SUPPORT
@@ -132,4 +130,3 @@ class Viscosity(Effect):
 
 EFFECT = Viscosity("viscosity", __doc__.splitlines()[0], default="off", choices=("off", "all", "contact"),
                    scratch=1, bench=("all", {"alpha": 1.0, "beta": 2.0}))
-_ = math
