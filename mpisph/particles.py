@@ -53,7 +53,11 @@ CORE_FIELDS = ("gid", "mat", "x", "v", "m", "h", "rho")
 
 def field_shape(name: str, n: int, dim: int) -> tuple[int, ...]:
     """Array shape of field `name` for `n` particles in `dim` dimensions."""
-    kind = FIELDS[name].shape
+    return shape_of(FIELDS[name].shape, n, dim)
+
+
+def shape_of(kind: str, n: int, dim: int) -> tuple[int, ...]:
+    """Array shape of `n` rows of a 'scalar', 'vector' (d) or 'tensor' (d x d)."""
     if kind == "scalar":
         return (n,)
     if kind == "vector":

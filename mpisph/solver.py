@@ -16,6 +16,7 @@ import numpy as np
 from . import neighbours
 from .materials import RIGID as _RIGID
 from .pair_loop import make_loops, state, work_arrays
+from .particles import shape_of
 from .rigid import rigid_accelerations
 
 
@@ -57,11 +58,18 @@ class Evaluation:
         self.st = state(pl.options, arrays)
 
 
+#: stage arrays that are a single work buffer of the loops, which allocate nothing
+WORK_BUFFERS = {"matrix": lambda dim: (1, dim, dim), "triple": lambda dim: (1, 3), "matrix3": lambda dim: (1, 3, 3)}
+
+
 def field_shape_of(kind: str, n: int, dim: int) -> tuple[int, ...]:
-    """Shape of a stage array: one row per particle ("scalar", "vector", "tensor"), or a single work buffer for
-    the loops, which allocate nothing ("matrix": (1, d, d); "triple": (1, 3), "matrix3": (1, 3, 3))."""
-    return {"scalar": (n,), "vector": (n, dim), "tensor": (n, dim, dim), "matrix": (1, dim, dim), "triple": (1, 3),
-            "matrix3": (1, 3, 3)}[kind]
+    """Shape of a stage array: one row per particle ("scalar", "vector", "tensor", as particle fields), or one of
+    the single work buffers (`WORK_BUFFERS`)."""
+    if kind in WORK_BUFFERS:
+        return WORK_BUFFERS[kind](dim)
+    if kind not in ("scalar", "vector", "tensor"):
+        raise ValueError(f"stage array kind {kind!r}: allowed scalar, vector, tensor, {', '.join(WORK_BUFFERS)}")
+    return shape_of(kind, n, dim)
 
 
 class NeighbourStage:
