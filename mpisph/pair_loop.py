@@ -45,6 +45,7 @@ from numba import njit
 from .effects import (IRHO, MAT, OFFSETS, INDEX, P, RHO, TABLE, VOL, WALL_OF, WALL_TAB, Build, C, H, M, V, X,
                       by_name)
 from .effects.compose import compose, stable, term
+from .loop_compiler import NoAliasCompiler
 from .kernels import SUPPORT, dw_dr, dw_shape, norm, w, w_shape
 from .physics.eos import p_wave_speed, pressure
 
@@ -134,7 +135,7 @@ def make_loops(opts: Options) -> Loops:
     NEEDS_W = any(e.needs_w for e, _ in effs)  # W(r, h_ij) once per pair for every effect that reads it
     PRESSURE = not any(e.absorbs_pressure for e, _ in effs)  # the core pressure force, unless an effect's has it
 
-    @njit(cache=True, _nrt=False)
+    @njit(cache=True, _nrt=False, pipeline_class=NoAliasCompiler)
     def prepare(n_all, st):
         """Per-row stage quantities: p (Pa), c (m/s), 1/rho, V; then the effects' prepare terms."""
         rho, m, table, mat = st[RHO], st[M], st[TABLE], st[MAT]
@@ -148,7 +149,7 @@ def make_loops(opts: Options) -> Loops:
             vol[i] = m[i] * irho[i]
             PREP(i, st)
 
-    @njit(cache=True, fastmath=FAST, _nrt=False)
+    @njit(cache=True, fastmath=FAST, _nrt=False, pipeline_class=NoAliasCompiler)
     def rates(n_own, st, boundary, dxdt, dvdt, drho, dS, mu_max, wall_an, counters, work):
         """Fill dxdt (m/s), dvdt (m/s^2), drho (kg/m^3/s), dS (Pa/s), mu_max (m/s), wall_an (m/s^2) of owned rows."""
         x, v, m, h, rho, pres = st[X], st[V], st[M], st[H], st[RHO], st[P]
@@ -237,7 +238,7 @@ def make_loops(opts: Options) -> Loops:
                 for a in range(DIM):
                     dvdt[i, a] = 0.0
 
-    @njit(cache=True, _nrt=False)
+    @njit(cache=True, _nrt=False, pipeline_class=NoAliasCompiler)
     def strain_rates(n_own, st, wall_an, drho, dS, counters, work):
         """Only the velocity-gradient part of `rates`: drho (kg/m^3/s) and dS (Pa/s) of owned rows.
 
