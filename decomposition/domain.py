@@ -19,7 +19,7 @@ from typing import Callable
 import numpy as np
 from mpi4py import MPI
 
-from mpisph.domain import ordered_sum_local
+from mpisph import exact_sum as exact
 from mpisph.errors import error_line  # re-exported
 from mpisph.particles import Particles
 
@@ -271,22 +271,16 @@ class MPIDomain:
         self._waited(t0)
         return out.item() if a.ndim == 0 else out
 
-    def ordered_sum(self, keys: np.ndarray, values: np.ndarray) -> np.ndarray:
-        """Rows of `values` of all ranks summed in ascending (unique) `keys`: the serial bits for any rank count."""
+    def exact_sum(self, values: np.ndarray) -> np.ndarray:
+        """Column sums over all ranks of the rows of `values`, exact and rounded once (`mpisph.exact_sum`): one
+        integer Allreduce of the accumulators, the same bits on every rank and for every rank count."""
         t0 = time.perf_counter()
-        keys = np.ascontiguousarray(keys, dtype=np.int64).reshape(-1)
-        values = np.asarray(values, dtype=np.float64)
-        if len(values) != len(keys):
-            raise ValueError(f"ordered_sum: {len(values)} value rows for {len(keys)} keys: allowed equal lengths")
-        k = int(np.prod(values.shape[1:], dtype=np.int64))
-        if np.any(np.abs(keys) > 2 ** 53):
-            raise ValueError("ordered_sum: keys beyond 2^53 cannot travel as float64; allowed |key| <= 2^53")
-        rows = np.empty((len(keys), 1 + k))  # the keys travel with the values in one gather (exact below 2^53)
-        rows[:, 0] = keys
-        rows[:, 1:] = values.reshape(len(keys), k)
-        every = exchange.allgatherv(self.comm, rows.reshape(-1)).reshape(-1, 1 + k)
-        all_keys = every[:, 0].astype(np.int64)
-        out = ordered_sum_local(all_keys, np.ascontiguousarray(every[:, 1:])) if len(all_keys) else np.zeros(k)
+        if len(values) * self.size > exact.MAX_ROWS:
+            raise ValueError(f"exact_sum of {len(values)} rows on each of {self.size} ranks: allowed at most "
+                             f"{exact.MAX_ROWS} rows in all (mpisph.exact_sum.MAX_ROWS)")
+        acc = exact.accumulators(values)
+        self.comm.Allreduce(MPI.IN_PLACE, acc, op=MPI.SUM)
+        out = exact.to_float(acc)
         self._waited(t0)
         return out
 

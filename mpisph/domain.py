@@ -12,37 +12,20 @@ The solver never imports mpi4py. It talks to a `Domain`:
   Rows appended after the halo (wall mirrors, see `mpisph.walls`) are left to their owner, the solver.
 - `min(x)`, `max(x)`: global reductions of a float (exact, hence rank-count independent).
 - `sum(x)`: global float sum, for diagnostics only (order of addition depends on the rank count).
-- `ordered_sum(keys, values)`: sum over all ranks of the rows of `values` (n, k), added in ascending order
-  of the int64 `keys`; identical to the last bit on every rank and for every rank count.
+- `exact_sum(values)`: the column sums over all ranks of the rows of `values` (n,) or (n, ...), flat (length
+  prod(shape[1:])): the exact sums, each rounded once (`mpisph.exact_sum`), so identical to the last bit on every
+  rank and for every rank count.
 - `gather_owned(p) -> Particles | None`: all owned particles on the root rank (sorted by gid), None elsewhere.
 - `rank`, `size`, `is_root`, `name` (decomposition name for logs and snapshots), `timings` (s, keys 'migrate',
   'halo', 'wait'), `last_imbalance`, `n_rebalances`.
-`build_halo` needs a `decompose` first; `ordered_sum` keys must be unique (gids).
+`build_halo` needs a `decompose` first.
 """
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from .exact_sum import exact_sum_local
 from .particles import Particles
-
-
-def ordered_sum_local(keys: np.ndarray, values: np.ndarray) -> np.ndarray:
-    """Sum the rows of `values` in ascending `keys` order, one row after the other (bitwise reproducible)."""
-    width = int(np.prod(values.shape[1:])) if values.ndim > 1 else 1
-    order = np.argsort(keys, kind="stable")
-    v = np.ascontiguousarray(values[order], dtype=np.float64).reshape(len(order), width)
-    return _sequential_sum(v)
-
-
-@njit(cache=True)
-def _sequential_sum(v):
-    """Column sums added row after row (np.sum's pairwise blocking would depend on the length)."""
-    total = np.zeros(v.shape[1])
-    for i in range(v.shape[0]):
-        for k in range(v.shape[1]):
-            total[k] += v[i, k]
-    return total
 
 
 class SerialDomain:
@@ -80,8 +63,8 @@ class SerialDomain:
     def sum(self, x):
         return x
 
-    def ordered_sum(self, keys: np.ndarray, values: np.ndarray) -> np.ndarray:
-        return ordered_sum_local(keys, values)
+    def exact_sum(self, values: np.ndarray) -> np.ndarray:
+        return exact_sum_local(values)
 
     def gather_owned(self, p: Particles) -> Particles:
         return p.owned().sorted_by_gid()

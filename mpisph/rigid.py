@@ -3,8 +3,8 @@
 From the SPH accelerations a_i of its particles, body b gets the force F = sum m_i a_i and the torque
 tau = sum m_i r_i x a_i about its centre of mass; its particles then get the rigid-body acceleration
 a_i = A + alpha x r_i + omega x (omega x r_i), with A = F/M, omega = I^-1 L, alpha = I^-1 (tau - omega x I omega).
-All sums are taken in ascending global id over all ranks (`Domain.ordered_sum`), so they are bitwise
-identical on any rank count. A rigid particle's density and stress do not evolve.
+All sums over a body are exact sums rounded once (`Domain.exact_sum`), so they are bitwise identical on any
+rank count. A rigid particle's density and stress do not evolve.
 
 Integrating each particle with these accelerations keeps the body rigid only to the integrator's truncation
 error (pair distances drift by ~1e-6 over a collision). `rigidify` therefore ends every step with an exact
@@ -28,7 +28,7 @@ def rigid_accelerations(p, dvdt: np.ndarray, domain, bodies) -> None:
     """Replace the accelerations of rigid particles (owned rows) by their body's rigid motion, in place.
 
     `bodies` are the scene's indices of rigid bodies (`Pipeline.rigid_bodies`). Every rank takes part in the
-    ordered sums of every body, also when it owns none of its particles.
+    exact sums of every body, also when it owns none of its particles.
     """
     n = p.n_local
     dim = p.dim
@@ -45,7 +45,7 @@ def rigid_accelerations(p, dvdt: np.ndarray, domain, bodies) -> None:
         cols = [m[:, None], mx, m[:, None] * v, m[:, None] * a, _cross(mx, v, dim).reshape(ns, nr),
                 _cross(mx, a, dim).reshape(ns, nr), (mx[:, :, None] * x[:, None, :]).reshape(ns, dim * dim)]
         vals = np.concatenate(cols, axis=1)
-        tot = domain.ordered_sum(p.gid[sel], vals)
+        tot = domain.exact_sum(vals)
         if tot[0] == 0.0:
             continue
         k = 0
@@ -75,11 +75,11 @@ def rigid_accelerations(p, dvdt: np.ndarray, domain, bodies) -> None:
         dvdt[sel] = acc
 
 
-def _moments(domain, gid, m, x, v, dim):
-    """Ordered global sums over one body: M, sum m x, sum m v (all ranks, gid order)."""
+def _moments(domain, m, x, v, dim):
+    """Global sums over one body: M, sum m x, sum m v (all ranks, correctly rounded)."""
     ns = len(m)
     vals = np.concatenate([m[:, None], m[:, None] * x, m[:, None] * v], axis=1).reshape(ns, 1 + 2 * dim)
-    tot = domain.ordered_sum(gid, vals)
+    tot = domain.exact_sum(vals)
     return tot[0], tot[1:1 + dim], tot[1 + dim:1 + 2 * dim]
 
 
@@ -96,16 +96,15 @@ def rigidify(p, x_old: np.ndarray, domain, bodies) -> None:
     for b in bodies:
         sel = np.nonzero(body == b)[0]
         ns = len(sel)
-        gid = p.gid[sel]
         m = p.m[sel]
         x0, x1, v1 = x_old[sel], p.x[sel], p.v[sel]
-        M, mx0, _ = _moments(domain, gid, m, x0, v1, dim)
+        M, mx0, _ = _moments(domain, m, x0, v1, dim)
         if M == 0.0:
             continue
-        _, mx1, P1 = _moments(domain, gid, m, x1, v1, dim)
+        _, mx1, P1 = _moments(domain, m, x1, v1, dim)
         c0, c1, V1 = mx0 / M, mx1 / M, P1 / M
         r0 = x0 - c0
-        H = domain.ordered_sum(gid, (m[:, None, None] * r0[:, :, None] * (x1 - c1)[:, None, :]).reshape(ns, dim * dim))
+        H = domain.exact_sum((m[:, None, None] * r0[:, :, None] * (x1 - c1)[:, None, :]).reshape(ns, dim * dim))
         H = H.reshape(dim, dim)  # sum m r0 (x) r1
         if dim == 2:
             ang = np.arctan2(H[0, 1] - H[1, 0], H[0, 0] + H[1, 1])
@@ -118,8 +117,8 @@ def rigidify(p, x_old: np.ndarray, domain, bodies) -> None:
         r1 = r0 @ R.T
         x_new = c1 + r1
         rel_v = v1 - V1
-        L1 = domain.ordered_sum(gid, (m[:, None] * np.asarray(_cross(r1, rel_v, dim)).reshape(ns, nr)))
-        X2 = domain.ordered_sum(gid, (m[:, None, None] * r1[:, :, None] * r1[:, None, :]).reshape(ns, dim * dim))
+        L1 = domain.exact_sum((m[:, None] * np.asarray(_cross(r1, rel_v, dim)).reshape(ns, nr)))
+        X2 = domain.exact_sum((m[:, None, None] * r1[:, :, None] * r1[:, None, :]).reshape(ns, dim * dim))
         X2 = X2.reshape(dim, dim)
         if dim == 2:
             inertia = np.trace(X2)
@@ -130,6 +129,6 @@ def rigidify(p, x_old: np.ndarray, domain, bodies) -> None:
             v_new = V1 + np.cross(om, r1)
         # sum m (omega x r1) is zero only to the round-off of the centre of mass (~1e-18 M |x|); taking that
         # residue out keeps the body's momentum at P1 step after step instead of letting it random-walk
-        _, _, P_new = _moments(domain, gid, m, x_new, v_new, dim)
+        _, _, P_new = _moments(domain, m, x_new, v_new, dim)
         p.x[sel] = x_new
         p.v[sel] = v_new + (P1 - P_new) / M

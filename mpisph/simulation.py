@@ -234,12 +234,12 @@ class Simulation:
         return self.domain.gather_owned(self.p)
 
     def totals(self) -> dict:
-        """Mass (kg), momentum (kg m/s) and kinetic energy (J) summed in gid order (bitwise reproducible)."""
+        """Mass (kg), momentum (kg m/s) and kinetic energy (J), exact sums rounded once (bitwise reproducible)."""
         p = self.p
         n = p.n_local
         m = p.m[:n]
         v = p.v[:n]
         vals = np.column_stack([m, m[:, None] * v, 0.5 * m * np.einsum("ij,ij->i", v, v)])
-        s = self.domain.ordered_sum(p.gid[:n], vals)
+        s = self.domain.exact_sum(vals)
         d = p.dim
         return {"mass": s[0], "momentum": s[1:1 + d], "kinetic_energy": s[1 + d]}

@@ -1,4 +1,4 @@
-"""Scene diagnostics, sampled after every step on all ranks (collective sums in gid order) and summarised in
+"""Scene diagnostics, sampled after every step on all ranks (collective exact sums, rank independent) and summarised in
 `summary.json` with units in the key names.
 
 - `bounce` (seed 5.1.1): projectile centre-of-mass velocity along the wall normal; contact while any of its

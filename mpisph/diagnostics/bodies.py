@@ -1,4 +1,4 @@
-"""Per-body collective quantities shared by the diagnostics (sums in gid order: rank independent)."""
+"""Per-body collective quantities shared by the diagnostics (exact sums rounded once: rank independent)."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 
 
 class Body:
-    """Centre of mass (m) and velocity (m/s) of one body, summed in gid order over all ranks."""
+    """Centre of mass (m) and velocity (m/s) of one body, exact sums over all ranks."""
 
     def __init__(self, sim, name: str):
         names = [b["name"] for b in sim.scene["bodies"]]
@@ -29,7 +29,7 @@ class Body:
         cols = [m, m[:, None] * p.x[: p.n_local][sel], m[:, None] * p.v[: p.n_local][sel]]
         if extra is not None:
             cols.append(extra)
-        tot = sim.domain.ordered_sum(p.gid[: p.n_local][sel], np.column_stack(cols))
+        tot = sim.domain.exact_sum(np.column_stack(cols))
         d = p.dim
         com, vel = tot[1:1 + d] / tot[0], tot[1 + d:1 + 2 * d] / tot[0]
         return (com, vel) if extra is None else (com, vel, tot[1 + 2 * d:])

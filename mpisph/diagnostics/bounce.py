@@ -1,7 +1,8 @@
 """Bounce of a projectile off a wall (seed 5.1.1): restitution, contact time, compaction.
 
-v_n(t) is the projectile's centre-of-mass velocity along the wall normal (positive away from the wall, m/s), summed
-in gid order. Contact: some particle within h of the plane (it then feels its mirror image, pair distance < 2 h).
+v_n(t) is the projectile's centre-of-mass velocity along the wall normal (positive away from the wall, m/s), from
+exact sums rounded once (rank independent). Contact: some particle within h of the plane (it then feels its
+mirror image, pair distance < 2 h).
 Coefficient of restitution e = v_n(t_end) / |v_n(0)|: the lab's definition once `separated` (contact ended before
 t_end); an aggregate that sticks oscillates about v_n = 0, and `max_rebound_velocity_m_s` (largest v_n) says how
 far it came from bouncing. Compaction: largest filling factor reached, mass-mean and minimum filling factor at the
@@ -10,6 +11,7 @@ end, mass fraction compacted by more than 5 % (phi > 1.05 phi0); the PNG map is 
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from .. import kernels
 from ..materials import EOS, EOS_KINDS, MU_RATIO
@@ -41,15 +43,13 @@ class Bounce:
         ok = sim.pl.options.on("porosity") and all(sim.pl.table[int(k), EOS] == EOS_KINDS["sirono"] for k in mats)
         self.track_energy = sim.domain.min(1.0 if ok else 0.0) > 0  # same decision on every rank
         self.e_el_max, self.e_kin_end, self.e_kin0 = 0.0, None, None
-        v, energies, _ = self._state(sim, sel)
+        v, energies, _, _ = self._state(sim)
         self.v0 = v[self.axis] * self.sign
         if energies is not None:
             self.e_kin0 = energies[1]
 
     def update(self, sim):
-        p = sim.p
-        sel = self.body.mask(p)
-        v, energies, touching = self._state(sim, sel)  # one collective per step
+        v, energies, touching, phi_max = self._state(sim)  # one collective per step
         if touching and self.contact_start is None:
             self.contact_start = sim.t
         if not touching and self.contact_start is not None and self.contact_end is None:
@@ -58,39 +58,29 @@ class Bounce:
             self.contact_end = None
         self.t.append(sim.t)
         self.vn.append(v[self.axis] * self.sign)
-        rho_s = sim.pl.table[p.mat[: p.n_local][sel], 1]
-        if len(rho_s):
-            self.phi_max = max(self.phi_max, float((p.rho[: p.n_local][sel] / rho_s).max()))
+        self.phi_max = max(self.phi_max, phi_max)
         if energies is not None:
             self.e_el_max = max(self.e_el_max, energies[0])
             self.e_kin_end = energies[1]
 
-    def _state(self, sim, sel):
-        """(centre-of-mass velocity, (elastic, kinetic) energy in J or None, touching), in one collective sum.
+    def _state(self, sim):
+        """(centre-of-mass velocity, (elastic, kinetic) energy in J or None, touching, this rank's largest filling
+        factor), from one collective exact sum of the projectile's rows (`_sample`).
 
         touching: some projectile particle is within `reach` of the wall plane (the count of such particles is
-        a column of the same sum, exact in floating point)."""
-        p = sim.p
-        d = (p.x[: p.n_local][sel, self.axis] - self.plane) * self.sign
-        cols = [(d < self.reach).astype(np.float64)[:, None]]
-        if self.track_energy:
-            cols.append(self._energy_columns(sim, sel))
-        _, v, extra = self.body.state(sim, np.hstack(cols))
-        return v, (extra[1:] if self.track_energy else None), bool(extra[0] > 0)
-
-    def _energy_columns(self, sim, sel):
-        """Per particle of the projectile: recoverable elastic energy V_i (p_i^2 / (2 K_i) + S_i:S_i / (4 mu_i)),
-        p_i = K_i (rho_i / rho0'_i - 1) the elastic pressure of the Sirono state (seed eq. 7), mu_i = MU_RATIO K_i,
-        and kinetic energy, in J; the bound e^2 <= max E_el / E_kin(0) follows from their sums."""
-        p = sim.p
+        a column of the same sum, exact)."""
+        p, table = sim.p, sim.pl.table
         n = p.n_local
-        m, rho, K = p.m[:n][sel], p.rho[:n][sel], p.K[:n][sel]
-        pel = K * (rho / p.rho0p[:n][sel] - 1.0)
-        mu = sim.pl.table[p.mat[:n][sel], MU_RATIO] * K
-        ss = np.einsum("iab,iab->i", p.S[:n][sel], p.S[:n][sel]) if "S" in p else np.zeros(len(m))
-        e_el = m / rho * (pel * pel / (2.0 * K) + np.where(mu > 0, ss / (4.0 * np.where(mu > 0, mu, 1.0)), 0.0))
-        e_k = 0.5 * m * np.einsum("ij,ij->i", p.v[:n][sel], p.v[:n][sel])
-        return np.column_stack([e_el, e_k])
+        empty = np.zeros(0)
+        energy = self.track_energy
+        cols, phi_max = _sample(p.gid[:n], self.body.first_gid, self.body.stop_gid, p.x[:n], p.v[:n], p.m[:n],
+                                p.rho[:n], p.mat[:n], table[:, 1], self.axis, self.plane, self.sign, self.reach,
+                                energy, p.K[:n] if energy else empty, p.rho0p[:n] if energy else empty,
+                                table[:, MU_RATIO], p.S[:n] if "S" in p else np.zeros((0, p.dim, p.dim)))
+        tot = sim.domain.exact_sum(cols)
+        d = p.dim
+        v = tot[1 + d:1 + 2 * d] / tot[0]
+        return v, (tot[2 + 2 * d:] if energy else None), bool(tot[1 + 2 * d] > 0), phi_max
 
     def result(self, sim) -> dict:
         phi_max = sim.domain.max(self.phi_max)
@@ -198,3 +188,47 @@ def compare_runs(run_dirs, png, labels=None) -> None:
     fig.savefig(png, dpi=100)
     plt.close(fig)
 
+
+
+@njit(cache=True)
+def _sample(gid, first, stop, x, v, m, rho, mat, rho_s, axis, plane, sign, reach, energy, K, rho0p, mu_ratio, S):
+    """The projectile's rows (first <= gid < stop) for one exact sum: m, m x, m v (kg, kg m, kg m/s), touching
+    (1 within `reach` of the plane), then with `energy` the recoverable elastic energy
+    V_i (p_i^2 / (2 K_i) + S_i:S_i / (4 mu_i)), p_i = K_i (rho_i / rho0'_i - 1) the elastic pressure of the Sirono
+    state (seed eq. 7), mu_i = MU_RATIO K_i, and the kinetic energy m v^2 / 2 (J); and the largest filling factor
+    rho / rho_s of these rows (0 for none). The bound e^2 <= max E_el / E_kin(0) follows from the energy sums."""
+    n, dim = x.shape
+    k = 2 + 2 * dim + (2 if energy else 0)
+    count = 0
+    for i in range(n):
+        if first <= gid[i] < stop:
+            count += 1
+    out = np.zeros((count, k))
+    phi_max = 0.0
+    r = 0
+    for i in range(n):
+        if not (first <= gid[i] < stop):
+            continue
+        mi = m[i]
+        out[r, 0] = mi
+        v2 = 0.0
+        for a in range(dim):
+            out[r, 1 + a] = mi * x[i, a]
+            out[r, 1 + dim + a] = mi * v[i, a]
+            v2 += v[i, a] * v[i, a]
+        out[r, 1 + 2 * dim] = 1.0 if (x[i, axis] - plane) * sign < reach else 0.0
+        phi_max = max(phi_max, rho[i] / rho_s[mat[i]])
+        if energy:
+            pel = K[i] * (rho[i] / rho0p[i] - 1.0)
+            mu = mu_ratio[mat[i]] * K[i]
+            e = pel * pel / (2.0 * K[i])
+            if mu > 0.0 and S.shape[0] > 0:
+                ss = 0.0
+                for a in range(dim):
+                    for b in range(dim):
+                        ss += S[i, a, b] * S[i, a, b]
+                e += ss / (4.0 * mu)
+            out[r, 2 + 2 * dim] = mi / rho[i] * e
+            out[r, 3 + 2 * dim] = 0.5 * mi * v2
+        r += 1
+    return out, phi_max

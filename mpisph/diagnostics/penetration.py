@@ -85,7 +85,7 @@ class Penetration:
         sel = self.body.mask(p)
         lowest = sim.domain.min(float(p.x[:n][sel, self.up].min()) if sel.any() else math.inf)
         self.radius = pb["radius"] if pb["shape"] in ("circle", "sphere") and pb["radius"] > 0 else None
-        self.mass = float(sim.domain.ordered_sum(p.gid[:n][sel], p.m[:n][sel][:, None])[0])  # kg (kg/m in 2D)
+        self.mass = float(sim.domain.exact_sum(p.m[:n][sel])[0])  # kg (kg/m in 2D)
         c, v = self.body.state(sim)
         # m: height of the centre of mass above the projectile's lowest surface point
         self.offset = self.radius if self.radius else c[self.up] - (lowest - 0.5 * pb["spacing"])

@@ -4,6 +4,7 @@ Each MPI script checks its facts on every rank and raises on a failure, which ru
 non-zero exit; rank 0 prints a result line on success.
 """
 import importlib.util
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -13,7 +14,6 @@ import pytest
 from mpi_helpers import run_python
 
 from mpisph.decomposition.errors import run_guarded
-from mpisph.domain import ordered_sum_local
 from mpisph.errors import error_line
 from mpisph.materials import ConfigError
 
@@ -57,13 +57,16 @@ def load_script(name: str):
     return mod
 
 
-def test_ordered_sum_bits_independent_of_rank_count(mpi):
-    keys, values = load_script("mpi_ordered_sum").ordered_sum_data(500, 4)
-    serial = " ".join(ordered_sum_local(keys, v).tobytes().hex() for v in (values, values[:, 0]))
-    # the data are order-sensitive: summing in storage order gives other bits, so equality below means something
-    assert ordered_sum_local(np.arange(500), values).tobytes() != ordered_sum_local(keys, values).tobytes()
+def test_exact_sum_is_the_correctly_rounded_sum_on_any_rank_count(mpi):
+    """On 1-3 ranks, each with a shuffled uneven share, exact_sum gives math.fsum's bits (the exact sum rounded
+    once, an independent implementation)."""
+    values = load_script("mpi_exact_sum").exact_sum_data(500, 4)
+    fsum = np.array([math.fsum(values[:, c]) for c in range(3)])
+    serial = " ".join(v.tobytes().hex() for v in (fsum, fsum[:1]))
+    # the data are order-sensitive: plain sums in two orders give other bits, so equality below means something
+    assert values.sum(axis=0).tobytes() != values[::-1].cumsum(axis=0)[-1].tobytes()
     for n in (1, 2, 3):
-        res = run_mpi(mpi, n, "mpi_ordered_sum.py", 500, 4)
+        res = run_mpi(mpi, n, "mpi_exact_sum.py", 500, 4)
         assert res.returncode == 0, res.stderr
         assert res.stdout.strip() == serial
 

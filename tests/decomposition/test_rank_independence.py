@@ -14,7 +14,7 @@ CASES = {
     "porous3d": ("jobs/porous_collision.toml", 200,
                  ["bodies.left.radius=0.2e-3", "bodies.right.radius=0.2e-3", "bodies.right.center=[0.21e-3, 0.03e-3, 0]",
                   "bodies.left.center=[-0.21e-3, 0, 0]"]),
-    # 2D bead drop: rigid bead (ordered rigid-body sums), contact viscosity (alpha halo), boundary particles, gravity
+    # 2D bead drop: rigid bead (exact rigid-body sums), contact viscosity (alpha halo), boundary particles, gravity
     "bead2d_rigid": ("jobs/bead_drop_2d.toml", 200,
                      ["bodies.dust.spacing=1.6e-4", "bodies.bead.spacing=1.6e-4", "bodies.dust.size=[3.2e-3, 1.6e-3]",
                       "bodies.dust.center=[0, -0.8e-3]", "materials.glass.rigid=true", "output.every_time=0"]),

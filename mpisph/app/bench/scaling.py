@@ -13,6 +13,7 @@ import argparse
 import json
 import math
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -78,11 +79,32 @@ def weak_scaling_model(per_particle_s: float, per_ghost_s: float, n_per_rank: in
     return out
 
 
+def _round(job: str, steps: int, sets: list[str], tmp: Path) -> dict:
+    """One rank; two ranks with ORB, then slab; two one-rank copies at once: their summaries and the figures."""
+    one, = _wait([_run(None, job, steps, sets, tmp / "one")], [tmp / "one"])
+    orb, = _wait([_run(2, job, steps, sets + ["decomposition.method=orb"], tmp / "orb")], [tmp / "orb"])
+    slab, = _wait([_run(2, job, steps, sets + ["decomposition.method=slab"], tmp / "slab")], [tmp / "slab"])
+    copies = [tmp / "c1", tmp / "c2"]
+    pair = _wait([_run(None, job, steps, sets, c) for c in copies], copies)
+    t1 = _per_step(one)
+    t_pair = max(_per_step(s) for s in pair)
+    ceiling = 2 * t1 / t_pair
+    fig = {"one_rank_s_per_step": t1, "two_copies_s_per_step": t_pair, "ceiling_speedup": ceiling, "cases": {}}
+    for name, s in (("orb", orb), ("slab", slab)):
+        t2 = _per_step(s)
+        fig["cases"][name] = {"s_per_step": t2, "speedup": t1 / t2, "fraction_of_ceiling": t1 / t2 / ceiling,
+                              "timings_s": s["timings_s"], "domain_timings_s": s.get("domain_timings_s"),
+                              "imbalance": s.get("imbalance")}
+    return {"one": one, "orb": orb, "slab": slab, "figures": fig}
+
+
 def main(argv: list[str]) -> int:
     ap = argparse.ArgumentParser(prog="python -m mpisph bench scaling")
     ap.add_argument("--job", default=DEFAULT_JOB, help="scene file, or the name of a shipped scene (found through "
                     f"mpisph.jobs from any directory; default {DEFAULT_JOB})")
     ap.add_argument("--steps", type=int, default=6)
+    ap.add_argument("--rounds", type=int, default=1, help="repeat the four runs this many times, in turn, and report "
+                    "the median fraction of the ceiling (the runs of one round share the machine's state)")
     ap.add_argument("--set", dest="sets", action="append", default=[])
     ap.add_argument("--out", default="runs/bench/scaling.json")
     args = ap.parse_args(argv)
@@ -90,23 +112,23 @@ def main(argv: list[str]) -> int:
     tmp = Path(tempfile.mkdtemp(prefix="mpisph-scaling-"))
     # warm the numba cache once so that no case pays the compile
     _wait([_run(None, job, 1, args.sets, tmp / "warm")], [tmp / "warm"])
+    if args.rounds < 1:
+        ap.error(f"--rounds {args.rounds}: allowed an integer >= 1")
     t0 = time.perf_counter()
-    one, = _wait([_run(None, job, args.steps, args.sets, tmp / "one")], [tmp / "one"])
-    orb, = _wait([_run(2, job, args.steps, args.sets + ["decomposition.method=orb"], tmp / "orb")], [tmp / "orb"])
-    slab, = _wait([_run(2, job, args.steps, args.sets + ["decomposition.method=slab"], tmp / "slab")],
-                  [tmp / "slab"])
-    copies = [tmp / "c1", tmp / "c2"]
-    pair = _wait([_run(None, job, args.steps, args.sets, c) for c in copies], copies)
-    t1 = _per_step(one)
-    t_pair = max(_per_step(s) for s in pair)
-    ceiling = 2 * t1 / t_pair
-    res = {"job": args.job, "sets": args.sets, "particles": one["particles"], "steps": args.steps,
-           "one_rank_s_per_step": t1, "two_copies_s_per_step": t_pair, "ceiling_speedup": ceiling, "cases": {}}
-    for name, s in (("orb", orb), ("slab", slab)):
-        t2 = _per_step(s)
-        res["cases"][name] = {"s_per_step": t2, "speedup": t1 / t2, "fraction_of_ceiling": t1 / t2 / ceiling,
-                              "timings_s": s["timings_s"], "domain_timings_s": s.get("domain_timings_s"),
-                              "imbalance": s.get("imbalance")}
+    rounds = [_round(job, args.steps, args.sets, tmp / f"round{r}") for r in range(args.rounds)]
+    res = {"job": args.job, "sets": args.sets, "steps": args.steps, "rounds": [r["figures"] for r in rounds]}
+    first = rounds[0]
+    res["particles"] = first["one"]["particles"]
+    for key in ("one_rank_s_per_step", "two_copies_s_per_step", "ceiling_speedup"):
+        res[key] = statistics.median(r["figures"][key] for r in rounds)
+    res["cases"] = {name: {k: statistics.median(r["figures"]["cases"][name][k] for r in rounds)
+                           for k in ("s_per_step", "speedup", "fraction_of_ceiling")} for name in ("orb", "slab")}
+    for name in ("orb", "slab"):
+        res["cases"][name]["per_round_fraction_of_ceiling"] = [r["figures"]["cases"][name]["fraction_of_ceiling"]
+                                                               for r in rounds]
+        res["cases"][name]["imbalance"] = first[name].get("imbalance")
+    one, orb = first["one"], first["orb"]
+    t1 = first["figures"]["one_rank_s_per_step"]
     n = one["particles"]
     steps = max(one["steps"] - 1, 1)
     rates = one["timings_s"].get("rates", 0.0)
@@ -120,10 +142,16 @@ def main(argv: list[str]) -> int:
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(res, indent=2, default=float))
-    print(f"{n} particles, {args.steps} steps: 1 rank {t1:.3f} s/step; two independent copies {t_pair:.3f} s/step "
-          f"-> ceiling {ceiling:.2f}x")
+    for i, r in enumerate(res["rounds"]):
+        print(f"round {i + 1}: 1 rank {r['one_rank_s_per_step'] * 1e3:.2f} ms/step, two copies "
+              f"{r['two_copies_s_per_step'] * 1e3:.2f} -> ceiling {r['ceiling_speedup']:.2f}x; "
+              + "; ".join(f"{name} {c['s_per_step'] * 1e3:.2f} ms/step = {c['fraction_of_ceiling']:.2f} of the ceiling"
+                          for name, c in r["cases"].items()))
+    print(f"{n} particles, {args.steps} steps, median of {args.rounds} round(s): 1 rank {res['one_rank_s_per_step']:.4f} "
+          f"s/step; two independent copies {res['two_copies_s_per_step']:.4f} s/step -> ceiling "
+          f"{res['ceiling_speedup']:.2f}x")
     for name, c in res["cases"].items():
-        print(f"  2 ranks {name:4s}: {c['s_per_step']:.3f} s/step, speed-up {c['speedup']:.2f}x = "
+        print(f"  2 ranks {name:4s}: {c['s_per_step']:.4f} s/step, speed-up {c['speedup']:.2f}x = "
               f"{c['fraction_of_ceiling']:.2f} of the ceiling; imbalance {c['imbalance']}")
     m = res["weak_scaling_model"]
     print(f"  weak-scaling model, 30,000 particles per rank ({m['ghosts_per_rank']:.0f} ghosts): halo share "

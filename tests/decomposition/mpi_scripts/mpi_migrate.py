@@ -10,7 +10,7 @@ from mpi4py import MPI
 from mpi_common import allgather_rows, check, make_particles, my_share
 from mpisph.decomposition import MPIDomain, run_guarded
 from mpisph.decomposition.ghosts import owner_of
-from mpisph.domain import ordered_sum_local
+from mpisph.exact_sum import exact_sum_local
 from mpisph.particles import Particles
 
 
@@ -21,8 +21,8 @@ def same_particles(a: Particles, b: Particles) -> bool:
 
 def invariants(dom: MPIDomain, p: Particles):
     n = dom.sum(p.n_local)
-    mass = dom.ordered_sum(p.gid, p.m)
-    mom = dom.ordered_sum(p.gid, p.m[:, None] * p.v)
+    mass = dom.exact_sum(p.m)
+    mom = dom.exact_sum(p.m[:, None] * p.v)
     return n, mass.tobytes(), mom.tobytes()
 
 
@@ -38,8 +38,8 @@ def test_conservation(comm, dim: int, method: str, seed: int) -> str:
     dom = MPIDomain(comm, method=method, rebalance_threshold=1.2)
     ref = dom.gather_owned(p0)
     # serial values of the invariants on the gathered input (root), broadcast
-    ref_inv = dom.bcast(None if ref is None else (n_total, ordered_sum_local(ref.gid, ref.m).tobytes(),
-                                                  ordered_sum_local(ref.gid, ref.m[:, None] * ref.v).tobytes()))
+    ref_inv = dom.bcast(None if ref is None else (n_total, exact_sum_local(ref.m).tobytes(),
+                                                  exact_sum_local(ref.m[:, None] * ref.v).tobytes()))
     p = dom.decompose(p0)
     check_owned(dom, p)
     check(invariants(dom, p) == ref_inv, "invariants changed by the first migration")
@@ -109,17 +109,17 @@ def test_empty_ranks(comm, dim: int, method: str) -> None:
     g = dom.build_halo(p, 10.0)
     dom.refresh(g, ["x", "S"])
     check(len(g) - g.n_local == (size - 1) - p.n_local, "with a huge reach every foreign particle is a ghost")
-    m = dom.ordered_sum(g.gid[: g.n_local], g.m[: g.n_local])
+    m = dom.exact_sum(g.m[: g.n_local])
     all_p = make_particles(np.arange(size - 1), dim, 11)
-    check(m.tobytes() == ordered_sum_local(all_p.gid, all_p.m).tobytes(), "ordered_sum with empty ranks")
+    check(m.tobytes() == exact_sum_local(all_p.m).tobytes(), "exact_sum with empty ranks")
     got = dom.gather_owned(g)
     if dom.is_root:
         check(same_particles(got, all_p), "gather_owned with empty ranks")
     lo = dom.min(float(p.x[:, 0].min()) if p.n_local else np.inf)
     check(lo == all_p.x[:, 0].min(), "min with empty ranks")
     none = Particles.empty(dim, 0, p0.names)
-    z = dom.ordered_sum(none.gid, none.v)
-    check(z.shape == (dim,) and not z.any(), "ordered_sum of nothing")
+    z = dom.exact_sum(none.v)
+    check(z.shape == (dim,) and not z.any(), "exact_sum of nothing")
 
 
 def main() -> None:
