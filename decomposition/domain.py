@@ -100,6 +100,7 @@ class MPIDomain:
         self.timings = {"migrate": 0.0, "halo": 0.0, "wait": 0.0}
         self._reduce = CommReduce(comm)
         self._plan: HaloPlan | None = None
+        self._programs: dict[tuple, exchange.RefreshProgram] = {}  # prepared refreshes of the plan, by fields
 
     @property
     def name(self) -> str:
@@ -145,7 +146,7 @@ class MPIDomain:
             arrays = {k: a[by_gid] for k, a in arrays.items()}
         if "rank" in arrays:
             arrays["rank"][:] = self.rank
-        self._plan = None
+        self._set_plan(None)
         if self.is_root:
             log.debug("%s: imbalance %.3f", self.name, imbalance)
         self.timings["migrate"] += time.perf_counter() - t0
@@ -214,7 +215,7 @@ class MPIDomain:
         rows = exchange.alltoallv_rows(self.comm, exchange.pack_rows(p.arrays, lay, send_idx), send_counts,
                                        recv_counts)
         ghosts = exchange.unpack_rows(rows, lay)
-        self._plan = HaloPlan(send_idx, send_counts, recv_counts, n)
+        self._set_plan(HaloPlan(send_idx, send_counts, recv_counts, n))
         out = Particles(p.dim, {k: np.concatenate([a[:n], ghosts[k]]) for k, a in p.arrays.items()}, n)
         self.timings["halo"] += time.perf_counter() - t0
         return out
@@ -231,13 +232,27 @@ class MPIDomain:
         if p.n_local != plan.n_local or len(p) < plan.n_local + plan.n_ghost:
             raise ValueError(f"refresh: particles have {p.n_local} owned + {len(p) - p.n_local} ghost rows, the halo "
                              f"plan {plan.n_local} + {plan.n_ghost}: call build_halo again")
-        if names:
+        if names and all(p.arrays[k].dtype == np.float64 and p.arrays[k].flags.c_contiguous for k in names):
+            views = tuple(p.arrays[k].reshape(len(p), -1) for k in names)  # views: contiguous arrays
+            prog = self._programs.get(names)
+            if prog is None:
+                width = sum(v.shape[1] for v in views)
+                prog = self._programs[names] = exchange.RefreshProgram(self.comm, width, plan.send_counts,
+                                                                        plan.recv_counts)
+            prog.run(views, plan.send_idx, plan.n_local)  # rows after the halo (wall mirrors) are the solver's
+        elif names:
             lay = exchange.layout(p.arrays, names)
             rows = exchange.alltoallv_rows(self.comm, exchange.pack_rows(p.arrays, lay, plan.send_idx),
                                            plan.send_counts, plan.recv_counts)
             for k, a in exchange.unpack_rows(rows, lay).items():
-                p.arrays[k][plan.n_local:plan.n_local + plan.n_ghost] = a  # rows after the halo (wall mirrors) are the solver's
+                p.arrays[k][plan.n_local:plan.n_local + plan.n_ghost] = a
         self.timings["halo"] += time.perf_counter() - t0
+
+    def _set_plan(self, plan: HaloPlan | None) -> None:
+        for prog in self._programs.values():
+            prog.free()
+        self._programs = {}
+        self._plan = plan
 
     # ---- reductions and collectives ------------------------------------------------------------------------
     def _waited(self, t0: float) -> None:

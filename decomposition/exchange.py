@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 from mpi4py import MPI
+from numba import njit
 
 Layout = list[tuple[str, np.dtype, tuple[int, ...], int]]  # (name, dtype, trailing shape, bytes per row)
 
@@ -105,3 +106,49 @@ def allgatherv(comm, a: np.ndarray) -> np.ndarray:
     out = np.empty(int(counts.sum()), dtype=a.dtype)
     comm.Allgatherv(a, [out, (counts, _displs(counts))])
     return out
+
+
+@njit(cache=True)
+def pack_f64(views, idx, buf):
+    """buf[r] = the rows idx[r] of the (n, w_f) float64 `views`, side by side."""
+    for r in range(idx.shape[0]):
+        i = idx[r]
+        off = 0
+        for v in views:
+            for c in range(v.shape[1]):
+                buf[r, off + c] = v[i, c]
+            off += v.shape[1]
+
+
+@njit(cache=True)
+def unpack_f64(buf, views, start):
+    """Rows start + r of the float64 `views` = buf[r], the inverse of `pack_f64`."""
+    for r in range(buf.shape[0]):
+        off = 0
+        for v in views:
+            for c in range(v.shape[1]):
+                v[start + r, c] = buf[r, off + c]
+            off += v.shape[1]
+
+
+class RefreshProgram:
+    """One refresh of float64 fields through a fixed plan, prepared once: the buffers, the MPI row type and the
+    displacements are kept, and rows are packed and unpacked by numba (`pack_f64`, `unpack_f64`)."""
+
+    def __init__(self, comm, width: int, send_counts: np.ndarray, recv_counts: np.ndarray):
+        self.comm = comm
+        sc = np.asarray(send_counts, dtype=np.int64)
+        rc = np.asarray(recv_counts, dtype=np.int64)
+        self.send = np.empty((int(sc.sum()), width))
+        self.recv = np.empty((int(rc.sum()), width))
+        self.type = MPI.DOUBLE.Create_contiguous(width)
+        self.type.Commit()
+        self.spec = ([self.send, (sc, _displs(sc)), self.type], [self.recv, (rc, _displs(rc)), self.type])
+
+    def run(self, views: tuple, send_idx: np.ndarray, start: int) -> None:
+        pack_f64(views, send_idx, self.send)
+        self.comm.Alltoallv(*self.spec)
+        unpack_f64(self.recv, views, start)
+
+    def free(self) -> None:
+        self.type.Free()

@@ -1,8 +1,9 @@
 """A running simulation: particles, the domain, the local solver, walls, time and the step loop.
 
 Per step: the halo (below), the integrator's stages (each refreshing on ghosts only the fields it changed), then
-the committed Sirono update and plastic limiting, then the checks for non-finite values (collective, so every rank
-stops together).
+the committed Sirono update and plastic limiting, then the check for non-finite values of the rank's own rows. Its
+collective part rides on the next step's first reduction (so every rank stops together, at the start of the next
+step, naming the step that made the value); `check_finite` does it at once and ends `run`.
 
 The halo: `decompose` (migration/rebalance), `build_halo` with reach 2 h_max + skin h_max, the wall mirrors and
 the neighbour lists padded by skin h_max are built together. With Verlet lists (`numerics.verlet = true`, the
@@ -92,6 +93,7 @@ class Simulation:
         self._x_build = None  # owned positions at the last build (m)
         self._p_view = None  # self.p when it is a view of the owned rows of the kept build
         self.moved = 0.0  # largest displacement since the last build over all ranks (m), at the step's start
+        self._unchecked = None  # this rank's (gid, field) of the first non-finite value after the last step
 
     # ---- pieces the integrators call ---------------------------------------------------------------------
     def halo(self) -> Particles:
@@ -133,15 +135,24 @@ class Simulation:
         return self.pl.ghost_fields
 
     def _needs_rebuild(self) -> bool:
-        """True on every rank when the lists must be rebuilt (collective: one reduction); sets `moved`."""
-        if self._q is None or self.force_rebuild or self.skin == 0.0 or not self.numerics["verlet"]:
+        """True on every rank when the lists must be rebuilt; sets `moved`. Collective: one reduction, which also
+        carries the finiteness check of the last step (`_raise_if_non_finite`)."""
+        keep = not (self._q is None or self.force_rebuild or self.skin == 0.0 or not self.numerics["verlet"])
+        if not keep and self._unchecked is None:
             return True
+        moved = vmax = 0.0
         n = self.p.n_local
-        d = self.p.x[:n] - self._x_build
-        v = self.p.v[:n]
-        moved = float(np.sqrt(np.max(np.einsum("ij,ij->i", d, d)))) if n else 0.0
-        vmax = float(np.sqrt(np.max(np.einsum("ij,ij->i", v, v)))) if n else 0.0
-        moved_g, vmax_g = self.domain.maxima([moved, vmax])
+        if keep and n:
+            d = self.p.x[:n] - self._x_build
+            v = self.p.v[:n]
+            moved = float(np.sqrt(np.max(np.einsum("ij,ij->i", d, d))))
+            vmax = float(np.sqrt(np.max(np.einsum("ij,ij->i", v, v))))
+        bad_gid = self._unchecked[0] if self._unchecked is not None else np.inf
+        moved_g, vmax_g, bad_g = self.domain.maxima([moved, vmax, -bad_gid])
+        if self._unchecked is not None:
+            self._raise_if_non_finite(-bad_g)
+        if not keep:
+            return True
         self.moved = float(moved_g)
         budget = 0.5 * self.skin * self.h_max - self.moved
         dt = self.dt if self.dt_next is None else self.dt_next  # leapfrog knows this step's dt already
@@ -196,15 +207,14 @@ class Simulation:
         self.dt = dt
         self.t += dt
         self.step += 1
-        self.check_finite()
+        self._unchecked = self._first_non_finite()  # reduced at the start of the next step, or by check_finite
         return dt
 
-    def check_finite(self) -> None:
+    def _first_non_finite(self) -> tuple[float, int]:
+        """(smallest gid, field index) of this rank's non-finite integrated or checked values; (inf, -1) if none."""
         p = self.p
-        bad_gid = np.inf
-        bad_field = ""
-        names = list(self.pl.integrated) + list(self.pl.checked)
-        for name in names:
+        bad_gid, bad_field = np.inf, -1
+        for k, name in enumerate(self._checked_names):
             arr = p.arrays[name]
             if math.isfinite(float(arr.sum())):  # a NaN or inf makes the sum non-finite (so may an overflow)
                 continue
@@ -213,12 +223,29 @@ class Simulation:
             if not ok.all():
                 g = float(p.gid[~ok].min())
                 if g < bad_gid:
-                    bad_gid, bad_field = g, name
-        g_all = self.domain.min(bad_gid)
+                    bad_gid, bad_field = g, k
+        return bad_gid, bad_field
+
+    @property
+    def _checked_names(self) -> list[str]:
+        return list(self.pl.integrated) + list(self.pl.checked)
+
+    def _raise_if_non_finite(self, g_all: float) -> None:
+        """Raise NonFiniteError on every rank when the smallest bad gid over all ranks, `g_all`, is finite."""
+        bad_gid, bad_field = self._unchecked
+        self._unchecked = None
         if np.isfinite(g_all):
-            code = self.domain.min(float(names.index(bad_field)) if bad_gid == g_all else np.inf)
-            raise NonFiniteError(f"step {self.step}: non-finite {names[int(code)]} of particle gid {int(g_all)} "
-                                 f"at t = {self.t:.6e} s")
+            code = self.domain.min(float(bad_field) if bad_gid == g_all else np.inf)
+            raise NonFiniteError(f"step {self.step}: non-finite {self._checked_names[int(code)]} of particle gid "
+                                 f"{int(g_all)} at t = {self.t:.6e} s")
+
+    def check_finite(self) -> None:
+        """Raise NonFiniteError on every rank if a field of the current state is non-finite (collective).
+
+        `advance` only looks at its own rows; the reduction rides on the next step's first one (`_needs_rebuild`).
+        Call this after the last step of a loop of `advance` calls (`run` does)."""
+        self._unchecked = self._first_non_finite()
+        self._raise_if_non_finite(self.domain.min(self._unchecked[0]))
 
     def run(self, t_end: float | None = None, max_steps: int | None = None, callback=None) -> None:
         t_end = self.scene["scene"]["t_end"] if t_end is None else t_end
@@ -227,6 +254,7 @@ class Simulation:
             self.advance()
             if callback is not None:
                 callback(self)
+        self.check_finite()
 
     # ---- diagnostics -------------------------------------------------------------------------------------
     def gather(self) -> Particles | None:

@@ -20,6 +20,7 @@ A wall's `alpha` puts Monaghan-Gingold viscosity on the particles within reach o
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from .particles import Particles
 
@@ -95,12 +96,17 @@ class Walls:
 
     def refresh(self, p: Particles, names) -> None:
         """Recompute the mirror rows of the named fields from their (already refreshed) sources."""
+        fast = all(p.arrays[k].dtype == np.float64 and p.arrays[k].flags.c_contiguous for k in names)
+        views = tuple(p.arrays[k].reshape(len(p), -1) for k in names) if fast and names else ()
         for k, (start, src) in enumerate(self.stages):
             if len(src) == 0:
                 continue
-            for name in names:
-                arr = p.arrays[name]
-                arr[start:start + len(src)] = arr[src]
+            if views:
+                _copy_rows(views, src, start)
+            else:
+                for name in names:
+                    arr = p.arrays[name]
+                    arr[start:start + len(src)] = arr[src]
             self._transform(p, k, start, names)
 
     def _transform(self, p: Particles, k: int, start: int, names) -> None:
@@ -118,3 +124,12 @@ class Walls:
             p.S[rows, :, a] *= -1.0
         if "gid" in names:
             p.gid[rows] += 1 << (GID_BIT + k)
+
+
+@njit(cache=True)
+def _copy_rows(views, src, start):
+    """Rows start + r of each (n, w) float64 view = its rows src[r] (the mirrors' copies of their sources)."""
+    for v in views:
+        for r in range(src.shape[0]):
+            for c in range(v.shape[1]):
+                v[start + r, c] = v[src[r], c]

@@ -172,6 +172,7 @@ def run_case(scene: dict, comm=None, check: float = 0.025, cap: float = 12.0, t_
                     last_log = time.perf_counter()
                     print(f"map: case {label}: t = {sim.t:.3g} s ({sim.t / t_cap:.0%} of the cap), step {sim.step}, "
                           f"{res['outcome']} (leans {res['provisional']}), {last_log - wall0:.0f} s", flush=True)
+        sim.check_finite()  # the last step's (advance leaves its collective part to the next step)
     except (NonFiniteError, StepCollapse) as e:  # every rank together
         failed = str(e).splitlines()[0]
     if not decided or res is None:

@@ -234,6 +234,7 @@ def run_compression(scene: dict, mode: str = "isotropic", strain_rate: float | N
         impose()
         if sim.step % record_every == 0:
             phi, pm = record()
+    sim.check_finite()  # the last step's (advance leaves its collective part to the next step)
     if sim.step % record_every:
         record()
     res.steps = sim.step

@@ -180,5 +180,6 @@ def run_tension(scene: dict, strain_rate: float = 100.0, grip_layers: int = 2, s
             break
         if stop_drop is not None and res.peak_stress > 0 and stress < stop_drop * res.peak_stress:
             break
+    sim.check_finite()  # the last step's (advance leaves its collective part to the next step)
     res.steps = sim.step
     return res

@@ -109,3 +109,11 @@ def test_box_logic_does_not_import_mpi():
             "mpisph.decomposition.ghosts; assert 'mpi4py' not in sys.modules")
     r = run_python("-c", code, timeout=TIMEOUT)
     assert r.returncode == 0, r.stderr
+
+
+@pytest.mark.parametrize("n", [1, 2])
+@pytest.mark.parametrize("last", [0, 1])
+def test_non_finite_value_stops_every_rank_naming_step_field_and_particle(mpi, n, last):
+    """The check's collective part rides on the next step's first reduction; after the last step `run` does it."""
+    line = ok(run_mpi(mpi, n, "mpi_non_finite.py", 123, 5, last), "non-finite ok")
+    assert "step 5: non-finite rho of particle gid 123 at t = " in line
