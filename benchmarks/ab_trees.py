@@ -9,6 +9,11 @@ tree, warmed by a first, untimed 2-step run of each). From each run's summary.js
 first (the first step loads the compiled code) and reports seconds per step, particle-steps per second, the CPU
 seconds of the rank processes (getrusage of the children), the ratio A/B per round and its median, and the load
 average before each run. Figures only, never a test.
+
+Each tree runs with the interpreter of its own `.venv` where it has one (else this one): an editable install maps
+the package's subpackages (`mpisph.decomposition`, `mpisph.io`) to its own tree ahead of PYTHONPATH, so two trees
+sharing one environment would run partly the same code. Give the older tree its own environment:
+`cd ../old && python3 -m venv .venv && .venv/bin/pip install -e ".[mpich]"`.
 """
 from __future__ import annotations
 
@@ -28,10 +33,12 @@ def run_once(tree: Path, job: str, ranks: int, steps: int, sets: list[str], cach
     out = Path(tempfile.mkdtemp(prefix="ab_"))
     own = tree / "jobs" / f"{job}.toml"  # each tree runs its own version of a shipped scene
     job = str(own) if own.is_file() else job
-    cmd = [sys.executable, "-m", "mpisph", "run", job, "--max-steps", str(steps), "--quiet", "--out", str(out),
+    python = tree / ".venv" / "bin" / "python"  # the tree's own environment (see the module docstring)
+    python = python if python.exists() else Path(sys.executable)
+    cmd = [str(python), "-m", "mpisph", "run", job, "--max-steps", str(steps), "--quiet", "--out", str(out),
            "--set", "output.every_time=0", "--set", "output.every_steps=0", *sum((["--set", s] for s in sets), [])]
     if ranks > 1:
-        mpiexec = Path(sys.executable).parent / "mpiexec"
+        mpiexec = python.parent / "mpiexec"
         cmd = [str(mpiexec) if mpiexec.exists() else "mpiexec", "-n", str(ranks), *cmd]
     env = {**os.environ, "PYTHONPATH": str(tree), "NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1",
            "NUMBA_CACHE_DIR": str(cache)}
