@@ -233,7 +233,7 @@ class MPIDomain:
             raise ValueError(f"refresh: particles have {p.n_local} owned + {len(p) - p.n_local} ghost rows, the halo "
                              f"plan {plan.n_local} + {plan.n_ghost}: call build_halo again")
         if names and all(p.arrays[k].dtype == np.float64 and p.arrays[k].flags.c_contiguous for k in names):
-            views = tuple(p.arrays[k].reshape(len(p), -1) for k in names)  # views: contiguous arrays
+            views = tuple(exchange.row_view(p.arrays[k]) for k in names)  # views: contiguous arrays
             prog = self._programs.get(names)
             if prog is None:
                 width = sum(v.shape[1] for v in views)
