@@ -14,9 +14,10 @@ any order (counters of +inf, -inf and NaN travel with the limbs); a finite exact
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
-import math
 
 LIMBS = 70  # 32-bit limbs: 2^-1074 ... 2^(32 * 70 - 1074), beyond the largest float64 with room for carries
 OFFSET = 1074  # 2^-OFFSET, the smallest subnormal, is the unit of limb 0
