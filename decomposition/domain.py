@@ -232,8 +232,8 @@ class MPIDomain:
         if p.n_local != plan.n_local or len(p) < plan.n_local + plan.n_ghost:
             raise ValueError(f"refresh: particles have {p.n_local} owned + {len(p) - p.n_local} ghost rows, the halo "
                              f"plan {plan.n_local} + {plan.n_ghost}: call build_halo again")
-        if names and all(p.arrays[k].dtype == np.float64 and p.arrays[k].flags.c_contiguous for k in names):
-            views = tuple(exchange.row_view(p.arrays[k]) for k in names)  # views: contiguous arrays
+        views = p.float_row_views(names) if names else None
+        if views is not None:
             prog = self._programs.get(names)
             if prog is None:
                 width = sum(v.shape[1] for v in views)

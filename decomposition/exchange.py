@@ -108,11 +108,6 @@ def allgatherv(comm, a: np.ndarray) -> np.ndarray:
     return out
 
 
-def row_view(a: np.ndarray) -> np.ndarray:
-    """`a` (n, ...) as an (n, w) view (w = prod of the trailing shape; not -1: n may be 0). `a` must be contiguous."""
-    return a.reshape(len(a), int(np.prod(a.shape[1:], dtype=np.int64)))
-
-
 @njit(cache=True)
 def pack_f64(views, idx, buf):
     """buf[r] = the rows idx[r] of the (n, w_f) float64 `views`, side by side."""

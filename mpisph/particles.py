@@ -118,6 +118,15 @@ class Particles:
         """A copy of rows `idx` (all become owned)."""
         return Particles(self.dim, {k: a[idx].copy() for k, a in self.arrays.items()})
 
+    def float_row_views(self, names) -> tuple | None:
+        """The named fields as (n, w) float64 views (w = the product of the trailing shape; not reshape(n, -1):
+        n may be 0), for the numba row copies of the halo and the wall mirrors; None unless every one is a
+        C-contiguous float64 array (a reshape would otherwise copy)."""
+        arrays = [self.arrays[k] for k in names]
+        if not all(a.dtype == np.float64 and a.flags.c_contiguous for a in arrays):
+            return None
+        return tuple(a.reshape(len(a), int(np.prod(a.shape[1:], dtype=np.int64))) for a in arrays)
+
     def sorted_by_gid(self) -> "Particles":
         """Owned rows reordered by global id (for comparisons across rank counts)."""
         order = np.argsort(self.gid[: self.n_local], kind="stable")

@@ -96,12 +96,11 @@ class Walls:
 
     def refresh(self, p: Particles, names) -> None:
         """Recompute the mirror rows of the named fields from their (already refreshed) sources."""
-        fast = all(p.arrays[k].dtype == np.float64 and p.arrays[k].flags.c_contiguous for k in names)
-        views = tuple(_row_view(p.arrays[k]) for k in names) if fast and names else ()
+        views = p.float_row_views(names) if names else None
         for k, (start, src) in enumerate(self.stages):
             if len(src) == 0:
                 continue
-            if views:
+            if views is not None:
                 _copy_rows(views, src, start)
             else:
                 for name in names:
@@ -124,11 +123,6 @@ class Walls:
             p.S[rows, :, a] *= -1.0
         if "gid" in names:
             p.gid[rows] += 1 << (GID_BIT + k)
-
-
-def _row_view(a: np.ndarray) -> np.ndarray:
-    """Contiguous `a` (n, ...) as an (n, w) view (not reshape(n, -1): a rank may hold no row)."""
-    return a.reshape(len(a), int(np.prod(a.shape[1:], dtype=np.int64)))
 
 
 @njit(cache=True)

@@ -20,19 +20,15 @@ class Body:
         g = p.gid[: p.n_local]
         return (g >= self.first_gid) & (g < self.stop_gid)
 
-    def state(self, sim, extra=None):
-        """(centre of mass, its velocity); with `extra` (rows of this rank's body particles, in mask order) also
-        the column sums of `extra` over the body, in the same single collective sum."""
+    def state(self, sim):
+        """(centre of mass, its velocity), in one collective sum."""
         p = sim.p
         sel = self.mask(p)
         m = p.m[: p.n_local][sel]
-        cols = [m, m[:, None] * p.x[: p.n_local][sel], m[:, None] * p.v[: p.n_local][sel]]
-        if extra is not None:
-            cols.append(extra)
-        tot = sim.domain.exact_sum(np.column_stack(cols))
+        tot = sim.domain.exact_sum(np.column_stack([m, m[:, None] * p.x[: p.n_local][sel],
+                                                    m[:, None] * p.v[: p.n_local][sel]]))
         d = p.dim
-        com, vel = tot[1:1 + d] / tot[0], tot[1 + d:1 + 2 * d] / tot[0]
-        return (com, vel) if extra is None else (com, vel, tot[1 + 2 * d:])
+        return tot[1:1 + d] / tot[0], tot[1 + d:1 + 2 * d] / tot[0]
 
 
 def gid_range(scene: dict, index: int) -> tuple[int, int]:
