@@ -6,6 +6,8 @@ each field's dtype and shape exactly.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from mpi4py import MPI
 from numba import njit
@@ -19,7 +21,7 @@ def layout(arrays: dict[str, np.ndarray], names) -> Layout:
     for k in names:
         a = arrays[k]
         tail = tuple(a.shape[1:])
-        out.append((k, a.dtype, tail, a.dtype.itemsize * int(np.prod(tail, dtype=np.int64))))
+        out.append((k, a.dtype, tail, a.dtype.itemsize * math.prod(tail)))
     return out
 
 

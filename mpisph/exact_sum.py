@@ -95,26 +95,70 @@ def _digits(acc):
     return signs, kinds, digits
 
 
-UNIT = 1 << OFFSET
 SPECIAL = (0.0, math.nan, math.inf, -math.inf)
+
+
+@njit(cache=True)
+def _bit(digits, c, b):
+    """Bit b (b >= 0) of the magnitude held by the 32-bit digits of column c."""
+    return (np.int64(digits[c, b >> 5]) >> (b & 31)) & 1
+
+
+@njit(cache=True)
+def _round(signs, kinds, digits):
+    """Each column's sum sign * sum_j digits_j 2^(32 j - OFFSET), rounded once to the nearest float64 (ties to
+    even, beyond the largest float: +-inf), or the special value of its kind."""
+    k = digits.shape[0]
+    out = np.empty(k)
+    for c in range(k):
+        if kinds[c] != 0:
+            out[c] = SPECIAL[kinds[c]]
+            continue
+        top = LIMBS - 1
+        while top >= 0 and digits[c, top] == 0:
+            top -= 1
+        if top < 0:
+            out[c] = 0.0
+            continue
+        e = 32 * top + 31  # e: the position of the leading bit (units of 2^-OFFSET)
+        while _bit(digits, c, e) == 0:
+            e -= 1
+        if e < 53:  # below 2^53 units: exact (the subnormals and the smallest normals)
+            mag = 0
+            for b in range(e, -1, -1):
+                mag = 2 * mag + _bit(digits, c, b)
+            out[c] = signs[c] * math.ldexp(float(mag), -OFFSET)
+            continue
+        shift = e - 52  # bits below the 53 kept
+        mag = 0
+        for b in range(e, shift - 1, -1):
+            mag = 2 * mag + _bit(digits, c, b)
+        half = _bit(digits, c, shift - 1)
+        sticky = 0
+        low = shift - 1  # bits 0 .. low - 1 decide a tie
+        for j in range(low >> 5):
+            if digits[c, j] != 0:
+                sticky = 1
+                break
+        if sticky == 0:
+            for b in range((low >> 5) << 5, low):
+                if _bit(digits, c, b):
+                    sticky = 1
+                    break
+        if half and (sticky or (mag & 1)):
+            mag += 1
+            if mag == np.int64(1) << 53:
+                mag >>= 1
+                shift += 1
+        x = math.ldexp(float(mag), shift - OFFSET)  # inf beyond the float range
+        out[c] = signs[c] * x
+    return out
 
 
 def to_float(acc: np.ndarray) -> np.ndarray:
     """The column sums held by the accumulators `acc` (k, WIDTH), each rounded once to the nearest float64."""
     signs, kinds, digits = _digits(np.ascontiguousarray(acc))
-    raw = digits.astype("<u4").tobytes()
-    row_bytes = 4 * LIMBS
-    out = []
-    for c, (sign, kind) in enumerate(zip(signs.tolist(), kinds.tolist())):
-        if kind:
-            out.append(SPECIAL[kind])
-            continue
-        total = int.from_bytes(raw[c * row_bytes:(c + 1) * row_bytes], "little")
-        try:
-            out.append(sign * (total / UNIT))  # int / int: correctly rounded (round half to even)
-        except OverflowError:  # the exact sum is finite but beyond the largest float
-            out.append(sign * math.inf)
-    return np.array(out, dtype=np.float64)
+    return _round(signs, kinds, digits)
 
 
 def accumulators(values: np.ndarray) -> np.ndarray:

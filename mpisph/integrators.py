@@ -18,42 +18,52 @@ Both finish a step of every rigid body with an exact rigid motion (`mpisph.rigid
 """
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
+from numba import njit
 
 from .rigid import rigidify
-
-
-def _saved(q, names):
-    return {k: q.arrays[k][: q.n_local].copy() for k in names}
-
-
-def _axpy(out, y, a, k):
-    """out = y + a k in place, without temporaries (the same bits as `y + a * k`)."""
-    np.multiply(k, a, out=out)
-    out += y
 
 
 def _rate_of(k, name):
     return {"x": k.dxdt, "v": k.dvdt, "rho": k.drho, "S": k.dS}[name]
 
 
+def _rate_rows(k, names, n):
+    """The rates of the named fields as (n, w) views (as `Particles.float_row_views`)."""
+    out = []
+    for f in names:
+        r = _rate_of(k, f)
+        out.append(r.reshape(n, math.prod(r.shape[1:])))
+    return tuple(out)
+
+
+@njit(cache=True)
+def _axpy_rows(outs, ys, ks, a):
+    """outs[f][r] = ys[f][r] + a ks[f][r] for the rows of ys, field by field (the bits of numpy's `y + a * k`)."""
+    for f in range(len(ys)):
+        out, y, k = outs[f], ys[f], ks[f]
+        for r in range(y.shape[0]):
+            for c in range(y.shape[1]):
+                out[r, c] = y[r, c] + a * k[r, c]
+
+
 def predictor_corrector(sim) -> float:
     q = sim.halo()
     k1 = sim.evaluate(q)
     dt = sim.time_step(q, k1)
-    names = sim.pl.integrated
-    y0 = _saved(q, names)
+    names = tuple(sim.pl.integrated)
     n = q.n_local
-    for f in names:
-        _axpy(q.arrays[f][:n], y0[f], 0.5 * dt, _rate_of(k1, f))
+    rows = q.float_row_views(names)  # x, v, rho, S: float64 fields
+    y0 = tuple(r[:n].copy() for r in rows)
+    _axpy_rows(rows, y0, _rate_rows(k1, names, n), 0.5 * dt)
     sim.refresh(q, names)
     k2 = sim.evaluate(q)
-    for f in names:
-        _axpy(q.arrays[f][:n], y0[f], dt, _rate_of(k2, f))
+    _axpy_rows(rows, y0, _rate_rows(k2, names, n), dt)
     if sim.pl.rigid_bodies:
-        rigidify(q, y0["x"], sim.domain, sim.pl.rigid_bodies)
+        rigidify(q, y0[names.index("x")], sim.domain, sim.pl.rigid_bodies)
     sim.commit(q, k2)
     return dt
 

@@ -9,6 +9,7 @@ nothing. Units are SI. In 2D, mass is per unit length (kg/m) and density stays k
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -81,6 +82,7 @@ class Particles:
             if len(a) != n:
                 raise ValueError(f"field {k!r} has {len(a)} rows, expected {n}")
         self.n_local = n if n_local is None else n_local
+        self._views = {}  # float_row_views: names -> (the arrays, their row views)
 
     @classmethod
     def empty(cls, dim: int, n: int, names) -> "Particles":
@@ -121,11 +123,20 @@ class Particles:
     def float_row_views(self, names) -> tuple | None:
         """The named fields as (n, w) float64 views (w = the product of the trailing shape; not reshape(n, -1):
         n may be 0), for the numba row copies of the halo and the wall mirrors; None unless every one is a
-        C-contiguous float64 array (a reshape would otherwise copy)."""
-        arrays = [self.arrays[k] for k in names]
+        C-contiguous float64 array (a reshape would otherwise copy).
+
+        Kept per `names` while the same arrays are in place (every halo refresh asks again for the same views)."""
+        names = tuple(names)
+        arrays = tuple(self.arrays[k] for k in names)
+        hit = self._views.get(names)
+        if hit is not None and all(a is b for a, b in zip(hit[0], arrays)):
+            return hit[1]
         if not all(a.dtype == np.float64 and a.flags.c_contiguous for a in arrays):
-            return None
-        return tuple(a.reshape(len(a), int(np.prod(a.shape[1:], dtype=np.int64))) for a in arrays)
+            views = None
+        else:
+            views = tuple(a.reshape(len(a), math.prod(a.shape[1:])) for a in arrays)
+        self._views[names] = (arrays, views)
+        return views
 
     def sorted_by_gid(self) -> "Particles":
         """Owned rows reordered by global id (for comparisons across rank counts)."""

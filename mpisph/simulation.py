@@ -24,6 +24,7 @@ import math
 import time
 
 import numpy as np
+from numba import njit
 
 from . import geometry, kernels, pipeline
 from .domain import SerialDomain
@@ -33,6 +34,38 @@ from .particles import Particles
 from .solver import LocalSolver
 from .timestep import global_step
 from .walls import Walls
+
+
+@njit(cache=True)
+def _largest_squares(x, x_build, v, n):
+    """(max_i |x_i - x_build_i|^2, max_i |v_i|^2) over rows 0..n-1 (m^2, m^2/s^2), components summed in order."""
+    d2 = v2 = 0.0
+    for i in range(n):
+        sd = sv = 0.0
+        for a in range(x.shape[1]):
+            t = x[i, a] - x_build[i, a]
+            sd += t * t
+            sv += v[i, a] * v[i, a]
+        d2 = max(d2, sd)
+        v2 = max(v2, sv)
+    return d2, v2
+
+
+@njit(cache=True)
+def _first_non_finite_rows(views, gid, n):
+    """(smallest gid, index of the first view holding it) over rows 0..n-1 with a non-finite value in some (n, w)
+    view; (inf, -1) if every value is finite."""
+    bad_gid, bad_field = np.inf, -1
+    k = 0
+    for v in views:
+        for i in range(n):
+            for c in range(v.shape[1]):
+                if not np.isfinite(v[i, c]):
+                    if gid[i] < bad_gid:
+                        bad_gid, bad_field = float(gid[i]), k
+                    break
+        k += 1
+    return bad_gid, bad_field
 
 
 class NonFiniteError(RuntimeError):
@@ -92,8 +125,10 @@ class Simulation:
         self._q = None  # owned + ghost + mirror rows of the last build
         self._x_build = None  # owned positions at the last build (m)
         self._p_view = None  # self.p when it is a view of the owned rows of the kept build
+        self._p_view_of = None  # the build _p_view views
         self.moved = 0.0  # largest displacement since the last build over all ranks (m), at the step's start
         self._unchecked = None  # this rank's (gid, field) of the first non-finite value after the last step
+        self._work_of = None  # (work array, neighbour offsets) whose counts `evaluate` wrote last
 
     # ---- pieces the integrators call ---------------------------------------------------------------------
     def halo(self) -> Particles:
@@ -143,10 +178,8 @@ class Simulation:
         moved = vmax = 0.0
         n = self.p.n_local
         if keep and n:
-            d = self.p.x[:n] - self._x_build
-            v = self.p.v[:n]
-            moved = float(np.sqrt(np.max(np.einsum("ij,ij->i", d, d))))
-            vmax = float(np.sqrt(np.max(np.einsum("ij,ij->i", v, v))))
+            d2, v2 = _largest_squares(self.p.x, self._x_build, self.p.v, n)
+            moved, vmax = math.sqrt(d2), math.sqrt(v2)
         bad_gid = self._unchecked[0] if self._unchecked is not None else np.inf
         moved_g, vmax_g, bad_g = self.domain.maxima([moved, vmax, -bad_gid])
         if self._unchecked is not None:
@@ -173,7 +206,9 @@ class Simulation:
             raise NeighbourError(f"step {self.step}: {e}") from None
         if "work" in q:
             off = self.solver.nb[0]
-            q.work[: q.n_local] = np.diff(off)
+            if self._work_of is None or self._work_of[0] is not q.work or self._work_of[1] is not off:
+                q.work[: q.n_local] = np.diff(off)  # the counts change only with the lists
+                self._work_of = (q.work, off)
         self.n_pairs += k.n_pairs
         self.timings["rates"] += time.perf_counter() - t0
         self.last_rates = k
@@ -193,8 +228,11 @@ class Simulation:
             self.n_reflected += self.walls.keep_inside(q, n)
         if self.numerics["verlet"] and q is self._q:
             # the owned rows stay in the kept build: views of them, so the next step that reuses the build
-            # needs no copy back (a rebuild makes new arrays from these)
-            self.p = self._p_view = Particles(q.dim, {k: a[:q.n_local] for k, a in q.arrays.items()})
+            # needs no copy back (a rebuild makes new arrays from these); the same views serve until then
+            if self._p_view is None or self._p_view_of is not q:
+                self._p_view = Particles(q.dim, {k: a[:q.n_local] for k, a in q.arrays.items()})
+                self._p_view_of = q
+            self.p = self._p_view
         else:
             self.p = q.owned()
         self.timings["commit"] += time.perf_counter() - t0
@@ -213,8 +251,12 @@ class Simulation:
     def _first_non_finite(self) -> tuple[float, int]:
         """(smallest gid, field index) of this rank's non-finite integrated or checked values; (inf, -1) if none."""
         p = self.p
+        names = self._checked_names
+        views = p.float_row_views(names)
+        if views is not None:
+            return _first_non_finite_rows(views, p.gid, p.n_local)
         bad_gid, bad_field = np.inf, -1
-        for k, name in enumerate(self._checked_names):
+        for k, name in enumerate(names):
             arr = p.arrays[name]
             if math.isfinite(float(arr.sum())):  # a NaN or inf makes the sum non-finite (so may an overflow)
                 continue
@@ -227,8 +269,8 @@ class Simulation:
         return bad_gid, bad_field
 
     @property
-    def _checked_names(self) -> list[str]:
-        return list(self.pl.integrated) + list(self.pl.checked)
+    def _checked_names(self) -> tuple[str, ...]:
+        return tuple(self.pl.integrated) + tuple(self.pl.checked)
 
     def _raise_if_non_finite(self, g_all: float) -> None:
         """Raise NonFiniteError on every rank when the smallest bad gid over all ranks, `g_all`, is finite."""

@@ -41,9 +41,11 @@ class Evaluation:
 
     def __init__(self, solver, p, domain, walls):
         self.p, self.domain, self.walls = p, domain, walls
+        self.nb = solver.nb
         pl = solver.pl
         n_all, dim = len(p), p.dim
         wall_of, wall_tab = solver._wall_rows(walls)
+        self.wall_of = wall_of
         offsets, index = solver.nb
         arrays = {"x": p.x, "v": p.v, "m": p.m, "h": p.h, "rho": p.rho, "mat": p.mat, "table": pl.table,
                   "pressure": np.empty(n_all), "c": np.empty(n_all), "irho": np.empty(n_all), "vol": np.empty(n_all),
@@ -56,6 +58,13 @@ class Evaluation:
                 arrays[name] = p.arrays[name]
         self.arrays = arrays
         self.st = state(pl.options, arrays)
+
+    def serves(self, solver, p, domain, walls) -> bool:
+        """True when these arrays serve the next evaluation too: the same rows, lists and mirrors (between
+        Verlet rebuilds). Every stage overwrites the work arrays it uses before reading them."""
+        return (self.p is p and self.nb is solver.nb and self.domain is domain and self.walls is walls
+                and all(self.arrays[k] is a for k, a in p.arrays.items() if k in self.arrays)
+                and self.wall_of is solver._wall_rows(walls)[0])
 
 
 #: stage arrays that are a single work buffer of the loops, which allocate nothing
@@ -115,7 +124,7 @@ class PairStage:
         ev.dxdt = np.empty((n, dim))
         ev.dvdt = np.empty((n, dim))
         ev.drho = np.empty(n)
-        ev.dS = np.empty((n, dim, dim)) if opts.on("solid_stress") else np.zeros((0, dim, dim))
+        ev.dS = np.empty((n, dim, dim)) if solver.solid else np.zeros((0, dim, dim))
         ev.mu_max = np.empty(n)
         ev.wall_an = np.empty((n, opts.n_walls))
         boundary = p.boundary if opts.boundary else np.zeros(0, dtype=np.int8)
@@ -137,6 +146,10 @@ class LocalSolver:
     def __init__(self, pipeline, table: np.ndarray):
         self.pl = pipeline
         self.opts = pipeline.options
+        self.solid = self.opts.on("solid_stress")  # dS is integrated
+        self.viscous = self.opts.on("viscosity")
+        self.contact_alpha_dt = self.opts.get("viscosity")[:1] == ("contact",)  # the time step reads p.alpha
+        self._no_alpha = np.zeros(0)  # the time step's alpha without viscosity (zeros, kept per n)
         self.table = table
         self.loops = make_loops(self.opts)
         # the compiled loops, as attributes the benchmarks' stage clock can wrap
@@ -168,13 +181,15 @@ class LocalSolver:
 
     def rates(self, p, domain, walls=None) -> Derivatives:
         self.stages[0].run(self, p)
-        ev = Evaluation(self, p, domain, walls)
+        ev = self.last
+        if ev is None or not ev.serves(self, p, domain, walls):
+            ev = Evaluation(self, p, domain, walls)
         for stage in self.stages[1:]:
             stage.run(self, ev)
         self.last = ev
         n = p.n_local
-        alpha = p.alpha if self.opts.get("viscosity")[:1] == ("contact",) else None
-        return Derivatives(ev.dxdt, ev.dvdt, ev.drho, ev.dS if self.opts.on("solid_stress") else None,
+        alpha = p.alpha if self.contact_alpha_dt else None
+        return Derivatives(ev.dxdt, ev.dvdt, ev.drho, ev.dS if self.solid else None,
                            ev.arrays["c"][:n], ev.mu_max, self._alpha_for_dt(alpha, n),
                            ev.wall_an if self.opts.n_walls else None, n_pairs=int(self.nb[0][-1]))
 
@@ -188,8 +203,10 @@ class LocalSolver:
         """The alpha the time step must respect: the contact rule's, none without viscosity, else the table's."""
         if alpha is not None:
             return alpha[:n]
-        if not self.opts.on("viscosity"):
-            return np.zeros(n)
+        if not self.viscous:
+            if len(self._no_alpha) != n:
+                self._no_alpha = np.zeros(n)
+            return self._no_alpha
         return None
 
     def strain_rates(self, p):
@@ -201,16 +218,16 @@ class LocalSolver:
         ev = self.last
         n, dim = p.n_local, p.dim
         drho = np.empty(n)
-        dS = np.empty((n, dim, dim)) if self.opts.on("solid_stress") else np.zeros((0, dim, dim))
+        dS = np.empty((n, dim, dim)) if self.solid else np.zeros((0, dim, dim))
         self.strain_loop(n, ev.st, ev.wall_an, drho, dS, self.counters, work_arrays(self.opts))
         if self.pl.rigid_bodies:
             self._freeze_rigid(p, drho, dS)
-        return drho, dS if self.opts.on("solid_stress") else None
+        return drho, dS if self.solid else None
 
     def _freeze_rigid(self, p, drho, dS) -> None:
         """A rigid particle's density and stress do not evolve."""
         rig = self.table[p.mat[:p.n_local], _RIGID] > 0
         drho[rig] = 0.0
-        if self.opts.on("solid_stress"):
+        if self.solid:
             dS[rig] = 0.0
 

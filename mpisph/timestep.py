@@ -29,24 +29,28 @@ def candidate(p, rates, table, numerics: dict, h_max: float, skin: float, moved:
     n = p.n_local
     if n == 0:
         return np.inf, -1, 2
-    mat = p.mat[:n]
-    alpha = rates.alpha if rates.alpha is not None else table[mat, ALPHA]
-    lim = _particle_limits(p.h[:n], rates.c, alpha, table[mat, BETA], rates.mu_max, rates.dvdt, p.v[:n],
+    alpha = rates.alpha if rates.alpha is not None else _NO_ALPHA
+    lim = _particle_limits(p.h, rates.c, alpha, p.mat, table, rates.mu_max, rates.dvdt, p.v,
                            float(numerics["courant"]), float(numerics["accel_factor"]))
     (dt_c, i_c), (dt_a, i_a), (dt_v, i_v), (v2max, i_fast) = lim
     vmax = math.sqrt(v2max)
     halo = (0.5 * skin * h_max - moved) / vmax if vmax > 0 and skin > 0 else np.inf
-    cands = [dt_c, dt_a, numerics["dt_max"], halo, dt_v]
-    k = int(np.argmin(cands))
+    cands = (dt_c, dt_a, numerics["dt_max"], halo, dt_v)
+    k = min(range(5), key=cands.__getitem__)  # the first smallest, as np.argmin of finite values
     i = {0: i_c, 1: i_a, 4: i_v}.get(k, i_fast)
     return float(cands[k]), int(p.gid[i]), k
 
 
+_NO_ALPHA = np.zeros(0)  # `_particle_limits`: take alpha from the material table
+
+
 @njit(cache=True)
-def _particle_limits(h, c, alpha, beta, mu_max, dvdt, v, courant, accel):
+def _particle_limits(h, c, alpha, mat, table, mu_max, dvdt, v, courant, accel):
     """((min dt, first particle) of the sound-speed, acceleration and viscosity limits, (max |v|^2, particle
-    with the largest sum |v_a|)) over the rows, in one pass; inf where a limit does not apply."""
+    with the largest sum |v_a|)) over the rows of dvdt, in one pass; inf where a limit does not apply. alpha and
+    beta are the material table's (ALPHA, BETA) unless `alpha` has a row per particle."""
     n, dim = dvdt.shape
+    own_alpha = alpha.shape[0] > 0
     dtc, dta, dtv = np.inf, np.inf, np.inf
     ic = ia = iv = ifast = 0
     v2max, v1max = 0.0, -1.0
@@ -55,7 +59,8 @@ def _particle_limits(h, c, alpha, beta, mu_max, dvdt, v, courant, accel):
             t = courant * h[i] / c[i]
             if t < dtc:
                 dtc, ic = t, i
-        sig = c[i] + 1.2 * (alpha[i] * c[i] + beta[i] * mu_max[i])
+        a_i = alpha[i] if own_alpha else table[mat[i], ALPHA]
+        sig = c[i] + 1.2 * (a_i * c[i] + table[mat[i], BETA] * mu_max[i])
         if sig > 0.0:
             t = h[i] / sig
             if t < dtv:

@@ -38,9 +38,11 @@ class Walls:
                                 float(w.get("alpha", 0.0))]
                                for (a, _, below, _), w in zip(self.walls, walls)]).reshape(len(walls), 4)
         self.friction = np.array([float(w.get("friction", 0.0)) for w in walls])
+        self.has_friction = bool((self.friction > 0).any())
         self.dim = dim
         self.stages: list[tuple[int, np.ndarray]] = []  # per wall: (first mirror row, source rows)
         self.wall_of = np.zeros(0, dtype=np.int8)  # per row of the last `add`: k for wall k's mirrors, else -1
+        self._kinds: dict[tuple, np.ndarray] = {}  # refresh: names -> MIRROR_KIND of each
 
     def __bool__(self) -> bool:
         return bool(self.walls)
@@ -64,7 +66,7 @@ class Walls:
 
     def apply_friction(self, p: Particles, wall_an: np.ndarray | None, dt: float) -> None:
         """Coulomb friction on owned rows in contact: v_t -= min(|v_t|, mu_f a_n dt) v_t/|v_t| (wall_an in m/s^2)."""
-        if wall_an is None or not (self.friction > 0).any():
+        if wall_an is None or not self.has_friction:
             return
         n = p.n_local
         for k, (a, _, _, _) in enumerate(self.walls):
@@ -86,26 +88,28 @@ class Walls:
         Returns the number of reflections (reported in summary.json)."""
         count = 0
         for a, c, below, _ in self.walls:
-            x = p.x[:n, a]
-            crossed = np.nonzero(x < c if below else x > c)[0]
-            if len(crossed):
-                p.x[crossed, a] = 2.0 * c - p.x[crossed, a]
-                p.v[crossed, a] = -p.v[crossed, a]
-                count += len(crossed)
+            count += _reflect_crossed(p.x, p.v, n, a, c, below)
         return count
 
     def refresh(self, p: Particles, names) -> None:
         """Recompute the mirror rows of the named fields from their (already refreshed) sources."""
+        names = tuple(names)
         views = p.float_row_views(names) if names else None
+        if views is not None:  # one numba pass per wall: copy and reflect (`_mirror_rows`)
+            kinds = self._kinds.get(names)
+            if kinds is None:
+                kinds = self._kinds[names] = np.array([MIRROR_KIND.get(k, COPY) for k in names], dtype=np.int64)
+            for k, (start, src) in enumerate(self.stages):
+                if len(src):
+                    a, c, _, slip = self.walls[k]
+                    _mirror_rows(views, kinds, src, start, a, 2.0 * c, slip, p.dim)
+            return
         for k, (start, src) in enumerate(self.stages):
             if len(src) == 0:
                 continue
-            if views is not None:
-                _copy_rows(views, src, start)
-            else:
-                for name in names:
-                    arr = p.arrays[name]
-                    arr[start:start + len(src)] = arr[src]
+            for name in names:
+                arr = p.arrays[name]
+                arr[start:start + len(src)] = arr[src]
             self._transform(p, k, start, names)
 
     def _transform(self, p: Particles, k: int, start: int, names) -> None:
@@ -126,9 +130,45 @@ class Walls:
 
 
 @njit(cache=True)
-def _copy_rows(views, src, start):
-    """Rows start + r of each (n, w) float64 view = its rows src[r] (the mirrors' copies of their sources)."""
+def _reflect_crossed(x, v, n, axis, c, below):
+    """Rows 0..n-1 with x_a on the far side of the plane x_a = c: x_a -> 2 c - x_a, v_a -> -v_a. Returns how many."""
+    count = 0
+    for i in range(n):
+        if (x[i, axis] < c) if below else (x[i, axis] > c):
+            x[i, axis] = 2.0 * c - x[i, axis]
+            v[i, axis] = -v[i, axis]
+            count += 1
+    return count
+
+
+COPY, POSITION, VELOCITY, STRESS = 0, 1, 2, 3
+#: how a mirror row of a float field follows its source (`_transform` spells out the same rules in numpy)
+MIRROR_KIND = {"x": POSITION, "v": VELOCITY, "S": STRESS}
+
+
+@njit(cache=True)
+def _mirror_rows(views, kinds, src, start, axis, two_c, slip, dim):
+    """Rows start + r of each (n, w) float64 view = its rows src[r], reflected on the wall axis by kind: a position
+    x'_a = 2 c - x_a; a velocity v'_a = -v_a (free slip) or v' = -v (no slip); a stress S'_ab = s_a s_b S_ab
+    with s = -1 on the axis; any other field copied. The same IEEE operations as `Walls._transform`."""
+    j = 0
     for v in views:
+        kind = kinds[j]
+        j += 1
         for r in range(src.shape[0]):
+            i, o = src[r], start + r
             for c in range(v.shape[1]):
-                v[start + r, c] = v[src[r], c]
+                v[o, c] = v[i, c]
+            if kind == POSITION:
+                v[o, axis] = two_c - v[i, axis]
+            elif kind == VELOCITY:
+                if slip:
+                    v[o, axis] = -v[i, axis]
+                else:
+                    for c in range(v.shape[1]):
+                        v[o, c] = -v[i, c]
+            elif kind == STRESS:
+                for a in range(dim):
+                    for b in range(dim):
+                        if (a == axis) != (b == axis):
+                            v[o, a * dim + b] = -v[i, a * dim + b]

@@ -50,3 +50,27 @@ def test_lists_are_rebuilt_every_step_without_verlet():
     while sim.step < 20:
         sim.advance()
     assert sim.n_halo_builds == 20
+
+
+def test_kept_evaluation_arrays_give_the_same_rates_as_fresh_ones():
+    """Between rebuilds the solver reuses one evaluation's work arrays (pressure, sound speed, stage arrays);
+    every stage overwrites them first, so the rates equal those of freshly allocated arrays, bit for bit."""
+    sc = scene.load(jobs.path("bouncing_aggregate"), ["bodies.aggregate.spacing=1.25e-4",
+                                                      "bodies.aggregate.center=[0,0,0.55e-3]"])
+    sim = Simulation(sc)
+    while sim.step < 60:  # in contact: the wall terms, the plastic limiter and the correction all act
+        sim.advance()
+    q, solver = sim._q, sim.solver
+    kept = solver.last
+    assert kept is not None and kept.serves(solver, q, sim.domain, sim.walls)
+    work = ("pressure", "c", "irho", "vol", *sim.pl.stage_arrays)
+    assert len(sim.pl.stage_arrays) > 0
+    for name in work:  # garbage in every work array: nothing may read it before writing it
+        kept.arrays[name].fill(np.nan)
+    again = solver.rates(q, sim.domain, sim.walls)
+    assert solver.last is kept
+    solver.last = None  # a fresh Evaluation
+    fresh = solver.rates(q, sim.domain, sim.walls)
+    assert solver.last is not kept
+    for name in ("dxdt", "dvdt", "drho", "dS", "c", "mu_max", "wall_an"):
+        assert np.array_equal(getattr(again, name), getattr(fresh, name)), name
