@@ -79,8 +79,8 @@ class Bounce:
                                 table[:, MU_RATIO], p.S[:n] if "S" in p else np.zeros((0, p.dim, p.dim)))
         tot = sim.domain.exact_sum(cols)
         d = p.dim
-        v = tot[1 + d:1 + 2 * d] / tot[0]
-        return v, (tot[2 + 2 * d:] if energy else None), bool(tot[1 + 2 * d] > 0), phi_max
+        v = tot[1:1 + d] / tot[0]
+        return v, (tot[2 + d:] if energy else None), bool(tot[1 + d] > 0), phi_max
 
     def result(self, sim) -> dict:
         phi_max = sim.domain.max(self.phi_max)
@@ -192,13 +192,13 @@ def compare_runs(run_dirs, png, labels=None) -> None:
 
 @njit(cache=True)
 def _sample(gid, first, stop, x, v, m, rho, mat, rho_s, axis, plane, sign, reach, energy, K, rho0p, mu_ratio, S):
-    """The projectile's rows (first <= gid < stop) for one exact sum: m, m x, m v (kg, kg m, kg m/s), touching
+    """The projectile's rows (first <= gid < stop) for one exact sum: m, m v (kg, kg m/s), touching
     (1 within `reach` of the plane), then with `energy` the recoverable elastic energy
     V_i (p_i^2 / (2 K_i) + S_i:S_i / (4 mu_i)), p_i = K_i (rho_i / rho0'_i - 1) the elastic pressure of the Sirono
     state (seed eq. 7), mu_i = MU_RATIO K_i, and the kinetic energy m v^2 / 2 (J); and the largest filling factor
     rho / rho_s of these rows (0 for none). The bound e^2 <= max E_el / E_kin(0) follows from the energy sums."""
     n, dim = x.shape
-    k = 2 + 2 * dim + (2 if energy else 0)
+    k = 2 + dim + (2 if energy else 0)
     count = 0
     for i in range(n):
         if first <= gid[i] < stop:
@@ -213,10 +213,9 @@ def _sample(gid, first, stop, x, v, m, rho, mat, rho_s, axis, plane, sign, reach
         out[r, 0] = mi
         v2 = 0.0
         for a in range(dim):
-            out[r, 1 + a] = mi * x[i, a]
-            out[r, 1 + dim + a] = mi * v[i, a]
+            out[r, 1 + a] = mi * v[i, a]
             v2 += v[i, a] * v[i, a]
-        out[r, 1 + 2 * dim] = 1.0 if (x[i, axis] - plane) * sign < reach else 0.0
+        out[r, 1 + dim] = 1.0 if (x[i, axis] - plane) * sign < reach else 0.0
         phi_max = max(phi_max, rho[i] / rho_s[mat[i]])
         if energy:
             pel = K[i] * (rho[i] / rho0p[i] - 1.0)
@@ -228,7 +227,7 @@ def _sample(gid, first, stop, x, v, m, rho, mat, rho_s, axis, plane, sign, reach
                     for b in range(dim):
                         ss += S[i, a, b] * S[i, a, b]
                 e += ss / (4.0 * mu)
-            out[r, 2 + 2 * dim] = mi / rho[i] * e
-            out[r, 3 + 2 * dim] = 0.5 * mi * v2
+            out[r, 2 + dim] = mi / rho[i] * e
+            out[r, 3 + dim] = 0.5 * mi * v2
         r += 1
     return out, phi_max

@@ -21,6 +21,7 @@ import time
 from pathlib import Path
 
 DEFAULT_JOB = "bouncing_aggregate"  # a shipped scene's name, not a path: the command runs from any directory
+WARM_STEPS = 3  # untimed steps of the warm-up runs: a build, then steps that reuse it (refreshes)
 
 
 def scene_file(job: str) -> Path:
@@ -110,8 +111,13 @@ def main(argv: list[str]) -> int:
     args = ap.parse_args(argv)
     job = str(scene_file(args.job))
     tmp = Path(tempfile.mkdtemp(prefix="mpisph-scaling-"))
-    # warm the numba cache once so that no case pays the compile
-    _wait([_run(None, job, 1, args.sets, tmp / "warm")], [tmp / "warm"])
+    # warm the numba cache once, on one and on two ranks, so that no case pays a compile: a function first called
+    # after the first step (the wall mirrors' and the halo's refresh between rebuilds, from step 2 on) would
+    # otherwise be compiled inside the timed steps of the first case that calls it (measured on the default scene,
+    # 2,000 steps: the first ORB case of a round-1 ran at 5.4-6.1 ms per step, its halo time 4.6-5.1 s, against
+    # 4.3-4.7 ms and 0.7-0.8 s in the later rounds; with this warm-up, round 1 is like the others)
+    _wait([_run(None, job, WARM_STEPS, args.sets, tmp / "warm")], [tmp / "warm"])
+    _wait([_run(2, job, WARM_STEPS, args.sets, tmp / "warm2")], [tmp / "warm2"])
     if args.rounds < 1:
         ap.error(f"--rounds {args.rounds}: allowed an integer >= 1")
     t0 = time.perf_counter()
