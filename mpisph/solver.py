@@ -64,7 +64,7 @@ class Evaluation:
         Verlet rebuilds). Every stage overwrites the work arrays it uses before reading them."""
         return (self.p is p and self.nb is solver.nb and self.domain is domain and self.walls is walls
                 and all(self.arrays[k] is a for k, a in p.arrays.items() if k in self.arrays)
-                and self.wall_of is solver._wall_rows(walls)[0])
+                and (not solver.opts.n_walls or self.wall_of is walls.wall_of))  # the mirrors of the same build
 
 
 #: stage arrays that are a single work buffer of the loops, which allocate nothing

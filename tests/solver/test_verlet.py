@@ -7,6 +7,8 @@ from mpisph import jobs, scene
 from mpisph.kernels import SUPPORT
 from mpisph.simulation import Simulation
 
+from solver_helpers import elastic, make_sim
+
 
 def pairs_within(x, h, i):
     """Rows j (any row, ghosts and mirrors included) with |x_i - x_j| < 2 h_ij, by brute force."""
@@ -52,14 +54,8 @@ def test_lists_are_rebuilt_every_step_without_verlet():
     assert sim.n_halo_builds == 20
 
 
-def test_kept_evaluation_arrays_give_the_same_rates_as_fresh_ones():
-    """Between rebuilds the solver reuses one evaluation's work arrays (pressure, sound speed, stage arrays);
-    every stage overwrites them first, so the rates equal those of freshly allocated arrays, bit for bit."""
-    sc = scene.load(jobs.path("bouncing_aggregate"), ["bodies.aggregate.spacing=1.25e-4",
-                                                      "bodies.aggregate.center=[0,0,0.55e-3]"])
-    sim = Simulation(sc)
-    while sim.step < 60:  # in contact: the wall terms, the plastic limiter and the correction all act
-        sim.advance()
+def assert_kept_evaluation_gives_fresh_rates(sim):
+    """The kept evaluation's work arrays, filled with NaN, give the rates of freshly allocated ones, bit for bit."""
     q, solver = sim._q, sim.solver
     kept = solver.last
     assert kept is not None and kept.serves(solver, q, sim.domain, sim.walls)
@@ -72,5 +68,29 @@ def test_kept_evaluation_arrays_give_the_same_rates_as_fresh_ones():
     solver.last = None  # a fresh Evaluation
     fresh = solver.rates(q, sim.domain, sim.walls)
     assert solver.last is not kept
-    for name in ("dxdt", "dvdt", "drho", "dS", "c", "mu_max", "wall_an"):
-        assert np.array_equal(getattr(again, name), getattr(fresh, name)), name
+    for name in ("dxdt", "dvdt", "drho", "dS", "c", "mu_max", "wall_an", "alpha"):
+        a, b = getattr(again, name), getattr(fresh, name)
+        assert (a is None and b is None) or np.array_equal(a, b), name
+
+
+def test_kept_evaluation_arrays_give_the_same_rates_as_fresh_ones():
+    """Between rebuilds the solver reuses one evaluation's work arrays (pressure, sound speed, stage arrays);
+    every stage overwrites them first, so the rates equal those of freshly allocated arrays, bit for bit: the
+    porous bounce on a wall (mirrors, plastic limiter, correction) and two elastic blocks colliding with every
+    pair effect on (viscosity, artificial stress, XSPH, correction; no wall)."""
+    sc = scene.load(jobs.path("bouncing_aggregate"), ["bodies.aggregate.spacing=1.25e-4",
+                                                      "bodies.aggregate.center=[0,0,0.55e-3]"])
+    sim = Simulation(sc)
+    while sim.step < 60:  # in contact: the wall terms, the plastic limiter and the correction all act
+        sim.advance()
+    assert_kept_evaluation_gives_fresh_rates(sim)
+    dx = 1e-3  # m
+    blocks = [{"name": n, "shape": "box", "material": "el", "spacing": dx, "size": [4 * dx] * 3,
+               "center": [c * 2.6 * dx, 0.0, 0.0], "velocity": [-c * 2.0, 0.0, 0.0]} for n, c in (("a", -1), ("b", 1))]
+    sim = make_sim(3, blocks, materials={"el": elastic(alpha=1.0, beta=2.0)},
+                   effects={"viscosity": "all", "artificial_stress": True, "tensorial_correction": True, "xsph": True})
+    assert not sim.walls
+    while sim.step < 30:  # the blocks touch from the first step (1.2 dx apart, h = 1.3 dx)
+        sim.advance()
+    assert sim.n_halo_builds < sim.step  # the step compared reuses a build
+    assert_kept_evaluation_gives_fresh_rates(sim)
