@@ -23,6 +23,20 @@ from .clock import StageClock, repeat, timed_steps
 from .scenes import block_scene
 
 
+def held_bytes(sim) -> dict:
+    """Bytes a run holds between steps (by part): the particle rows (the kept build with its ghosts and wall mirrors,
+    or the owned rows), the positions at the last build, the neighbour lists and the kept evaluation's work
+    arrays (`mpisph.solver.Evaluation`)."""
+    q = sim._q if sim._q is not None else sim.p
+    rows = sum(a.nbytes for a in q.arrays.values())
+    if sim._x_build is not None:
+        rows += sim._x_build.nbytes
+    lists = sum(a.nbytes for a in sim.solver.nb) if sim.solver.nb is not None else 0
+    ev = sim.solver.last
+    work = 0 if ev is None else sum(ev.arrays[k].nbytes for k in ("pressure", "c", "irho", "vol", *sim.pl.stage_arrays))
+    return {"particle_rows": rows, "neighbour_lists": lists, "evaluation_work_arrays": work}
+
+
 # ---- reference pair loops (the machine's ceiling for a loop over the same CSR lists) --------------------------
 @functools.lru_cache(maxsize=None)
 def make_reference_loops(dim: int, kind: int):
@@ -103,9 +117,10 @@ def bench_solver(n: int = 30000, steps: int = 40, repeats: int = 5, integrator: 
     mw, mc = repeat(lambda: minimal(nq, offsets, index, p.x, p.v, p.m, p.h, out), repeats)
     nw, nc = repeat(lambda: search(p), max(1, repeats // 2))
 
-    # memory: particle arrays held between steps + everything numpy/numba allocates during one step
+    # memory: what the run holds between steps (`held_bytes`) + everything numpy/numba allocates during one step
     # (numba's runtime allocates through Python's raw allocator, so tracemalloc sees the neighbour lists too)
     arrays_bytes = sum(a.nbytes for a in sim.p.arrays.values())
+    held = held_bytes(sim)
     tracemalloc.start()
     sim.advance()
     _, step_peak = tracemalloc.get_traced_memory()
@@ -144,7 +159,8 @@ def bench_solver(n: int = 30000, steps: int = 40, repeats: int = 5, integrator: 
         "stages_s_per_step": {k: v / steps for k, v in r["stages_s"].items()},
         "stages_cpu_s_per_step": {k: v / steps for k, v in r["stages_cpu_s"].items()},
         "stages_cpu_fraction": {k: v / r["cpu_s"] for k, v in r["stages_cpu_s"].items()},
-        "memory_bytes_per_particle": (arrays_bytes + step_peak) / n,
+        "memory_bytes_per_particle": (sum(held.values()) + step_peak) / n,
+        "memory_held_bytes_per_particle": {k: v / n for k, v in held.items()},
         "memory_particle_arrays_bytes_per_particle": arrays_bytes / n,
         "memory_step_peak_traced_bytes_per_particle": step_peak / n,
         "memory_neighbour_lists_bytes_per_particle": nb_held / n,
@@ -187,8 +203,8 @@ def _print_solver(r: dict, targets: dict) -> None:
         print(f"    {k:<17} {v * 1e3:11.2f} {100 * r['stages_cpu_fraction'][k]:6.1f}% "
               f"{r['stages_s_per_step'][k] * 1e3:13.2f}")
     print(f"  memory: {r['memory_bytes_per_particle']:.0f} B/particle [{ok(r['memory_bytes_per_particle'] < t_mem)}: "
-          f"< {t_mem:.0f}] = arrays {r['memory_particle_arrays_bytes_per_particle']:.0f} + step peak "
-          f"{r['memory_step_peak_traced_bytes_per_particle']:.0f} (neighbour lists held: "
-          f"{r['memory_neighbour_lists_bytes_per_particle']:.0f}, search peak "
+          f"< {t_mem:.0f}] = held (" + ", ".join(f"{k} {v:.0f}" for k, v in r["memory_held_bytes_per_particle"].items())
+          + f") + step peak {r['memory_step_peak_traced_bytes_per_particle']:.0f} (a fresh search: lists "
+          f"{r['memory_neighbour_lists_bytes_per_particle']:.0f}, peak "
           f"{r['memory_neighbour_search_peak_bytes_per_particle']:.0f}); "
           f"ru_maxrss {r['ru_maxrss_bytes'] / 2**20:.0f} MiB (interpreter, numba and LLVM included)")
