@@ -123,35 +123,21 @@ def _round(signs, kinds, digits):
         e = 32 * top + 31  # e: the position of the leading bit (units of 2^-OFFSET)
         while _bit(digits, c, e) == 0:
             e -= 1
-        if e < 53:  # below 2^53 units: exact (the subnormals and the smallest normals)
-            mag = 0
-            for b in range(e, -1, -1):
-                mag = 2 * mag + _bit(digits, c, b)
-            out[c] = signs[c] * math.ldexp(float(mag), -OFFSET)
-            continue
-        shift = e - 52  # bits below the 53 kept
+        shift = max(e - 52, 0)  # bits below the 53 kept; none below 2^53 units (exact: subnormals, smallest normals)
         mag = 0
         for b in range(e, shift - 1, -1):
             mag = 2 * mag + _bit(digits, c, b)
-        half = _bit(digits, c, shift - 1)
-        sticky = 0
-        low = shift - 1  # bits 0 .. low - 1 decide a tie
-        for j in range(low >> 5):
-            if digits[c, j] != 0:
-                sticky = 1
-                break
-        if sticky == 0:
-            for b in range((low >> 5) << 5, low):
-                if _bit(digits, c, b):
-                    sticky = 1
-                    break
-        if half and (sticky or (mag & 1)):
-            mag += 1
-            if mag == np.int64(1) << 53:
-                mag >>= 1
-                shift += 1
-        x = math.ldexp(float(mag), shift - OFFSET)  # inf beyond the float range
-        out[c] = signs[c] * x
+        if shift > 0 and _bit(digits, c, shift - 1):  # at least half a unit of the last kept bit: round up,
+            low = shift - 1  # unless exactly half (bits 0 .. low - 1 all zero) and mag even
+            sticky = (np.int64(digits[c, low >> 5]) & ((np.int64(1) << (low & 31)) - 1)) != 0
+            for j in range(low >> 5):
+                sticky = sticky or digits[c, j] != 0
+            if sticky or (mag & 1):
+                mag += 1
+                if mag == np.int64(1) << 53:
+                    mag >>= 1
+                    shift += 1
+        out[c] = signs[c] * math.ldexp(float(mag), shift - OFFSET)  # inf beyond the float range
     return out
 
 

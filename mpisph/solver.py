@@ -37,7 +37,8 @@ class Derivatives:
 
 
 class Evaluation:
-    """What the stages of one evaluation share: the rows, the domain, the walls and the loops' state."""
+    """What the stages of an evaluation share: the rows, the domain, the walls and the loops' state (its work
+    arrays included). `LocalSolver.rates` keeps it for the next evaluation while it `serves`."""
 
     def __init__(self, solver, p, domain, walls):
         self.p, self.domain, self.walls = p, domain, walls

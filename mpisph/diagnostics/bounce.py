@@ -189,7 +189,6 @@ def compare_runs(run_dirs, png, labels=None) -> None:
     plt.close(fig)
 
 
-
 @njit(cache=True)
 def _sample(gid, first, stop, x, v, m, rho, mat, rho_s, axis, plane, sign, reach, energy, K, rho0p, mu_ratio, S):
     """The projectile's rows (first <= gid < stop) for one exact sum: m, m v (kg, kg m/s), touching
