@@ -20,6 +20,7 @@ import numpy as np
 from mpi4py import MPI
 
 from mpisph import exact_sum as exact
+from mpisph.domain import split_totals
 from mpisph.errors import error_line  # re-exported
 from mpisph.particles import Particles
 
@@ -296,6 +297,23 @@ class MPIDomain:
         acc = exact.accumulators(values)
         self.comm.Allreduce(MPI.IN_PLACE, acc, op=MPI.SUM)
         out = exact.to_float(acc)
+        self._waited(t0)
+        return out
+
+    def exact_partial(self, values: np.ndarray) -> np.ndarray:
+        """This rank's exact accumulators of the column sums of `values` (no communication; see `exact_totals`)."""
+        if len(values) * self.size > exact.MAX_ROWS:
+            raise ValueError(f"exact_sum of {len(values)} rows on each of {self.size} ranks: allowed at most "
+                             f"{exact.MAX_ROWS} rows in all (mpisph.exact_sum.MAX_ROWS)")
+        return exact.accumulators(values)
+
+    def exact_totals(self, partials: list[np.ndarray]) -> list[np.ndarray]:
+        """The column sums over all ranks of each of `partials` (`exact_partial`), each exact and rounded once: one
+        integer Allreduce for them all, the bits of `exact_sum` on each."""
+        t0 = time.perf_counter()
+        acc = np.concatenate(partials) if partials else np.zeros((0, exact.WIDTH), dtype=np.int64)
+        self.comm.Allreduce(MPI.IN_PLACE, acc, op=MPI.SUM)
+        out = split_totals(partials, acc)
         self._waited(t0)
         return out
 

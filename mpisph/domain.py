@@ -15,6 +15,9 @@ The solver never imports mpi4py. It talks to a `Domain`:
 - `exact_sum(values)`: the column sums over all ranks of the rows of `values` (n,) or (n, ...), flat (length
   prod(shape[1:])): the exact sums, each rounded once (`mpisph.exact_sum`), so identical to the last bit on every
   rank and for every rank count.
+- `exact_partial(values)` and `exact_totals(partials)`: the same sums in two halves, so that several of them (e.g.
+  one per step) travel in one reduction: `exact_partial` makes this rank's accumulators without communicating,
+  `exact_totals` reduces a list of them at once and returns each one's sums, the bits of `exact_sum`.
 - `gather_owned(p) -> Particles | None`: all owned particles on the root rank (sorted by gid), None elsewhere.
 - `rank`, `size`, `is_root`, `name` (decomposition name for logs and snapshots), `timings` (s, keys 'migrate',
   'halo', 'wait'), `last_imbalance`, `n_rebalances`.
@@ -24,6 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import exact_sum as exact
 from .exact_sum import exact_sum_local
 from .particles import Particles
 
@@ -66,6 +70,12 @@ class SerialDomain:
     def exact_sum(self, values: np.ndarray) -> np.ndarray:
         return exact_sum_local(values)
 
+    def exact_partial(self, values: np.ndarray) -> np.ndarray:
+        return exact.accumulators(values)
+
+    def exact_totals(self, partials: list[np.ndarray]) -> list[np.ndarray]:
+        return split_totals(partials, np.concatenate(partials) if partials else np.zeros((0, exact.WIDTH)))
+
     def gather_owned(self, p: Particles) -> Particles:
         return p.owned().sorted_by_gid()
 
@@ -77,3 +87,13 @@ class SerialDomain:
 
     def abort(self, code: int = 1) -> None:
         raise SystemExit(code)
+
+
+def split_totals(partials: list[np.ndarray], reduced: np.ndarray) -> list[np.ndarray]:
+    """The sums of each of `partials` from `reduced`, their accumulators stacked (and reduced over ranks)."""
+    sums = exact.to_float(reduced)
+    out, start = [], 0
+    for a in partials:
+        out.append(sums[start:start + len(a)])
+        start += len(a)
+    return out

@@ -56,3 +56,15 @@ def test_shapes_are_flattened_per_row():
 def test_too_many_rows_is_a_clear_error():
     with pytest.raises(ValueError, match="at most"):
         accumulators(np.broadcast_to(np.zeros(1), (MAX_ROWS + 1,)))
+
+
+def test_serial_domain_batches_give_the_single_sums():
+    """SerialDomain.exact_totals of several partials: each one's exact_sum, bit for bit (the MPI domain's is
+    checked by tests/decomposition/mpi_scripts/mpi_exact_sum.py)."""
+    from mpisph.domain import SerialDomain
+    rng = np.random.default_rng(11)
+    dom = SerialDomain()
+    blocks = [rng.normal(size=(n, k)) * 10.0 ** rng.uniform(-6, 6, size=(n, k)) for n, k in ((40, 3), (1, 1), (0, 2))]
+    got = dom.exact_totals([dom.exact_partial(b) for b in blocks])
+    assert [g.tobytes() for g in got] == [dom.exact_sum(b).tobytes() for b in blocks]
+    assert dom.exact_totals([]) == []

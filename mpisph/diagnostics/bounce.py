@@ -18,7 +18,14 @@ from ..materials import EOS, EOS_KINDS, MU_RATIO
 from .bodies import Body
 
 
+FLUSH_STEPS = 32  # steps whose sums travel in one reduction (`Domain.exact_totals`); the results are the same
+
+
 class Bounce:
+    """The bounce of seed 5.1.1, sampled every step. A step's sums are made on each rank at once and reduced with
+    those of the next steps, FLUSH_STEPS at a time (and before `result`): one collective per FLUSH_STEPS steps,
+    the same exact sums, so the same bits as a reduction per step."""
+
     def __init__(self, sim):
         cfg = sim.scene["diagnostics"]
         self.body = Body(sim, cfg["projectile"])
@@ -43,32 +50,49 @@ class Bounce:
         ok = sim.pl.options.on("porosity") and all(sim.pl.table[int(k), EOS] == EOS_KINDS["sirono"] for k in mats)
         self.track_energy = sim.domain.min(1.0 if ok else 0.0) > 0  # same decision on every rank
         self.e_el_max, self.e_kin_end, self.e_kin0 = 0.0, None, None
-        v, energies, _, _ = self._state(sim)
+        self._pending = []  # (t, this rank's accumulators) of the steps not yet reduced
+        partial, _ = self._partial(sim)
+        v, energies, _ = self._state(sim.p.dim, sim.domain.exact_totals([partial])[0])
         self.v0 = v[self.axis] * self.sign
         if energies is not None:
             self.e_kin0 = energies[1]
 
     def update(self, sim):
-        v, energies, touching, phi_max = self._state(sim)  # one collective per step
-        if touching and self.contact_start is None:
-            self.contact_start = sim.t
-        if not touching and self.contact_start is not None and self.contact_end is None:
-            self.contact_end = sim.t
-        if touching:
-            self.contact_end = None
-        self.t.append(sim.t)
-        self.vn.append(v[self.axis] * self.sign)
+        partial, phi_max = self._partial(sim)
         self.phi_max = max(self.phi_max, phi_max)
-        if energies is not None:
-            self.e_el_max = max(self.e_el_max, energies[0])
-            self.e_kin_end = energies[1]
+        self._pending.append((sim.t, partial))
+        if len(self._pending) >= FLUSH_STEPS:
+            self._flush(sim)
 
-    def _state(self, sim):
-        """(centre-of-mass velocity, (elastic, kinetic) energy in J or None, touching, this rank's largest filling
-        factor), from one collective exact sum of the projectile's rows (`_sample`).
+    def _flush(self, sim) -> None:
+        """Reduce the pending steps' sums (one collective) and take them in step order."""
+        if not self._pending:
+            return
+        totals = sim.domain.exact_totals([a for _, a in self._pending])
+        for (t, _), tot in zip(self._pending, totals):
+            v, energies, touching = self._state(sim.p.dim, tot)
+            if touching and self.contact_start is None:
+                self.contact_start = t
+            if not touching and self.contact_start is not None and self.contact_end is None:
+                self.contact_end = t
+            if touching:
+                self.contact_end = None
+            self.t.append(t)
+            self.vn.append(v[self.axis] * self.sign)
+            if energies is not None:
+                self.e_el_max = max(self.e_el_max, energies[0])
+                self.e_kin_end = energies[1]
+        self._pending = []
 
-        touching: some projectile particle is within `reach` of the wall plane (the count of such particles is
-        a column of the same sum, exact)."""
+    def _state(self, d: int, tot: np.ndarray):
+        """(centre-of-mass velocity, (elastic, kinetic) energy in J or None, touching) from the sums `tot` of
+        `_partial`. touching: some projectile particle is within `reach` of the wall plane (the count of such
+        particles is a column of the same sum, exact)."""
+        v = tot[1:1 + d] / tot[0]
+        return v, (tot[2 + d:] if self.track_energy else None), bool(tot[1 + d] > 0)
+
+    def _partial(self, sim):
+        """(this rank's exact accumulators of the projectile's columns (`_sample`), its largest filling factor)."""
         p, table = sim.p, sim.pl.table
         n = p.n_local
         empty = np.zeros(0)
@@ -77,12 +101,10 @@ class Bounce:
                                 p.rho[:n], p.mat[:n], table[:, 1], self.axis, self.plane, self.sign, self.reach,
                                 energy, p.K[:n] if energy else empty, p.rho0p[:n] if energy else empty,
                                 table[:, MU_RATIO], p.S[:n] if "S" in p else np.zeros((0, p.dim, p.dim)))
-        tot = sim.domain.exact_sum(cols)
-        d = p.dim
-        v = tot[1:1 + d] / tot[0]
-        return v, (tot[2 + d:] if energy else None), bool(tot[1 + d] > 0), phi_max
+        return sim.domain.exact_partial(cols), phi_max
 
     def result(self, sim) -> dict:
+        self._flush(sim)
         phi_max = sim.domain.max(self.phi_max)
         vn_end = self.vn[-1] if self.vn else self.v0
         g = sim.gather()  # collective; the root keeps the final state for the compaction map

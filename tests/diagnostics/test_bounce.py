@@ -66,3 +66,24 @@ def seed_literal(tmp_path_factory):
                                        "0.023 v0; docs/VALIDATION.md)")
 def test_seed_literal_set_bounces(seed_literal):
     assert seed_literal["separated"] and seed_literal["coefficient_of_restitution"] >= 0.15
+
+
+def test_batched_reductions_give_the_per_step_series(tmp_path, monkeypatch):
+    """The diagnostic reduces its exact sums FLUSH_STEPS steps at a time: the velocity series, the contact times
+    and the restitution are the bits of a reduction per step (a run of 301 steps, not a multiple of 32, through
+    the first contact)."""
+    from mpisph.diagnostics import bounce as mod
+    runs = {}
+    for every in (1, mod.FLUSH_STEPS):
+        monkeypatch.setattr(mod, "FLUSH_STEPS", every)
+        out = tmp_path / f"every_{every}"
+        sc = scene.load(jobs.path("bouncing_aggregate"), ["bodies.aggregate.spacing=1.25e-4",
+                                                          "bodies.aggregate.center=[0,0,0.55e-3]",
+                                                          "scene.max_steps=301", "output.every_time=0"])
+        run_scene(sc, out, quiet=True)
+        runs[every] = (json.loads((out / "summary.json").read_text())["diagnostics"],
+                       (out / "bounce.csv").read_bytes())
+    (d1, csv1), (d32, csv32) = runs[1], runs[mod.FLUSH_STEPS]
+    assert d1["contact_started_s"] is not None  # the series crosses the first contact
+    assert csv1.count(b"\n") > 300 and csv1 == csv32
+    assert d1 == d32

@@ -30,6 +30,12 @@ def main() -> None:
     dom = MPIDomain(comm)
     total = dom.exact_sum(values[mine])
     scalar = dom.exact_sum(values[mine, 0])
+    # the same sums in one reduction of two partials, twice over in another order
+    batch = dom.exact_totals([dom.exact_partial(values[mine]), dom.exact_partial(values[mine, 0])])
+    batch2 = dom.exact_totals([dom.exact_partial(values[mine[::-1], 0]), dom.exact_partial(values[mine[::-1]])])
+    for a, b in ((batch[0], total), (batch[1], scalar), (batch2[0], scalar), (batch2[1], total)):
+        if a.tobytes() != b.tobytes():
+            raise AssertionError(f"exact_totals {a!r} differs from exact_sum {b!r}")
     if dom.is_root:
         print(total.tobytes().hex(), scalar.tobytes().hex(), flush=True)
 
