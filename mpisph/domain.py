@@ -74,7 +74,8 @@ class SerialDomain:
         return exact.accumulators(values)
 
     def exact_totals(self, partials: list[np.ndarray]) -> list[np.ndarray]:
-        return split_totals(partials, np.concatenate(partials) if partials else np.zeros((0, exact.WIDTH)))
+        stacked = np.concatenate(partials) if partials else np.zeros((0, exact.WIDTH), dtype=np.int64)
+        return split_totals(partials, stacked)
 
     def gather_owned(self, p: Particles) -> Particles:
         return p.owned().sorted_by_gid()
