@@ -290,15 +290,7 @@ class MPIDomain:
     def exact_sum(self, values: np.ndarray) -> np.ndarray:
         """Column sums over all ranks of the rows of `values`, exact and rounded once (`mpisph.exact_sum`): one
         integer Allreduce of the accumulators, the same bits on every rank and for every rank count."""
-        t0 = time.perf_counter()
-        if len(values) * self.size > exact.MAX_ROWS:
-            raise ValueError(f"exact_sum of {len(values)} rows on each of {self.size} ranks: allowed at most "
-                             f"{exact.MAX_ROWS} rows in all (mpisph.exact_sum.MAX_ROWS)")
-        acc = exact.accumulators(values)
-        self.comm.Allreduce(MPI.IN_PLACE, acc, op=MPI.SUM)
-        out = exact.to_float(acc)
-        self._waited(t0)
-        return out
+        return self.exact_totals([self.exact_partial(values)])[0]
 
     def exact_partial(self, values: np.ndarray) -> np.ndarray:
         """This rank's exact accumulators of the column sums of `values` (no communication; see `exact_totals`)."""
