@@ -12,6 +12,7 @@ and aborts all ranks.
 from __future__ import annotations
 
 import logging
+import math
 import time
 from dataclasses import dataclass
 from typing import Callable
@@ -63,9 +64,8 @@ class HaloPlan:
     recv_counts: np.ndarray  # ghosts from each source rank, in rank order
     n_local: int
 
-    @property
-    def n_ghost(self) -> int:
-        return int(self.recv_counts.sum())
+    def __post_init__(self):
+        self.n_ghost = int(self.recv_counts.sum())  # ghost rows (every refresh checks it)
 
 
 class MPIDomain:
@@ -102,6 +102,7 @@ class MPIDomain:
         self._reduce = CommReduce(comm)
         self._plan: HaloPlan | None = None
         self._programs: dict[tuple, exchange.RefreshProgram] = {}  # prepared refreshes of the plan, by fields
+        self._views_of = None  # (arrays, their row views) of the last refresh with arrays
 
     @property
     def name(self) -> str:
@@ -221,7 +222,7 @@ class MPIDomain:
         self.timings["halo"] += time.perf_counter() - t0
         return out
 
-    def refresh(self, p: Particles, names) -> None:
+    def refresh(self, p: Particles, names, arrays=()) -> None:
         t0 = time.perf_counter()
         plan = self._plan
         if plan is None:
@@ -233,21 +234,48 @@ class MPIDomain:
         if p.n_local != plan.n_local or len(p) < plan.n_local + plan.n_ghost:
             raise ValueError(f"refresh: particles have {p.n_local} owned + {len(p) - p.n_local} ghost rows, the halo "
                              f"plan {plan.n_local} + {plan.n_ghost}: call build_halo again")
-        views = p.float_row_views(names) if names else None
-        if views is not None:
-            prog = self._programs.get(names)
-            if prog is None:
-                width = sum(v.shape[1] for v in views)
-                prog = self._programs[names] = exchange.RefreshProgram(self.comm, width, plan.send_counts,
-                                                                        plan.recv_counts)
-            prog.run(views, plan.send_idx, plan.n_local)  # rows after the halo (wall mirrors) are the solver's
-        elif names:
+        extra = self._array_views(arrays, len(p))
+        views = p.float_row_views(names) if names else ()
+        if views is None and extra:  # a field that is not float64: the generic path below, the arrays apart
+            self._run_program(((), tuple(n for n, _ in arrays)), extra, plan)
+        elif views is not None:
+            if views or extra:
+                self._run_program((names, tuple(n for n, _ in arrays)), views + extra, plan)
+            names = ()
+        if names:
             lay = exchange.layout(p.arrays, names)
             rows = exchange.alltoallv_rows(self.comm, exchange.pack_rows(p.arrays, lay, plan.send_idx),
                                            plan.send_counts, plan.recv_counts)
             for k, a in exchange.unpack_rows(rows, lay).items():
                 p.arrays[k][plan.n_local:plan.n_local + plan.n_ghost] = a
         self.timings["halo"] += time.perf_counter() - t0
+
+    def _run_program(self, key: tuple, views: tuple, plan: HaloPlan) -> None:
+        """Send the owners' rows of the (n, w) float64 `views` to the ghost rows, through the program kept for `key`
+        (rows after the halo, the wall mirrors, are the solver's)."""
+        prog = self._programs.get(key)
+        if prog is None:
+            width = sum(v.shape[1] for v in views)
+            prog = self._programs[key] = exchange.RefreshProgram(self.comm, width, plan.send_counts,
+                                                                  plan.recv_counts)
+        prog.run(views, plan.send_idx, plan.n_local)
+
+    def _array_views(self, arrays, n_rows: int) -> tuple:
+        """(n, w) float64 views of the (name, array) pairs `arrays`, each with a row per particle row (kept while the
+        same arrays come back: every evaluation between two halo builds sends the same ones)."""
+        arrays = tuple(arrays)
+        hit = self._views_of
+        if hit is not None and len(hit[0]) == len(arrays) and all(a is b for (_, a), b in zip(arrays, hit[0])):
+            return hit[1]
+        views = []
+        for name, a in arrays:
+            if not (isinstance(a, np.ndarray) and a.dtype == np.float64 and a.flags.c_contiguous and len(a) == n_rows):
+                raise ValueError(f"refresh: array {name!r} must be a C-contiguous float64 array of {n_rows} rows (one "
+                                 f"per particle row), not {getattr(a, 'dtype', type(a))} of shape "
+                                 f"{getattr(a, 'shape', None)}")
+            views.append(a.reshape(n_rows, math.prod(a.shape[1:])))
+        self._views_of = (tuple(a for _, a in arrays), tuple(views))
+        return self._views_of[1]
 
     def _set_plan(self, plan: HaloPlan | None) -> None:
         for prog in self._programs.values():

@@ -7,8 +7,10 @@ The solver never imports mpi4py. It talks to a `Domain`:
 - `build_halo(p, reach) -> Particles`: owned rows of `p` followed by ghost copies (all fields) of every foreign
   particle within distance `reach` (m) of this rank's domain. Ghost rows are valid for all fields right after
   this call. The exchange plan is kept until the next `build_halo`.
-- `refresh(p, names)`: overwrite the ghost rows of the named fields with the owners' current values
+- `refresh(p, names, arrays=())`: overwrite the ghost rows of the named fields with the owners' current values
   (the owned rows must not have been reordered since `build_halo`). Fields not named stay as they were.
+  `arrays`: (name, array) pairs of further C-contiguous float64 arrays with one row per row of `p` (the solver's
+  stage arrays), whose ghost rows are overwritten alike, in the same message.
   Rows appended after the halo (wall mirrors, see `mpisph.walls`) are left to their owner, the solver.
 - `min(x)`, `max(x)`: global reductions of a float (exact, hence rank-count independent).
 - `sum(x)`: global float sum, for diagnostics only (order of addition depends on the rank count).
@@ -51,7 +53,7 @@ class SerialDomain:
     def build_halo(self, p: Particles, reach: float) -> Particles:
         return p.owned() if len(p) != p.n_local else p
 
-    def refresh(self, p: Particles, names) -> None:
+    def refresh(self, p: Particles, names, arrays=()) -> None:
         return None
 
     def min(self, x: float) -> float:

@@ -59,8 +59,7 @@ def predictor_corrector(sim) -> float:
     rows = q.float_row_views(names)  # x, v, rho, S: float64 fields
     y0 = tuple(r[:n].copy() for r in rows)
     _axpy_rows(rows, y0, _rate_rows(k1, names, n), 0.5 * dt)
-    sim.refresh(q, names)
-    k2 = sim.evaluate(q)
+    k2 = sim.evaluate(q)  # it sends the ghosts their predicted x, v and prepared values
     _axpy_rows(rows, y0, _rate_rows(k2, names, n), dt)
     if sim.pl.rigid_bodies:
         rigidify(q, y0[names.index("x")], sim.domain, sim.pl.rigid_bodies)
@@ -78,13 +77,11 @@ def leapfrog(sim) -> float:
         q.rho[:n] += 0.5 * sim.dt_next * k0.drho
         if solid:
             q.S[:n] += 0.5 * sim.dt_next * k0.dS
-        sim.refresh(q, ("rho", "S") if solid else ("rho",))
     dt = sim.dt_next
     v0 = q.v[:n].copy()
     x0 = q.x[:n].copy()
     q.x[:n] += 0.5 * dt * v0
-    sim.refresh(q, ("x",))
-    k = sim.evaluate(q)
+    k = sim.evaluate(q)  # it sends the ghosts x* and the values prepared from rho and S
     q.v[:n] += dt * k.dvdt
     sim.refresh(q, ("v",))
     t0 = time.perf_counter()

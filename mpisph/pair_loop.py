@@ -12,8 +12,9 @@ EOS) is an effect's term, composed in registry order; an effect that is off is n
 
 Three compiled loops per frozen `Options` (`make_loops`, cached in memory and by numba on disk):
 All three are compiled without numba's reference counting (they allocate nothing; see `work_arrays`).
-- `prepare(n_all, st)`: every row (owned and ghost): p (Pa) and c (m/s) from the EOS, 1/rho and V = m/rho,
-  then the effects' `prepare` terms (stage deviator, von Mises, artificial stress tensor);
+- `prepare(n_own, st)`: the owned rows: p (Pa) and c (m/s) from the EOS, 1/rho and V = m/rho, then the
+  effects' `prepare` terms (stage deviator, von Mises, artificial stress tensor); the ghosts get theirs from
+  their owners (`mpisph.solver`);
 - `rates(n_own, st, ...)`: the owned rows, gather form, neighbours in their fixed order;
 - `strain_rates(n_own, st, ...)`: continuity and the velocity-gradient terms alone (leapfrog's second half).
 
@@ -136,11 +137,11 @@ def make_loops(opts: Options) -> Loops:
     PRESSURE = not any(e.absorbs_pressure for e, _ in effs)  # the core pressure force, unless an effect's has it
 
     @njit(cache=True, _nrt=False, pipeline_class=NoAliasCompiler)
-    def prepare(n_all, st):
-        """Per-row stage quantities: p (Pa), c (m/s), 1/rho, V; then the effects' prepare terms."""
+    def prepare(n_own, st):
+        """Per-row stage quantities of rows 0..n_own-1: p (Pa), c (m/s), 1/rho, V; then the effects' prepare terms."""
         rho, m, table, mat = st[RHO], st[M], st[TABLE], st[MAT]
         pres, c, irho, vol = st[P], st[C], st[IRHO], st[VOL]
-        for i in range(n_all):
+        for i in range(n_own):
             row = table[mat[i]]
             rho0p_i, k_i = EOS(i, st)
             pres[i] = pressure(rho[i], rho0p_i, k_i, row)

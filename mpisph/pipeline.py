@@ -1,7 +1,8 @@
 """From a resolved scene to the solver's pipeline, derived from the effect registry (`mpisph.effects`):
-the compiled options, the fields to allocate, the fields the integrator advances, the fields ghosts need, where
-each effect's arrays, scratch and parameters sit, and the scalar parameters themselves. (The halo fields of an
-effect's own stage travel with its compiled stage: `mpisph.pair_loop.make_loops`.)
+the compiled options, the fields to allocate, the fields the integrator advances, the fields and stage arrays the
+pair terms read on ghost rows, where each effect's arrays, scratch and parameters sit, and the scalar parameters
+themselves. (The halo fields of an effect's own stage travel with its compiled stage:
+`mpisph.pair_loop.make_loops`.)
 
 Only what the scene enables is built: an effect that is off is absent from `Options` (its code is not compiled
 in), allocates no field and adds nothing to the halo exchange.
@@ -18,14 +19,18 @@ from .materials import material_table
 from .pair_loop import Options
 from .particles import CORE_FIELDS
 
+#: the core's stage arrays (one row per particle, computed by `prepare`): p (Pa), c (m/s), 1/rho (m^3/kg), V (m^3)
+CORE_STAGE_ARRAYS = {"pressure": "scalar", "c": "scalar", "irho": "scalar", "vol": "scalar"}
+
 
 @dataclass
 class Pipeline:
     options: Options
     fields: tuple[str, ...]  # allocated per-particle fields
-    integrated: tuple[str, ...]  # fields advanced by the integrator (and refreshed on ghosts after a predictor)
+    integrated: tuple[str, ...]  # fields advanced by the integrator
     checked: tuple[str, ...]  # fields whose finiteness is checked after each step
-    ghost_fields: tuple[str, ...]  # changing fields the loops read on ghost rows (refreshed at each step's start)
+    ghost_fields: tuple[str, ...]  # changing particle fields the pair terms read on ghost rows
+    ghost_arrays: tuple[str, ...]  # stage arrays the pair terms read on ghost rows (computed by their owners)
     stage_arrays: dict  # name -> "scalar" | "vector" | "tensor": scratch arrays of one evaluation (all rows)
     params: np.ndarray  # the effects' scalar parameters (see Options.par)
     table: np.ndarray
@@ -48,7 +53,8 @@ def build(scene: dict) -> Pipeline:
     fields = list(CORE_FIELDS)
     integrated = ["x", "v", "rho"]
     checked = []
-    ghost_fields = ["x", "v", "rho"]
+    ghost_fields = ["x", "v"]
+    ghost_arrays = ["pressure", "irho", "vol"]  # the core's pair terms read p_j, 1/rho_j and V_j
     stage_arrays: dict = {}
     at = {name: i for i, name in enumerate(CORE)}
     sc: dict = {}
@@ -61,6 +67,7 @@ def build(scene: dict) -> Pipeline:
         integrated += [f for f in e.integrated if f not in integrated]
         checked += [f for f in e.checked if f not in checked]
         ghost_fields += [f for f in e.ghost_fields if f not in ghost_fields]
+        ghost_arrays += [f for f in e.ghost_arrays if f not in ghost_arrays]
         stage_arrays.update(e.stage_arrays)
         for name in e.reads_for(o):
             if name not in at:
@@ -87,7 +94,13 @@ def build(scene: dict) -> Pipeline:
         effects=tuple((e.name, o) for e, o in enabled),
         at=tuple(at.items()), sc=tuple(sc.items()), par=tuple(par.items()), n_scratch=n_scratch,
     )
-    return Pipeline(opts, tuple(fields), tuple(integrated), tuple(checked), tuple(ghost_fields), stage_arrays,
+    for name in ghost_arrays:
+        kind = CORE_STAGE_ARRAYS.get(name, stage_arrays.get(name))
+        if kind not in ("scalar", "vector", "tensor"):
+            raise ValueError(f"ghost array {name!r}: allowed a stage array of one row per particle (scalar, vector "
+                             f"or tensor), not {kind!r}")
+    return Pipeline(opts, tuple(fields), tuple(integrated), tuple(checked), tuple(ghost_fields),
+                    tuple(ghost_arrays), stage_arrays,
                     np.asarray(params, dtype=float), table, int(scene["numerics"]["max_neighbours"]), rigid_ids,
                     tuple(stages))
 

@@ -1,6 +1,6 @@
 """A running simulation: particles, the domain, the local solver, walls, time and the step loop.
 
-Per step: the halo (below), the integrator's stages (each refreshing on ghosts only the fields it changed), then
+Per step: the halo (below), the integrator's stages (each evaluation sending the ghosts what they need), then
 the committed Sirono update and plastic limiting, then the check for non-finite values of the rank's own rows. Its
 collective part rides on the next step's first reduction (so every rank stops together, at the start of the next
 step, naming the step that made the value); `check_finite` does it at once and ends `run`.
@@ -12,8 +12,11 @@ skin h_max / 2 of its position at the build. At the start of each step the large
 d, and the largest speed, v_max, are reduced over all ranks (every rank decides alike, on any rank count); the
 lists are rebuilt when the budget left, skin h_max / 2 - d, is below 1.25 v_max dt (dt of the previous step, or
 of this one where the integrator knows it already, as leapfrog does). Otherwise the same owned
-rows, ghosts, mirrors and lists serve and only the ghost and mirror fields are refreshed, and the time step is
-held below (skin h_max / 2 - d) / v_max (`mpisph.timestep`), so the budget also covers the step's own motion.
+rows, ghosts, mirrors and lists serve, and the time step is held below (skin h_max / 2 - d) / v_max
+(`mpisph.timestep`), so the budget also covers the step's own motion. Between rebuilds the ghosts and mirrors
+change only where an evaluation sends them what its pair terms read (after `prepare` on the owned rows:
+`mpisph.solver`); constant fields (gid, m, h, mat, ...) travelled with the build, and fields read on owned rows
+only (rho0', K, rho_c+-, S, work) stay home.
 Right after a build (d = 0) that limit is skin h_max / (2 v_max), the limit of a run that rebuilds every step
 (`numerics.verlet = false`). A snapshot forces a rebuild on the next step, so a run resumed from it rebuilds on
 the same steps as the uninterrupted run (bitwise resume).
@@ -139,11 +142,8 @@ class Simulation:
             if self.p is not self._p_view:  # owned rows that are not already q's own (see `commit`)
                 for name, arr in self.p.arrays.items():
                     q.arrays[name][:n] = arr
-            self.domain.refresh(q, self._moving_fields)
-            if self.walls:
-                self.walls.refresh(q, self._moving_fields)
             self.timings["halo"] += time.perf_counter() - t0
-            return q
+            return q  # each evaluation sends the ghosts and mirrors what its pair terms read (`mpisph.solver`)
         self.force_rebuild = False
         self.moved = 0.0
         self.p = self.domain.decompose(self.p)
@@ -161,13 +161,6 @@ class Simulation:
             self._x_build = q.x[: q.n_local].copy()
         self.timings["halo"] += time.perf_counter() - t0
         return q
-
-    @property
-    def _moving_fields(self) -> tuple[str, ...]:
-        """What a refresh between rebuilds sends to ghosts and mirrors: the changing fields the loops read there
-        (x, v, rho and the effects' `ghost_fields`); constant fields (gid, m, h, mat, ...) travelled with the build,
-        and fields read on owned rows only (rho_c+-, work, alpha before its stage) stay home."""
-        return self.pl.ghost_fields
 
     def _needs_rebuild(self) -> bool:
         """True on every rank when the lists must be rebuilt; sets `moved`. Collective: one reduction, which also

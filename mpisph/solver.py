@@ -2,10 +2,16 @@
 about MPI (the domain object it is handed refreshes ghost fields).
 
 `LocalSolver.rates(p, domain)` runs the pipeline's stages in order, each an object with a `run`: the neighbour
-search (unless the step's lists are in use), `prepare` on every row, the effects' stages before the pair loop
-(e.g. `contact_alpha`), each followed by the refresh on ghosts and wall mirrors of the fields it declares, the
-pair loop, and the rigid-body projection. Which stages exist is decided once, from the scene
-(`mpisph.pipeline`, from `mpisph.effects`).
+search (unless the step's lists are in use); `prepare` (the EOS and the effects' stage quantities) on the owned
+rows, then one refresh that sends the ghosts what the pair terms read there (`Pipeline.ghost_fields`, e.g. x and
+v, and the prepared `Pipeline.ghost_arrays`, e.g. p, 1/rho, V and the limited deviator) and mirrors them on the
+walls' images; the effects' stages before the pair loop (e.g. `contact_alpha`), each followed by the refresh on
+ghosts and wall mirrors of the fields it declares; the pair loop; and the rigid-body projection. Which stages
+exist is decided once, from the scene (`mpisph.pipeline`, from `mpisph.effects`).
+
+A ghost's prepared values are its owner's: the same function of the same row, so the same bits as if the ghost
+had computed them, and no rank evaluates the EOS of a particle it does not own. A wall image's are its source's,
+reflected as the stage array's kind says (`mpisph.walls`). Stage-array rows that no refresh writes stay NaN.
 """
 from __future__ import annotations
 
@@ -17,6 +23,7 @@ from . import neighbours
 from .materials import RIGID as _RIGID
 from .pair_loop import make_loops, state, work_arrays
 from .particles import shape_of
+from .pipeline import CORE_STAGE_ARRAYS
 from .rigid import rigid_accelerations
 
 
@@ -48,17 +55,22 @@ class Evaluation:
         wall_of, wall_tab = solver._wall_rows(walls)
         self.wall_of = wall_of
         offsets, index = solver.nb
+        nan = np.full(n_all, np.nan)  # a row no stage writes reads as NaN, never as stale memory
         arrays = {"x": p.x, "v": p.v, "m": p.m, "h": p.h, "rho": p.rho, "mat": p.mat, "table": pl.table,
-                  "pressure": np.empty(n_all), "c": np.empty(n_all), "irho": np.empty(n_all), "vol": np.empty(n_all),
+                  "pressure": nan.copy(), "c": nan.copy(), "irho": nan.copy(), "vol": nan,
                   "params": pl.params, "offsets": offsets, "index": index, "wall_of": wall_of,
                   "wall_tab": wall_tab}
         for name, kind in pl.stage_arrays.items():
-            arrays[name] = np.empty(field_shape_of(kind, n_all, dim))
+            arrays[name] = np.full(field_shape_of(kind, n_all, dim), np.nan)
         for name in dict(pl.options.at):
             if name not in arrays:
                 arrays[name] = p.arrays[name]
         self.arrays = arrays
         self.st = state(pl.options, arrays)
+        kinds = {**CORE_STAGE_ARRAYS, **pl.stage_arrays}
+        #: what the ghosts and the wall images receive after `prepare` (`PrepareStage`)
+        self.ghost_arrays = tuple((name, arrays[name]) for name in pl.ghost_arrays)
+        self.mirror_arrays = tuple((name, arrays[name], kinds[name]) for name in pl.ghost_arrays)
 
     def serves(self, solver, p, domain, walls) -> bool:
         """True when these arrays serve the next evaluation too: the same rows, lists and mirrors (between
@@ -92,12 +104,20 @@ class NeighbourStage:
 
 
 class PrepareStage:
+    """`prepare` on the owned rows, then the ghosts and wall images get what the pair terms read on them."""
+
     name = "eos"
 
     def run(self, solver, ev):
-        solver.prepare(len(ev.p), ev.st)
+        p, n = ev.p, ev.p.n_local
+        solver.prepare(n, ev.st)
         if solver.pl.rigid_bodies:
-            ev.arrays["c"][solver.table[ev.p.mat, _RIGID] > 0] = 0.0  # a rigid body carries no sound wave
+            c = ev.arrays["c"][:n]
+            c[solver.table[p.mat[:n], _RIGID] > 0] = 0.0  # a rigid body carries no sound wave
+        names = solver.pl.ghost_fields
+        ev.domain.refresh(p, names, ev.ghost_arrays)
+        if ev.walls:
+            ev.walls.refresh(p, names, ev.mirror_arrays)
 
 
 class EffectStage:

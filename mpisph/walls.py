@@ -42,7 +42,8 @@ class Walls:
         self.dim = dim
         self.stages: list[tuple[int, np.ndarray]] = []  # per wall: (first mirror row, source rows)
         self.wall_of = np.zeros(0, dtype=np.int8)  # per row of the last `add`: k for wall k's mirrors, else -1
-        self._kinds: dict[tuple, np.ndarray] = {}  # refresh: names -> MIRROR_KIND of each
+        self._kinds: dict[tuple, np.ndarray] = {}  # refresh: (names, stage kinds) -> the kind of each view
+        self._views_of = None  # (arrays, their row views) of the last refresh with stage arrays
 
     def __bool__(self) -> bool:
         return bool(self.walls)
@@ -91,19 +92,19 @@ class Walls:
             count += _reflect_crossed(p.x, p.v, n, a, c, below)
         return count
 
-    def refresh(self, p: Particles, names) -> None:
-        """Recompute the mirror rows of the named fields from their (already refreshed) sources."""
+    def refresh(self, p: Particles, names, arrays=()) -> None:
+        """Recompute the mirror rows of the named fields from their (already refreshed) sources; `arrays`:
+        (name, array, kind) triples of further float64 arrays with one row per row of `p` (the solver's stage
+        arrays), kind "scalar" (copied), "vector" (reflected on the wall axis) or "tensor" (T'_ab = s_a s_b T_ab)."""
         names = tuple(names)
-        views = p.float_row_views(names) if names else None
+        extra = self._array_views(arrays, len(p)) if arrays else ()
+        views = p.float_row_views(names) if names else ()
         if views is not None:  # one numba pass per wall: copy and reflect (`_mirror_rows`)
-            kinds = self._kinds.get(names)
-            if kinds is None:
-                kinds = self._kinds[names] = np.array([MIRROR_KIND.get(k, COPY) for k in names], dtype=np.int64)
-            for k, (start, src) in enumerate(self.stages):
-                if len(src):
-                    a, c, _, slip = self.walls[k]
-                    _mirror_rows(views, kinds, src, start, a, 2.0 * c, slip, p.dim)
+            if views or extra:
+                self._mirror(views + extra, names, arrays, p.dim)
             return
+        if extra:
+            self._mirror(extra, (), arrays, p.dim)
         for k, (start, src) in enumerate(self.stages):
             if len(src) == 0:
                 continue
@@ -111,6 +112,32 @@ class Walls:
                 arr = p.arrays[name]
                 arr[start:start + len(src)] = arr[src]
             self._transform(p, k, start, names)
+
+    def _mirror(self, views: tuple, names: tuple, arrays: tuple, dim: int) -> None:
+        """Mirror rows of the (n, w) float64 `views` (the fields `names`, then the stage `arrays`) from their
+        sources, wall after wall, each by its kind (`MIRROR_KIND`, `STAGE_KIND`)."""
+        key = (names, tuple(kind for _, _, kind in arrays))
+        kind_arr = self._kinds.get(key)
+        if kind_arr is None:
+            kinds = [MIRROR_KIND.get(k, COPY) for k in names] + [STAGE_KIND[kind] for _, _, kind in arrays]
+            kind_arr = self._kinds[key] = np.array(kinds, dtype=np.int64)
+        for k, (start, src) in enumerate(self.stages):
+            if len(src):
+                a, c, _, slip = self.walls[k]
+                _mirror_rows(views, kind_arr, src, start, a, 2.0 * c, slip, dim)
+
+    def _array_views(self, arrays, n_rows: int) -> tuple:
+        """(n, w) views of the (name, array, kind) triples (kept while the same arrays come back)."""
+        hit = self._views_of
+        if hit is not None and len(hit[0]) == len(arrays) and all(a is b for (_, a, _), b in zip(arrays, hit[0])):
+            return hit[1]
+        for name, a, kind in arrays:
+            if not (a.dtype == np.float64 and a.flags.c_contiguous and len(a) == n_rows and kind in STAGE_KIND):
+                raise ValueError(f"walls: array {name!r} must be a C-contiguous float64 array of {n_rows} rows with a "
+                                 f"kind in {', '.join(STAGE_KIND)} (is {a.dtype}, {a.shape}, {kind!r})")
+        views = tuple(a.reshape(n_rows, int(np.prod(a.shape[1:], dtype=np.int64))) for _, a, _ in arrays)
+        self._views_of = (tuple(a for _, a, _ in arrays), views)
+        return views
 
     def _transform(self, p: Particles, k: int, start: int, names) -> None:
         a, c, _, slip = self.walls[k]
@@ -141,16 +168,19 @@ def _reflect_crossed(x, v, n, axis, c, below):
     return count
 
 
-COPY, POSITION, VELOCITY, STRESS = 0, 1, 2, 3
+COPY, POSITION, VELOCITY, STRESS, VECTOR = 0, 1, 2, 3, 4
 #: how a mirror row of a float field follows its source (`_transform` spells out the same rules in numpy)
 MIRROR_KIND = {"x": POSITION, "v": VELOCITY, "S": STRESS}
+#: the same for a stage array by its kind: a scalar is copied, a vector and a tensor reflect as true ones
+STAGE_KIND = {"scalar": COPY, "vector": VECTOR, "tensor": STRESS}
 
 
 @njit(cache=True)
 def _mirror_rows(views, kinds, src, start, axis, two_c, slip, dim):
     """Rows start + r of each (n, w) float64 view = its rows src[r], reflected on the wall axis by kind: a position
-    x'_a = 2 c - x_a; a velocity v'_a = -v_a (free slip) or v' = -v (no slip); a stress S'_ab = s_a s_b S_ab
-    with s = -1 on the axis; any other field copied. The same IEEE operations as `Walls._transform`."""
+    x'_a = 2 c - x_a; a velocity v'_a = -v_a (free slip) or v' = -v (no slip); a vector v'_a = -v_a; a stress
+    S'_ab = s_a s_b S_ab with s = -1 on the axis; any other field copied. The same IEEE operations as
+    `Walls._transform`."""
     j = 0
     for v in views:
         kind = kinds[j]
@@ -167,6 +197,8 @@ def _mirror_rows(views, kinds, src, start, axis, two_c, slip, dim):
                 else:
                     for c in range(v.shape[1]):
                         v[o, c] = -v[i, c]
+            elif kind == VECTOR:
+                v[o, axis] = -v[i, axis]
             elif kind == STRESS:
                 for a in range(dim):
                     for b in range(dim):

@@ -80,3 +80,18 @@ def test_bench_scaling_runs_from_another_directory(tmp_path, mpi):
         assert math.isfinite(res[key]) and res[key] > 0, (key, res[key])
     assert all(c["s_per_step"] > 0 for c in res["cases"].values())
     assert 0 < res["weak_scaling_model"]["ranks_64"]["halo_fraction_of_step"] < 1
+
+
+def test_bench_scaling_interleaved_steps_every_run_alike(tmp_path, mpi):
+    """`bench scaling --interleaved`: one 2-rank job steps the one-rank run, the two copies and the 2-rank run in
+    turn, block by block; each ends at the same step, and the JSON holds one time per block of each."""
+    out = tmp_path / "interleaved.json"
+    checked(run_mpisph("bench", "scaling", "--interleaved", "--job", "default", "--steps", 6, "--block", 2,
+                       "--rounds", 1, "--out", out, cwd=tmp_path, timeout=600))
+    res = json.loads(out.read_text())
+    run = res["rounds"][0]
+    assert run["steps"] == 6 and run["particles"] > 0 and run["decomposition"] == "orb"
+    assert {k: len(v) for k, v in run["seconds_per_step"].items()} == {"one": 3, "copies": 3, "two": 3}
+    assert set(run["steps_taken"].values()) == {run["warm_steps"] + 6}
+    assert run["fraction_of_ceiling"] == run["two_copies_s_per_step"] / (2 * run["two_ranks_s_per_step"])
+    assert res["per_round_fraction_of_ceiling"] == [run["fraction_of_ceiling"]]

@@ -1,6 +1,7 @@
 """Wall mirrors (mpisph.walls): the compiled refresh of float fields follows the same reflection rules as the
 numpy path that builds the mirrors, bit for bit, for walls that also mirror each other's images."""
 import numpy as np
+import pytest
 
 from mpisph.particles import Particles
 from mpisph.walls import Walls
@@ -47,3 +48,28 @@ def test_compiled_refresh_equals_the_numpy_rules():
     # the no-slip wall reverses the whole velocity of its mirrors
     start, src = walls.stages[1]
     assert np.array_equal(q.v[start], -q.v[src[0]])
+
+
+def test_stage_arrays_mirror_as_their_kind_and_as_the_fields():
+    """The solver's stage arrays (`refresh(p, names, arrays)`): a scalar is copied, a vector reflected on the wall
+    axis, a tensor as S; a tensor array holding S gets the bits of the mirrored field S, in the same pass."""
+    walls = Walls([{"axis": "z", "position": 0.0, "side": "below", "slip": True},
+                   {"axis": "x", "position": 2e-3, "side": "above", "slip": False}], 3)
+    q = walls.add(corner_particles(seed=2), reach=4e-4)
+    n_src = walls.stages[0][0]
+    rng = np.random.default_rng(3)
+    q.S[:n_src] = rng.standard_normal((n_src, 3, 3))
+    scal, vec, ten = np.full(len(q), np.nan), np.full((len(q), 3), np.nan), np.full((len(q), 3, 3), np.nan)
+    scal[:n_src], vec[:n_src], ten[:n_src] = rng.standard_normal(n_src), rng.standard_normal((n_src, 3)), q.S[:n_src]
+    walls.refresh(q, ("x", "S"), (("p", scal, "scalar"), ("g", vec, "vector"), ("Slim", ten, "tensor")))
+    assert np.isfinite(scal).all() and np.isfinite(vec).all()  # every mirror row written, images of images too
+    assert np.array_equal(ten, q.S)  # a tensor follows the rule of S to the bit
+    for k, (start, src) in enumerate(walls.stages):
+        axis = (2, 0)[k]
+        o = np.arange(start, start + len(src))
+        assert np.array_equal(scal[o], scal[src])
+        flip = np.ones(3)
+        flip[axis] = -1.0
+        assert np.array_equal(vec[o], vec[src] * flip)  # a vector reflects also at the no-slip wall
+    with pytest.raises(ValueError, match="'p'"):
+        walls.refresh(q, (), (("p", scal[:-1], "scalar"),))  # not one row per particle row

@@ -6,15 +6,16 @@ declares
 - its scene key `effects.<name>` (a bool, or one of `choices`) and its own table `[<name>]` of parameters with
   defaults (`params`), which the scene schema is derived from;
 - `options(scene)`: its compile-time constants (hashable), which become part of the pipeline's `Options`;
-- `fields` (per-particle, allocated and migrated), `ghost_fields` (those its terms read on ghost rows, refreshed
-  there at the start of every step), `integrated` (advanced by the integrator, refreshed on ghosts
-  after a predictor), `stage_arrays` (scratch per evaluation, one row per owned + ghost row) and the halo fields
-  it produces in a stage (`halo`);
+- `fields` (per-particle, allocated and migrated), `integrated` (advanced by the integrator), `stage_arrays`
+  (scratch per evaluation, one row per owned + ghost row) and what its pair terms read on ghost rows:
+  `ghost_fields` (particle fields as they are) and `ghost_arrays` (stage arrays that `prepare` computes). Each
+  evaluation runs `prepare` on the owned rows only, then sends both to the ghosts in one message (and mirrors
+  them on the walls' images); the halo fields it produces in a stage before the pairs go in `halo`;
 - numba factories for its terms, each called with a `Build` (the constants of the composed loop) and returning
   an njit function, or None where the effect has no such term:
     `eos_state(i, st) -> (rho0p, K)`               the EOS's state (porosity)
     `before_pairs(n_own, st)`                      a stage over the owned rows (then a halo refresh)
-    `prepare(i, st)`                               every row, before the pair loop (EOS-side work)
+    `prepare(i, st)`                               each owned row, before the pair loop (EOS-side work)
     `row(i, st, sc, counters)`                     each owned row, before its pairs (reset scratch)
     `kinematic_pair(i, j, ck, vol_j, dv, cg, st, sc, Gs)`   velocity-gradient terms (rates and strain pass)
     `pair(i, j, sk, r, r2, hij, wr, inv_rr, dx, dv, gw, st, sc, accs)`   momentum and other pair terms

@@ -83,4 +83,4 @@ EFFECT = ArtificialStress("artificial_stress", __doc__.splitlines()[0], params={
                           positive=("epsilon",), stage_arrays={"R": "tensor", "sigma": "matrix",
                                                                    "eigenvalues": "triple", "eigenvectors": "matrix3"},
                           reads=("Slim", "R", "sigma", "eigenvalues", "eigenvectors"), scratch=1,
-                          needs_w=True)
+                          needs_w=True, ghost_arrays=("R",))

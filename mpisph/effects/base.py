@@ -50,7 +50,10 @@ class Effect:
     # single work buffer (the loops allocate nothing): "matrix" (1, d, d), "triple" (1, 3), "matrix3" (1, 3, 3)
     reads: tuple = ()  # array names (fields or any effect's stage arrays) the terms read through st
     halo: dict = field(default_factory=dict)  # stage name -> fields it produces that ghosts need
-    ghost_fields: tuple = ()  # fields its terms read on ghost rows: refreshed on them at the start of each step
+    ghost_fields: tuple = ()  # particle fields its pair terms read on ghost rows as they are (sent to the ghosts
+    # before each evaluation's pair loop)
+    ghost_arrays: tuple = ()  # stage arrays (its own or the core's "pressure", "c", "irho", "vol") its pair terms
+    # read on ghost rows: `prepare` computes them on the owned rows only, and the owners send them with the fields
     scratch: int = 0  # float slots per owned row in sc
     field_specs: tuple = ()  # particles.FieldSpec of new fields this effect introduces
     checked: tuple = ()  # fields, besides the integrated ones, whose finiteness is checked after each step

@@ -48,4 +48,4 @@ class Porosity(Effect):
 
 
 EFFECT = Porosity("porosity", __doc__.splitlines()[0], fields=("rho0p", "K", "rho_cp", "rho_cm"),
-                  reads=("rho0p", "K"), checked=("rho0p", "K"), ghost_fields=("rho0p", "K"))
+                  reads=("rho0p", "K"), checked=("rho0p", "K"))

@@ -103,5 +103,5 @@ class SolidStress(Effect):
 
 
 EFFECT = SolidStress("solid_stress", __doc__.splitlines()[0], default=True, fields=("S",), integrated=("S",),
-                     stage_arrays={"Slim": "tensor"}, reads=("S", "Slim"), ghost_fields=("S",),
+                     stage_arrays={"Slim": "tensor"}, reads=("S", "Slim"), ghost_arrays=("Slim",),
                      absorbs_pressure=True)

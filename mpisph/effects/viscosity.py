@@ -129,4 +129,5 @@ class Viscosity(Effect):
 
 
 EFFECT = Viscosity("viscosity", __doc__.splitlines()[0], default="off", choices=("off", "all", "contact"),
-                   scratch=1, bench=("all", {"alpha": 1.0, "beta": 2.0}))
+                   scratch=1, ghost_fields=("rho",), ghost_arrays=("c",),
+                   bench=("all", {"alpha": 1.0, "beta": 2.0}))

@@ -49,4 +49,5 @@ class Xsph(Effect):
         return stable(finish, "xsph.finish|" + b.key("xsph"))
 
 
-EFFECT = Xsph("xsph", __doc__.splitlines()[0], params={"epsilon": 0.5}, scratch=3, needs_w=True)
+EFFECT = Xsph("xsph", __doc__.splitlines()[0], params={"epsilon": 0.5}, scratch=3, needs_w=True,
+              ghost_fields=("rho",))

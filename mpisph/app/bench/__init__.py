@@ -10,7 +10,8 @@ recorded beside them.
 - `solver.py`: pair rate of the pair loop, step rate, time per stage and memory on an elastic block;
 - `effects.py`: cost per particle-step of each effect, and an effect that is off against one never named;
 - `integrators.py`: predictor_corrector vs leapfrog, cost and energy error (`energy.py`);
-- `scaling.py`: 1 vs 2 ranks against the machine's ceiling and a weak-scaling model (multi-rank subprocesses).
+- `scaling.py`: 1 vs 2 ranks against the machine's ceiling and a weak-scaling model (multi-rank subprocesses);
+  `--interleaved` steps the three runs in turn in one 2-rank job (`interleaved.py`).
 - `peer.py`: mpisph against PySPH 1.0b2 on PySPH's rings example (both as one-core subprocesses, alternated).
 
 The scenes are built in code (`scenes.py`); `scaling` finds its shipped scene through `mpisph.jobs`, so every

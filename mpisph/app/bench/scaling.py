@@ -6,6 +6,10 @@ number of steps: one rank; two ranks with ORB and with slab; and two independent
 whose throughput ratio is the ceiling of these VMs (two vCPUs do not give 2x even for independent processes).
 Reports the time split into compute, halo exchange, migration and waiting, the 2-rank speed-up as a fraction of
 the ceiling, and writes everything to a JSON file. Figures only: nothing here is a test.
+
+`--interleaved` measures the same fraction with the three runs interleaved in blocks of `--block` steps in one
+2-rank job (`interleaved.py`), `--rounds` times: on a VM whose speed drifts within a minute, the drift between the
+four runs one after another is larger than the differences the figure should show.
 """
 from __future__ import annotations
 
@@ -99,6 +103,34 @@ def _round(job: str, steps: int, sets: list[str], tmp: Path) -> dict:
     return {"one": one, "orb": orb, "slab": slab, "figures": fig}
 
 
+def _interleaved(args, job: str) -> int:
+    """`rounds` runs of `interleaved.py` on 2 ranks; each one's figures, their median fraction, one JSON file."""
+    tmp = Path(tempfile.mkdtemp(prefix="mpisph-interleaved-"))
+    env = {**os.environ, "NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
+    rounds = []
+    for r in range(args.rounds):
+        out = tmp / f"round{r}.json"
+        cmd = [_mpiexec(), "-n", "2", sys.executable, "-m", "mpisph.app.bench.interleaved", "--job", job,
+               "--steps", str(args.steps), "--block", str(args.block), "--out", str(out),
+               *sum((["--set", s] for s in args.sets), [])]
+        pr = subprocess.run(cmd, env=env, stdin=subprocess.DEVNULL, capture_output=True, text=True, timeout=3600)
+        if pr.returncode != 0:
+            err = pr.stderr.strip().splitlines()
+            raise RuntimeError(f"benchmark run failed: {err[-1] if err else pr.returncode}")
+        rounds.append(json.loads(out.read_text()))
+        print(pr.stdout.strip().splitlines()[0], flush=True)
+    res = {"job": args.job, "sets": args.sets, "steps": args.steps, "block": args.block, "interleaved": True,
+           "fraction_of_ceiling": statistics.median(r["fraction_of_ceiling"] for r in rounds),
+           "per_round_fraction_of_ceiling": [r["fraction_of_ceiling"] for r in rounds], "rounds": rounds}
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(res, indent=2, default=float))
+    print(f"median of {args.rounds} interleaved run(s): 2 ranks at {res['fraction_of_ceiling']:.3f} of the ceiling "
+          f"({', '.join(f'{f:.3f}' for f in res['per_round_fraction_of_ceiling'])})")
+    print(f"written: {out}")
+    return 0
+
+
 def main(argv: list[str]) -> int:
     ap = argparse.ArgumentParser(prog="python -m mpisph bench scaling")
     ap.add_argument("--job", default=DEFAULT_JOB, help="scene file, or the name of a shipped scene (found through "
@@ -108,8 +140,14 @@ def main(argv: list[str]) -> int:
                     "the median fraction of the ceiling (the runs of one round share the machine's state)")
     ap.add_argument("--set", dest="sets", action="append", default=[])
     ap.add_argument("--out", default="runs/bench/scaling.json")
+    ap.add_argument("--interleaved", action="store_true", help="interleave the runs in blocks in one 2-rank job")
+    ap.add_argument("--block", type=int, default=50, help="steps per block with --interleaved (default 50)")
     args = ap.parse_args(argv)
     job = str(scene_file(args.job))
+    if args.rounds < 1:
+        ap.error(f"--rounds {args.rounds}: allowed an integer >= 1")
+    if args.interleaved:
+        return _interleaved(args, job)
     tmp = Path(tempfile.mkdtemp(prefix="mpisph-scaling-"))
     # warm the numba cache once, on one and on two ranks, so that no case pays a compile: a function first called
     # after the first step (the wall mirrors' and the halo's refresh between rebuilds, from step 2 on) would
@@ -118,8 +156,6 @@ def main(argv: list[str]) -> int:
     # 4.3-4.7 ms and 0.7-0.8 s in the later rounds; with this warm-up, round 1 is like the others)
     _wait([_run(None, job, WARM_STEPS, args.sets, tmp / "warm")], [tmp / "warm"])
     _wait([_run(2, job, WARM_STEPS, args.sets, tmp / "warm2")], [tmp / "warm2"])
-    if args.rounds < 1:
-        ap.error(f"--rounds {args.rounds}: allowed an integer >= 1")
     t0 = time.perf_counter()
     rounds = [_round(job, args.steps, args.sets, tmp / f"round{r}") for r in range(args.rounds)]
     res = {"job": args.job, "sets": args.sets, "steps": args.steps, "rounds": [r["figures"] for r in rounds]}

@@ -94,6 +94,24 @@ def test_refresh(comm, dim: int, method: str, seed: int) -> None:
             check(np.array_equal(g.arrays[k][n:], old[k]), f"ghost {k} changed although not named")
     check(comm.allreduce(len(g) - n) > 0, "no ghosts: the refresh test is vacuous")
     check(dom.timings["halo"] > 0.0, "halo timing not recorded")
+    # stage arrays (one row per particle row, not particle fields) travel in the same message as the named
+    # fields: the ghosts get the owners' rows of each, and only the ghost rows change
+    pres = np.full(len(g), np.nan)
+    pres[:n] = g.gid[:n] * 0.5 + 1.0
+    tens = np.full((len(g), dim, dim), np.nan)
+    tens[:n] = g.gid[:n, None, None] * np.arange(dim * dim).reshape(dim, dim)
+    g.x[:n] += 1e-3
+    dom.refresh(g, ["x"], (("pressure", pres), ("Slim", tens)))
+    own = {k: comm.allgather(a[:n]) for k, a in (("pressure", pres), ("Slim", tens), ("x", g.x))}
+    for k, a in (("pressure", pres), ("Slim", tens), ("x", g.x)):
+        ref = np.concatenate(own[k])[rows]
+        check(np.array_equal(a[n:], ref), f"refreshed ghost rows of {k} not the owner's values")
+    check(np.array_equal(pres[:n], g.gid[:n] * 0.5 + 1.0), "refresh changed an owned row of an array")
+    try:
+        dom.refresh(g, ["x"], (("bad", np.zeros((n, 2))),))  # too few rows: every rank refuses alike
+        check(False, "an array without a row per particle row was accepted")
+    except ValueError as e:
+        check("'bad'" in str(e) and "rows" in str(e), f"unclear error: {e}")
 
 
 def test_empty_ranks(comm, dim: int, method: str) -> None:
