@@ -12,7 +12,6 @@ and aborts all ranks.
 from __future__ import annotations
 
 import logging
-import math
 import time
 from dataclasses import dataclass
 from typing import Callable
@@ -23,7 +22,7 @@ from mpi4py import MPI
 from mpisph import exact_sum as exact
 from mpisph.domain import split_totals
 from mpisph.errors import error_line  # re-exported
-from mpisph.particles import Particles
+from mpisph.particles import Particles, row_views
 
 from . import exchange
 from .errors import run_guarded  # re-exported
@@ -102,7 +101,6 @@ class MPIDomain:
         self._reduce = CommReduce(comm)
         self._plan: HaloPlan | None = None
         self._programs: dict[tuple, exchange.RefreshProgram] = {}  # prepared refreshes of the plan, by fields
-        self._views_of = None  # (arrays, their row views) of the last refresh with arrays
 
     @property
     def name(self) -> str:
@@ -234,7 +232,7 @@ class MPIDomain:
         if p.n_local != plan.n_local or len(p) < plan.n_local + plan.n_ghost:
             raise ValueError(f"refresh: particles have {p.n_local} owned + {len(p) - p.n_local} ghost rows, the halo "
                              f"plan {plan.n_local} + {plan.n_ghost}: call build_halo again")
-        extra = self._array_views(arrays, len(p))
+        extra = row_views(arrays, len(p), "refresh")
         views = p.float_row_views(names) if names else ()
         if views is None and extra:  # a field that is not float64: the generic path below, the arrays apart
             self._run_program(((), tuple(n for n, _ in arrays)), extra, plan)
@@ -259,23 +257,6 @@ class MPIDomain:
             prog = self._programs[key] = exchange.RefreshProgram(self.comm, width, plan.send_counts,
                                                                   plan.recv_counts)
         prog.run(views, plan.send_idx, plan.n_local)
-
-    def _array_views(self, arrays, n_rows: int) -> tuple:
-        """(n, w) float64 views of the (name, array) pairs `arrays`, each with a row per particle row (kept while the
-        same arrays come back: every evaluation between two halo builds sends the same ones)."""
-        arrays = tuple(arrays)
-        hit = self._views_of
-        if hit is not None and len(hit[0]) == len(arrays) and all(a is b for (_, a), b in zip(arrays, hit[0])):
-            return hit[1]
-        views = []
-        for name, a in arrays:
-            if not (isinstance(a, np.ndarray) and a.dtype == np.float64 and a.flags.c_contiguous and len(a) == n_rows):
-                raise ValueError(f"refresh: array {name!r} must be a C-contiguous float64 array of {n_rows} rows (one "
-                                 f"per particle row), not {getattr(a, 'dtype', type(a))} of shape "
-                                 f"{getattr(a, 'shape', None)}")
-            views.append(a.reshape(n_rows, math.prod(a.shape[1:])))
-        self._views_of = (tuple(a for _, a in arrays), tuple(views))
-        return self._views_of[1]
 
     def _set_plan(self, plan: HaloPlan | None) -> None:
         for prog in self._programs.values():

@@ -142,3 +142,17 @@ class Particles:
         """Owned rows reordered by global id (for comparisons across rank counts)."""
         order = np.argsort(self.gid[: self.n_local], kind="stable")
         return self.take(order)
+
+
+def row_views(arrays, n_rows: int, who: str) -> tuple:
+    """(n_rows, w) float64 views of the arrays of `arrays`, (name, array, ...) tuples, each C-contiguous with one
+    row per particle row (w = the product of its trailing shape; a 2-D array is its own view). Raises ValueError
+    naming the first array that is not."""
+    out = []
+    for name, a, *_ in arrays:
+        if not (isinstance(a, np.ndarray) and a.ndim >= 1 and a.dtype == np.float64 and a.flags.c_contiguous
+                and len(a) == n_rows):
+            raise ValueError(f"{who}: array {name!r} must be a C-contiguous float64 array of {n_rows} rows (one per "
+                             f"particle row), not {getattr(a, 'dtype', type(a))} of shape {getattr(a, 'shape', None)}")
+        out.append(a if a.ndim == 2 else a.reshape(n_rows, math.prod(a.shape[1:])))
+    return tuple(out)

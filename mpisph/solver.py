@@ -22,7 +22,7 @@ import numpy as np
 from . import neighbours
 from .materials import RIGID as _RIGID
 from .pair_loop import make_loops, state, work_arrays
-from .particles import shape_of
+from .particles import row_views, shape_of
 from .pipeline import CORE_STAGE_ARRAYS
 from .rigid import rigid_accelerations
 
@@ -55,22 +55,21 @@ class Evaluation:
         wall_of, wall_tab = solver._wall_rows(walls)
         self.wall_of = wall_of
         offsets, index = solver.nb
-        nan = np.full(n_all, np.nan)  # a row no stage writes reads as NaN, never as stale memory
         arrays = {"x": p.x, "v": p.v, "m": p.m, "h": p.h, "rho": p.rho, "mat": p.mat, "table": pl.table,
-                  "pressure": nan.copy(), "c": nan.copy(), "irho": nan.copy(), "vol": nan,
                   "params": pl.params, "offsets": offsets, "index": index, "wall_of": wall_of,
                   "wall_tab": wall_tab}
-        for name, kind in pl.stage_arrays.items():
+        kinds = {**CORE_STAGE_ARRAYS, **pl.stage_arrays}
+        for name, kind in kinds.items():  # a row no stage writes reads as NaN, never as stale memory
             arrays[name] = np.full(field_shape_of(kind, n_all, dim), np.nan)
         for name in dict(pl.options.at):
             if name not in arrays:
                 arrays[name] = p.arrays[name]
         self.arrays = arrays
         self.st = state(pl.options, arrays)
-        kinds = {**CORE_STAGE_ARRAYS, **pl.stage_arrays}
-        #: what the ghosts and the wall images receive after `prepare` (`PrepareStage`)
-        self.ghost_arrays = tuple((name, arrays[name]) for name in pl.ghost_arrays)
-        self.mirror_arrays = tuple((name, arrays[name], kinds[name]) for name in pl.ghost_arrays)
+        #: what the ghosts and the wall images receive after `prepare` (`PrepareStage`), as (n, w) row views
+        views = row_views([(name, arrays[name]) for name in pl.ghost_arrays], n_all, "ghost arrays")
+        self.ghost_arrays = tuple(zip(pl.ghost_arrays, views))
+        self.mirror_arrays = tuple((name, v, kinds[name]) for name, v in self.ghost_arrays)
 
     def serves(self, solver, p, domain, walls) -> bool:
         """True when these arrays serve the next evaluation too: the same rows, lists and mirrors (between

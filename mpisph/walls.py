@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .particles import Particles
+from .particles import Particles, row_views
 
 GID_BIT = 40  # mirror ids: gid | 2^(GID_BIT + k) for wall k (global ids stay below 2^40)
 
@@ -43,7 +43,6 @@ class Walls:
         self.stages: list[tuple[int, np.ndarray]] = []  # per wall: (first mirror row, source rows)
         self.wall_of = np.zeros(0, dtype=np.int8)  # per row of the last `add`: k for wall k's mirrors, else -1
         self._kinds: dict[tuple, np.ndarray] = {}  # refresh: (names, stage kinds) -> the kind of each view
-        self._views_of = None  # (arrays, their row views) of the last refresh with stage arrays
 
     def __bool__(self) -> bool:
         return bool(self.walls)
@@ -97,7 +96,10 @@ class Walls:
         (name, array, kind) triples of further float64 arrays with one row per row of `p` (the solver's stage
         arrays), kind "scalar" (copied), "vector" (reflected on the wall axis) or "tensor" (T'_ab = s_a s_b T_ab)."""
         names = tuple(names)
-        extra = self._array_views(arrays, len(p)) if arrays else ()
+        for name, _, kind in arrays:
+            if kind not in STAGE_KIND:
+                raise ValueError(f"walls: array {name!r} has kind {kind!r}: allowed {', '.join(STAGE_KIND)}")
+        extra = row_views(arrays, len(p), "walls")
         views = p.float_row_views(names) if names else ()
         if views is not None:  # one numba pass per wall: copy and reflect (`_mirror_rows`)
             if views or extra:
@@ -125,19 +127,6 @@ class Walls:
             if len(src):
                 a, c, _, slip = self.walls[k]
                 _mirror_rows(views, kind_arr, src, start, a, 2.0 * c, slip, dim)
-
-    def _array_views(self, arrays, n_rows: int) -> tuple:
-        """(n, w) views of the (name, array, kind) triples (kept while the same arrays come back)."""
-        hit = self._views_of
-        if hit is not None and len(hit[0]) == len(arrays) and all(a is b for (_, a, _), b in zip(arrays, hit[0])):
-            return hit[1]
-        for name, a, kind in arrays:
-            if not (a.dtype == np.float64 and a.flags.c_contiguous and len(a) == n_rows and kind in STAGE_KIND):
-                raise ValueError(f"walls: array {name!r} must be a C-contiguous float64 array of {n_rows} rows with a "
-                                 f"kind in {', '.join(STAGE_KIND)} (is {a.dtype}, {a.shape}, {kind!r})")
-        views = tuple(a.reshape(n_rows, int(np.prod(a.shape[1:], dtype=np.int64))) for _, a, _ in arrays)
-        self._views_of = (tuple(a for _, a, _ in arrays), views)
-        return views
 
     def _transform(self, p: Particles, k: int, start: int, names) -> None:
         a, c, _, slip = self.walls[k]

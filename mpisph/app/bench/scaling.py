@@ -50,12 +50,17 @@ def _run(ranks: int | None, job: str, steps: int, sets: list[str], out: Path) ->
                             text=True)
 
 
+def _check(returncode: int, stderr: str) -> None:
+    """A failed benchmark run raises with the last line of its stderr (or its exit status)."""
+    if returncode != 0:
+        raise RuntimeError(f"benchmark run failed: {stderr.strip().splitlines()[-1] if stderr.strip() else returncode}")
+
+
 def _wait(procs, outs) -> list[dict]:
     res = []
     for pr, out in zip(procs, outs):
         _, err = pr.communicate(timeout=3600)
-        if pr.returncode != 0:
-            raise RuntimeError(f"benchmark run failed: {err.strip().splitlines()[-1] if err.strip() else pr.returncode}")
+        _check(pr.returncode, err)
         res.append(json.loads((out / "summary.json").read_text()))
     return res
 
@@ -114,9 +119,7 @@ def _interleaved(args, job: str) -> int:
                "--steps", str(args.steps), "--block", str(args.block), "--out", str(out),
                *sum((["--set", s] for s in args.sets), [])]
         pr = subprocess.run(cmd, env=env, stdin=subprocess.DEVNULL, capture_output=True, text=True, timeout=3600)
-        if pr.returncode != 0:
-            err = pr.stderr.strip().splitlines()
-            raise RuntimeError(f"benchmark run failed: {err[-1] if err else pr.returncode}")
+        _check(pr.returncode, pr.stderr)
         rounds.append(json.loads(out.read_text()))
         print(pr.stdout.strip().splitlines()[0], flush=True)
     res = {"job": args.job, "sets": args.sets, "steps": args.steps, "block": args.block, "interleaved": True,

@@ -19,6 +19,7 @@ import numpy as np
 from numba import njit
 
 from ...kernels import dw_dr
+from ...pipeline import CORE_STAGE_ARRAYS
 from .clock import StageClock, repeat, timed_steps
 from .scenes import block_scene
 
@@ -33,7 +34,7 @@ def held_bytes(sim) -> dict:
         rows += sim._x_build.nbytes
     lists = sum(a.nbytes for a in sim.solver.nb) if sim.solver.nb is not None else 0
     ev = sim.solver.last
-    work = 0 if ev is None else sum(ev.arrays[k].nbytes for k in ("pressure", "c", "irho", "vol", *sim.pl.stage_arrays))
+    work = 0 if ev is None else sum(ev.arrays[k].nbytes for k in (*CORE_STAGE_ARRAYS, *sim.pl.stage_arrays))
     return {"particle_rows": rows, "neighbour_lists": lists, "evaluation_work_arrays": work}
 
 
