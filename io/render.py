@@ -27,7 +27,7 @@ import numpy as np
 
 from mpisph.errors import one_line
 
-from .snapshot import SnapshotError, list_snapshots, read_snapshot
+from .snapshot import SnapshotError, list_snapshots, read_snapshot, scan_snapshots
 from .vtu import point_data
 
 SLAB_HALF_WIDTH = 1.5  # in units of the mean smoothing length
@@ -247,6 +247,9 @@ def main_render(argv: list[str], comm=None) -> int:
         ap.error(f"--clim {args.clim[0]} {args.clim[1]}: LOW must be below HIGH")
     kw = dict(clim=tuple(args.clim) if args.clim else None, plane=args.plane, at=args.at, comm=comm)
     root = comm is None or comm.rank == 0
+    if root:
+        for path, why in scan_snapshots(args.snapshot_dir)[1]:  # named, never passed over in silence
+            print(f"mpisph render: warning: skipped {path.name}: {' '.join(why.split())}", file=sys.stderr)
     try:
         pngs = render(args.snapshot_dir, args.out, args.field, movie=False, **kw)
         movie = None if args.no_movie or not pngs or not root else make_movie(pngs, pngs[0].parent / f"{args.field}.mp4")

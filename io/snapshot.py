@@ -336,24 +336,69 @@ def _candidates(out_dir: Path) -> list[Path]:
     return sorted(found, key=snapshot_index)
 
 
-def list_snapshots(out_dir: str | os.PathLike) -> list[Path]:
-    """Complete, readable snapshots in `out_dir`, sorted by index (incomplete or damaged ones are skipped)."""
-    good = []
+def scan_snapshots(out_dir: str | os.PathLike) -> tuple[list[Path], list[tuple[Path, str]]]:
+    """(complete readable snapshots sorted by index, [(skipped file, the one-line reason), ...]) of `out_dir`."""
+    good, skipped = [], []
     for c in _candidates(Path(out_dir)):
         try:
             inspect_snapshot(c)
-        except SnapshotError:
+        except SnapshotError as e:
+            skipped.append((c, str(e)))
             continue
         good.append(c)
-    return good
+    return good, skipped
 
 
-def latest_snapshot(out_dir: str | os.PathLike) -> Path | None:
-    """The complete snapshot with the highest index in `out_dir`, or None."""
+def list_snapshots(out_dir: str | os.PathLike) -> list[Path]:
+    """Complete, readable snapshots in `out_dir`, sorted by index (incomplete or damaged ones are skipped:
+    `scan_snapshots` says which and why)."""
+    return scan_snapshots(out_dir)[0]
+
+
+def latest_snapshot(out_dir: str | os.PathLike, skipped: list | None = None) -> Path | None:
+    """The complete snapshot with the highest index in `out_dir`, or None; the newer candidates that could not
+    be used are appended to `skipped` as (path, reason) when a list is given."""
     for c in reversed(_candidates(Path(out_dir))):
         try:
             inspect_snapshot(c)
-        except SnapshotError:
+        except SnapshotError as e:
+            if skipped is not None:
+                skipped.append((c, str(e)))
             continue
         return c
     return None
+
+
+# ---- the run's state beside a snapshot --------------------------------------------------------------------
+def run_state_path(snapshot: str | os.PathLike) -> Path:
+    """snap_000042.h5 -> snap_000042.state.json: the driver's state at that snapshot (counters, diagnostics)."""
+    snapshot = Path(snapshot)
+    return snapshot.with_name(snapshot.name[:-len(".h5")] + ".state.json")
+
+
+def write_run_state(snapshot: str | os.PathLike, state: dict) -> Path:
+    """Publish `state` (JSON values; its 'step' and 'time' name the snapshot it belongs to) atomically beside
+    snapshot path `snapshot`, before the snapshot itself is written (one process: rank 0)."""
+    from .atomic import fsync, tmp_name
+    path = run_state_path(snapshot)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(tmp_name(path.name, os.urandom(4).hex()))
+    tmp.write_text(json.dumps(state, allow_nan=True))
+    fsync(tmp)
+    os.replace(tmp, path)
+    fsync(path.parent)
+    return path
+
+
+def read_run_state(snapshot: str | os.PathLike, meta: dict) -> tuple[dict | None, str]:
+    """(the state written beside `snapshot` for the same step and time as its `meta`, '') or (None, why not)."""
+    path = run_state_path(snapshot)
+    if not path.is_file():
+        return None, f"{path.name} is missing"
+    try:
+        state = json.loads(path.read_text())
+    except (OSError, ValueError) as e:
+        return None, f"{path.name} is unreadable ({one_line(e)})"
+    if not isinstance(state, dict) or state.get("step") != meta["step"] or state.get("time") != meta["time"]:
+        return None, f"{path.name} belongs to another step than {Path(snapshot).name}"
+    return state, ""

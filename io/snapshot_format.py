@@ -29,7 +29,7 @@ HIDDEN = ("format", "format_version", "complete", "token", "json_attrs")
 LAYOUT_GROUP = "_layout"
 NAME_RE = re.compile(r"^snap_(\d{6,})\.h5$")
 DIR_RE = re.compile(r"^snap_(\d{6,})\.d$")
-TMP_RE = re.compile(r"^\.snap_\d{6,}\.(h5|d)\.tmp-[0-9a-f]+$")
+TMP_RE = re.compile(r"^\.snap_\d{6,}\.(h5|d|state\.json)\.tmp-[0-9a-f]+$")
 LAYOUTS = ("single", "virtual", "mpio")
 
 

@@ -29,7 +29,7 @@ import numpy as np
 from mpisph.errors import one_line
 from mpisph.particles import FIELDS
 
-from .snapshot import SnapshotError, list_snapshots, read_snapshot
+from .snapshot import SnapshotError, list_snapshots, read_snapshot, scan_snapshots
 
 #: VTU names of the stored fields that are renamed; positions become the points
 RENAMED = {"v": "velocity", "rho": "density", "p": "pressure", "mat": "material", "m": "mass",
@@ -155,6 +155,8 @@ def main_convert(argv: list[str]) -> int:
     ap.add_argument("snapshot_dir", help="folder holding snap_NNNNNN.h5 files")
     ap.add_argument("--out", default=None, help="output folder (default SNAPSHOT_DIR/vtu)")
     args = ap.parse_args(argv)
+    for path, why in scan_snapshots(args.snapshot_dir)[1]:  # named, never passed over in silence
+        print(f"mpisph convert: warning: skipped {path.name}: {' '.join(why.split())}", file=sys.stderr)
     try:
         written = convert(args.snapshot_dir, args.out)
     except (SnapshotError, ValueError, OSError) as e:

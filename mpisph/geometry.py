@@ -83,11 +83,12 @@ def initial_velocity(body: dict, rel: np.ndarray) -> np.ndarray:
 
 
 def build_bodies(scene: dict):
-    """Positions, velocities, masses, h, density, material index, boundary flag and body index of all bodies."""
+    """Positions, velocities, masses, h, density, material index, boundary flag, rigid-body index and
+    piece (the body's index in the scene) of all bodies."""
     dim = scene["scene"]["dim"]
     mat_names = list(scene["materials"])
     hdx = scene["numerics"]["h_over_dx"]
-    out = {k: [] for k in ("x", "v", "m", "h", "rho", "mat", "boundary", "body")}
+    out = {k: [] for k in ("x", "v", "m", "h", "rho", "mat", "boundary", "body", "piece")}
     for ib, b in enumerate(scene["bodies"]):
         rel, cell = lattice_points(b, dim)
         if len(rel) == 0:
@@ -103,4 +104,5 @@ def build_bodies(scene: dict):
         out["mat"].append(np.full(n, mat_names.index(b["material"]), dtype=np.int32))
         out["boundary"].append(body_boundary_flags(b, rel))
         out["body"].append(np.full(n, ib if mat["rigid"] else -1, dtype=np.int32))
+        out["piece"].append(np.full(n, ib, dtype=np.int32))
     return {k: np.concatenate(v) for k, v in out.items()}

@@ -33,6 +33,11 @@ body, wall_tab[k] = (axis, sign, adhesive, alpha)). A wall that pushes (a_n > 0)
 the particle's sums. A wall that would pull is not: its sink is dropped, so a rigid target never holds the body
 in tension. wall_an[i, k] = a_n (0 when not in contact) feeds friction and the strain pass. Adhesive walls keep
 every mirror term in sink 0.
+
+Pair gate (an effect's `pair_gate`, the contact between bodies, `mpisph.effects.contact`): for every pair within
+the support it says whether the pair counts in full (2), with its continuity and velocity-gradient terms only
+(1), or not at all (0), in `rates` and in `strain_rates` alike. With a gate the walls' sinks above are off: the
+gate decides for the mirror rows too, pair by pair.
 """
 from __future__ import annotations
 
@@ -101,6 +106,14 @@ def _no_eos_state(i, st):
 stable(_no_eos_state, "core.no_eos_state")
 
 
+@term
+def _all_terms(i, j, vr, dx, r2, st):
+    return 2
+
+
+stable(_all_terms, "core.all_terms")
+
+
 @dataclass(frozen=True)
 class Loops:
     prepare: object
@@ -122,6 +135,11 @@ def make_loops(opts: Options) -> Loops:
     PREP, ROW, KPAIR, PAIR, CORR, KCORR, KFIN, FIN = (
         compose(k, [t for t in (getattr(e, k)(b) for e, _ in effs) if t is not None]) for k in
         ("prepare", "row", "kinematic_pair", "pair", "correct", "kinematic_correct", "kinematic_finish", "finish"))
+    gates = [g for g in (e.pair_gate(b) for e, _ in effs) if g is not None]
+    if len(gates) > 1:
+        raise ValueError("two effects provide the pair gate")
+    GATED = bool(gates)
+    GATE = gates[0] if gates else _all_terms
     before = []
     for e, o in effs:
         f = e.before_pairs(b)
@@ -132,6 +150,7 @@ def make_loops(opts: Options) -> Loops:
     KIND = opts.kernel
     NW = opts.n_walls
     WALLS = NW > 0
+    SINKS = WALLS and not GATED  # the walls' own one-sided rule (a gate decides pair by pair instead)
     BOUND = opts.boundary
     NEEDS_W = any(e.needs_w for e, _ in effs)  # W(r, h_ij) once per pair for every effect that reads it
     PRESSURE = not any(e.absorbs_pressure for e, _ in effs)  # the core pressure force, unless an effect's has it
@@ -188,7 +207,12 @@ def make_loops(opts: Options) -> Loops:
                     vr += dv[a] * dx[a]
                 sk = 0  # sink of the momentum terms: 0 the particle's sums, 1 + k wall k's mirror terms
                 ck = 0  # sink of the continuity and velocity-gradient terms
-                if WALLS:
+                g = 2
+                if GATED:
+                    g = GATE(i, j, vr, dx, r2, st)
+                    if g == 0:
+                        continue
+                if SINKS:
                     wk = wall_of[j]
                     if wk >= 0 and wall_tab[wk, 2] == 0.0:
                         sk = 1 + wk
@@ -209,13 +233,15 @@ def make_loops(opts: Options) -> Loops:
                 vol_j = vol[j]
                 drs[ck] += vol_j * (f * vr)
                 KPAIR(i, j, ck, vol_j, dv, gw, st, sc, Gs)
+                if GATED and g == 1:
+                    continue  # an open contact pair that approaches: its kinematic terms only
                 inv_rr = irho[i] * irho[j]  # symmetric in i, j: pair terms stay antisymmetric to the bit
                 if PRESSURE:
                     s = -m[j] * ((pres[i] + pres[j]) * inv_rr)
                     for a in range(DIM):
                         accs[sk, a] += s * gw[a]
                 PAIR(i, j, sk, r, r2, hij, wr, inv_rr, dx, dv, gw, st, sc, accs)
-            if WALLS:
+            if SINKS:
                 for w_ in range(NW):
                     an = accs[1 + w_, int(wall_tab[w_, 0])] * wall_tab[w_, 1]
                     if an > 0.0:  # the wall pushes: in contact
@@ -227,6 +253,9 @@ def make_loops(opts: Options) -> Loops:
                                 Gs[0, a, b_] += Gs[1 + w_, a, b_]
                     else:
                         wall_an[i, w_] = 0.0
+            elif WALLS:
+                for w_ in range(NW):
+                    wall_an[i, w_] = 0.0
             CORR(i, st, sc, Gs, drs, counters)  # corrections of the summed gradients (tensorial correction)
             drho[i] = rho_i * drs[0]
             mu_max[i] = 0.0
@@ -247,7 +276,7 @@ def make_loops(opts: Options) -> Loops:
         in contact (wall_an[i, k] > 0), as in `rates`."""
         x, v, h, vol, offsets, index = st[X], st[V], st[H], st[VOL], st[OFFSETS], st[INDEX]
         wall_of, wall_tab, rho = st[WALL_OF], st[WALL_TAB], st[RHO]
-        Gs, _, drs, gw, dv, _, sc = work
+        Gs, _, drs, gw, dv, dx, sc = work
         kout = (drho, dS)
         for i in range(n_own):
             ROW(i, st, sc, counters)
@@ -264,7 +293,7 @@ def make_loops(opts: Options) -> Loops:
                     dv[a] = v[i, a] - v[j, a]
                     r2 += d * d
                     vr += dv[a] * d
-                if WALLS:
+                if SINKS:
                     wk = wall_of[j]
                     if wk >= 0 and wall_tab[wk, 2] == 0.0 and wall_an[i, wk] <= 0.0 and vr >= 0.0:
                         continue
@@ -272,6 +301,11 @@ def make_loops(opts: Options) -> Loops:
                 hij = 0.5 * (h[i] + h[j])
                 if r == 0.0 or r >= SUPPORT * hij:
                     continue
+                if GATED:
+                    for a in range(DIM):
+                        dx[a] = x[i, a] - x[j, a]
+                    if GATE(i, j, vr, dx, r2, st) == 0:
+                        continue
                 f = dw_dr(r, hij, DIM, KIND) / r
                 for a in range(DIM):
                     gw[a] = f * (x[i, a] - x[j, a])

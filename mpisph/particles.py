@@ -41,10 +41,17 @@ _SPECS = [
     FieldSpec("rho_cm", "scalar", "float64", "kg/m^3", "smallest density reached in tensile flow (diagnostic)"),
     FieldSpec("boundary", "scalar", "int8", "1", "1 for boundary particles whose acceleration is zeroed"),
     FieldSpec("body", "scalar", "int32", "1", "rigid-body index, -1 for deformable particles"),
+    FieldSpec("piece", "scalar", "int32", "1", "index of the scene's [[bodies]] entry the particle was built in "
+              "(the contact effect acts between different pieces)"),
+    FieldSpec("p_peak", "scalar", "float64", "Pa", "largest pressure the particle has had (the contact effect's "
+              "weld record)"),
     FieldSpec("alpha", "scalar", "float64", "1", "artificial viscosity alpha from the contact rule (seed 4.1)"),
     FieldSpec("work", "scalar", "float64", "1", "neighbour count of the last evaluation (load-balance weight)"),
     FieldSpec("rank", "scalar", "int32", "1", "owning MPI rank (output only)"),
-    FieldSpec("p", "scalar", "float64", "Pa", "pressure (output only; compression positive)"),
+    FieldSpec("p", "scalar", "float64", "Pa", "pressure of the step's last evaluation (output only; compression "
+              "positive): the stress is sigma = -p I + S"),
+    FieldSpec("x_build", "vector", "float64", "m", "position at the last neighbour-list build (snapshot only: a "
+              "resumed run builds the same lists from it)"),
 ]
 FIELDS: dict[str, FieldSpec] = {s.name: s for s in _SPECS}
 

@@ -66,7 +66,7 @@ def build(scene: dict) -> Pipeline:
         fields += [f for f in e.fields_for(o) if f not in fields]
         integrated += [f for f in e.integrated if f not in integrated]
         checked += [f for f in e.checked if f not in checked]
-        ghost_fields += [f for f in e.ghost_fields if f not in ghost_fields]
+        ghost_fields += [f for f in e.ghost_fields_for(o) if f not in ghost_fields]
         ghost_arrays += [f for f in e.ghost_arrays if f not in ghost_arrays]
         stage_arrays.update(e.stage_arrays)
         for name in e.reads_for(o):
@@ -90,7 +90,8 @@ def build(scene: dict) -> Pipeline:
         dim=dim,
         kernel=kernels.KERNELS[scene["numerics"]["kernel"]],
         boundary=boundary,
-        n_walls=len(scene["walls"]) if any(not w["adhesion"] or w["alpha"] > 0 for w in scene["walls"]) else 0,
+        n_walls=len(scene["walls"]) if (any(not w["adhesion"] or w["alpha"] > 0 for w in scene["walls"])
+                                        or any(e.reads_walls for e, _ in enabled)) else 0,
         effects=tuple((e.name, o) for e, o in enabled),
         at=tuple(at.items()), sc=tuple(sc.items()), par=tuple(par.items()), n_scratch=n_scratch,
     )

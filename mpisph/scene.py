@@ -45,6 +45,15 @@ CHOICES = {
 POSITIVE = {("scene", "t_end"), ("numerics", "h_over_dx"), ("numerics", "courant"), ("numerics", "accel_factor"),
             ("numerics", "dt_max"), ("numerics", "dt_min"), ("numerics", "max_neighbours"),
             ("decomposition", "rebalance_threshold"), ("scene", "max_steps")}
+#: keys with a bounded range beyond their type: (key) -> (the test of a value, what is allowed)
+RANGES = {
+    ("output", "every_time"): (lambda v: v == 0 or 0 < v < INF,
+                               "allowed 0 (no snapshots by time) or a finite interval > 0 (s of simulated time)"),
+    ("output", "every_steps"): (lambda v: v >= 0, "allowed 0 (no snapshots by step count) or a number of steps > 0"),
+    ("numerics", "courant"): (lambda v: 0 < v <= 1,
+                              "allowed 0 < courant <= 1 (dt = courant h / c: above 1 a sound wave crosses more than "
+                              "a smoothing length per step, which an explicit SPH step cannot follow; default 0.3)"),
+}
 
 
 def schema() -> tuple[dict, dict, set]:
@@ -126,6 +135,8 @@ def resolve(raw: dict, source: str = "<scene>") -> dict:
                 raise ConfigError(f"{sec}.{k} = {v!r}: allowed {', '.join(choices[(sec, k)])}")
             if (sec, k) in positive and not v > 0:
                 raise ConfigError(f"{sec}.{k} = {v!r}: must be > 0")
+            if (sec, k) in RANGES and not RANGES[(sec, k)][0](v):
+                raise ConfigError(f"{sec}.{k} = {v!r}: {RANGES[(sec, k)][1]}")
             res[k] = v
         out[sec] = res
     dim = out["scene"]["dim"]
@@ -170,13 +181,13 @@ def _resolve_body(i: int, spec: dict, dim: int, materials: dict) -> dict:
         raise ConfigError(f"{where}.lattice = {b['lattice']!r}: allowed in {dim}D {', '.join(LATTICES[dim])}")
     b["center"] = _vector(f"{where}.center", b["center"] if b["center"] is not None else [0.0] * dim, dim)
     b["velocity"] = _vector(f"{where}.velocity", b["velocity"] if b["velocity"] is not None else [0.0] * dim, dim)
-    if not (isinstance(b["spacing"], (int, float)) and b["spacing"] > 0):
+    for k in ("spacing", "radius", "inner_radius", "boundary_bottom", "boundary_sides"):
+        b[k] = _length(f"{where}.{k}", b[k])
+    if not b["spacing"] > 0:
         raise ConfigError(f"{where}.spacing = {b['spacing']!r}: must be > 0 (m)")
-    b["spacing"] = float(b["spacing"])
     if b["shape"] in ("sphere", "circle", "ring"):
-        if not (isinstance(b["radius"], (int, float)) and b["radius"] > b["spacing"]):
+        if not b["radius"] > b["spacing"]:
             raise ConfigError(f"{where}.radius = {b['radius']!r}: must be > spacing = {b['spacing']} (m)")
-        b["radius"] = float(b["radius"])
     if b["shape"] == "ring" and not 0 < b["inner_radius"] < b["radius"]:
         raise ConfigError(f"{where}.inner_radius = {b['inner_radius']!r}: allowed 0 < inner_radius < radius")
     if b["shape"] in ("box", "rectangle"):
@@ -191,10 +202,18 @@ def _resolve_body(i: int, spec: dict, dim: int, materials: dict) -> dict:
             raise ConfigError(f"{where}.angular_velocity = {om!r}: in 2D a number (rad/s, about z)")
         b["angular_velocity"] = float(om)
     for k in ("boundary_bottom", "boundary_sides"):
-        if not (isinstance(b[k], (int, float)) and b[k] >= 0):
+        if not b[k] >= 0:
             raise ConfigError(f"{where}.{k} = {b[k]!r}: must be >= 0 (m)")
-        b[k] = float(b[k])
     return b
+
+
+def _length(where: str, value) -> float:
+    """A length in m: a finite number (an int is taken as a float), else a one-line ConfigError."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(f"{where} = {value!r}: must be a number (m)")
+    if not math.isfinite(value):
+        raise ConfigError(f"{where} = {value!r}: must be a finite number (m)")
+    return float(value)
 
 
 def _resolve_wall(i: int, spec: dict, dim: int) -> dict:
@@ -311,9 +330,13 @@ def load(path: str | Path, overrides: list[str] | None = None) -> dict:
     """Read, override and resolve the scene file at `path`."""
     path = Path(path)
     try:
-        raw = tomllib.loads(path.read_text())
+        raw = tomllib.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise ConfigError(f"scene file {str(path)!r} not found") from None
+    except IsADirectoryError:
+        raise ConfigError(f"{path}: a folder, not a TOML scene file") from None
+    except UnicodeDecodeError:
+        raise ConfigError(f"{path}: not a TOML scene file (binary, not UTF-8 text)") from None
     except tomllib.TOMLDecodeError as e:
         raise ConfigError(f"{path}: not valid TOML: {e}") from None
     if overrides:

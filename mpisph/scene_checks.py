@@ -1,5 +1,5 @@
 """Checks that a resolved scene can be physical: bodies apart, on the fluid side of every wall, diagnostics aimed
-at bodies that exist, a projectile that approaches its target.
+at bodies that exist, a projectile that approaches its target, a time step and materials that do what they say.
 
 Extents come from the body specs (no particles are built). Each lattice point stands for a cell of one spacing,
 so a body's material ends half a spacing beyond its outermost lattice points. A box or rectangle carves its
@@ -10,9 +10,12 @@ radii; its material surface lies within half a spacing of that (its `band`). Hen
 - material that overlaps by more than the sum of the two bands (a body reaching more than its band into a wall)
   is an error: the particle sets interpenetrate, whatever the lattice alignment;
 - a smaller overlap is a warning (the user may mean bodies in contact at t = 0);
-- a diagnostic whose projectile does not approach its target (and no gravity pulls it there) is a warning.
+- a diagnostic whose projectile does not approach its target (and no gravity pulls it there) is a warning;
+- so are a Courant number above what the accuracy studies tested (`COURANT_TESTED`) and a porous material whose
+  phi0 is at or beyond its compressive strength curve's phi2 (no compaction is possible).
 
-Errors are one-line `ConfigError`s, warnings one-line `SceneWarning`s; both name the bodies and the distance (m).
+Errors are one-line `ConfigError`s, warnings one-line `SceneWarning`s; they name the key or the bodies, and the value
+or the distance (m).
 """
 from __future__ import annotations
 
@@ -25,6 +28,8 @@ from .materials import ConfigError
 
 #: relative round-off allowed on every distance comparison
 TOL = 1e-9
+#: largest Courant number of the accuracy studies (docs/ACCURACY.md, "Courant number": 0.15, 0.3, 0.5)
+COURANT_TESTED = 0.5
 
 
 class SceneWarning(UserWarning):
@@ -161,20 +166,21 @@ def check_diagnostics(scene: dict) -> None:
         return
     proj = _body(scene, "projectile")
     walls = scene["walls"]
-    if kind != "penetration" and d["target"]:
-        raise ConfigError(f"diagnostics.target = {d['target']!r}: read only by kind = 'penetration' "
-                          f"({kind!r} aims at walls[0]{'' if kind == 'bounce' else ' or the other bodies'})")
-    if kind == "bounce" and not walls:
-        raise ConfigError("diagnostics.kind = 'bounce': needs a [[walls]] target")
+    if kind not in ("penetration", "bounce") and d["target"]:
+        raise ConfigError(f"diagnostics.target = {d['target']!r}: read only by kind = 'penetration' or 'bounce' "
+                          f"({kind!r} aims at walls[0] or the other bodies)")
+    if kind == "bounce" and not walls and not d["target"]:
+        raise ConfigError("diagnostics.kind = 'bounce': needs a [[walls]] target or diagnostics.target naming the "
+                          "other body")
     g = np.asarray(scene["gravity"]["g"]) if scene["effects"]["gravity"] else np.zeros(scene["scene"]["dim"])
     v = np.asarray(proj["velocity"], dtype=float)
-    if kind in ("bounce", "fragmentation") and walls:
+    if kind in ("bounce", "fragmentation") and walls and not d["target"]:
         w = walls[0]
         normal = np.zeros(len(v))
         normal["xyz".index(w["axis"])] = 1.0 if w["side"] == "below" else -1.0
         _approaches(kind, proj, "walls[0]", normal, v, g)
         return
-    if kind == "penetration":
+    if d["target"]:
         target = _body(scene, "target")
         if target is proj:
             raise ConfigError(f"diagnostics: projectile and target are both bodies.{proj['name']}: name two bodies")
@@ -197,9 +203,31 @@ def _approaches(kind: str, proj: dict, target: str, normal: np.ndarray, v_rel: n
                   f"{vn:+.4g} m/s along the line from the target): no impact to diagnose", SceneWarning, stacklevel=3)
 
 
+def check_numerics(scene: dict) -> None:
+    """Warn for a Courant number above COURANT_TESTED (scene.py refuses one above 1)."""
+    c = scene["numerics"]["courant"]
+    if c > COURANT_TESTED:
+        warnings.warn(f"numerics.courant = {c!r}: above {COURANT_TESTED}, the largest the accuracy studies tested "
+                      f"(docs/ACCURACY.md; the default is 0.3): the answer may depend on the time step", SceneWarning,
+                      stacklevel=3)
+
+
+def check_materials(scene: dict) -> None:
+    """Warn for each porous material of a body whose phi0 is at or beyond its curve's phi2 (Sigma = inf there)."""
+    used = {b["material"] for b in scene["bodies"]}
+    for name, m in scene["materials"].items():
+        if name in used and m["eos"] == "sirono" and m["phi0"] >= m["phi2"]:
+            warnings.warn(f"materials.{name}: phi0 = {m['phi0']!r} >= phi2 = {m['phi2']!r} of its compressive "
+                          "strength curve: Sigma = inf, no compaction is possible (the dust is elastic in "
+                          "compression), as meant only for a shifted curve (jobs/fragmentation_shifted.toml)",
+                          SceneWarning, stacklevel=3)
+
+
 def check_scene(scene: dict) -> None:
     """All checks of this module on a resolved scene; raises ConfigError, warns SceneWarning."""
     check_overlaps(scene["bodies"])
     check_walls(scene["bodies"], scene["walls"])
     check_diagnostics(scene)
+    check_numerics(scene)
+    check_materials(scene)
 

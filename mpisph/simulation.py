@@ -18,8 +18,10 @@ change only where an evaluation sends them what its pair terms read (after `prep
 `mpisph.solver`); constant fields (gid, m, h, mat, ...) travelled with the build, and fields read on owned rows
 only (rho0', K, rho_c+-, S, work) stay home.
 Right after a build (d = 0) that limit is skin h_max / (2 v_max), the limit of a run that rebuilds every step
-(`numerics.verlet = false`). A snapshot forces a rebuild on the next step, so a run resumed from it rebuilds on
-the same steps as the uninterrupted run (bitwise resume).
+(`numerics.verlet = false`). A snapshot stores the positions of the last build (`x_build`); a run resumed from
+it first takes the same keep-or-rebuild decision as the uninterrupted run and, where that keeps the build, builds
+its lists, halo and mirrors again from the stored positions (`_build`), so it rebuilds on the same steps with
+the same displacement budget: writing a snapshot never changes the run (bitwise resume, any output schedule).
 """
 from __future__ import annotations
 
@@ -34,6 +36,9 @@ from .domain import SerialDomain
 from .integrators import INTEGRATORS
 from .neighbours import NeighbourError
 from .particles import Particles
+
+#: fields a snapshot holds that are not state: recomputed, never read back
+OUTPUT_ONLY = ("p",)
 from .solver import LocalSolver
 from .timestep import global_step
 from .walls import Walls
@@ -87,8 +92,9 @@ def initial_particles(scene: dict, pl, rank: int = 0, size: int = 1) -> Particle
         p.arrays[k][:] = data[k][keep]
     if "boundary" in p:
         p.boundary[:] = data["boundary"][keep]
-    if "body" in p:
-        p.body[:] = data["body"][keep]
+    for k in ("body", "piece"):
+        if k in p:
+            p.arrays[k][:] = data[k][keep]
     for effect, _ in pl.effect_options():
         effect.initialise(p, pl.table)
     return p
@@ -107,7 +113,10 @@ class Simulation:
         self.numerics = scene["numerics"]
         if particles is None:
             particles = initial_particles(scene, self.pl, self.domain.rank, self.domain.size)
-        self.p = self.domain.decompose(particles)
+        particles = Particles(particles.dim, {k: a for k, a in particles.arrays.items() if k not in OUTPUT_ONLY},
+                              particles.n_local)
+        self.p = self.domain.decompose(particles)  # a resumed run's x_build travels with its rows
+        self._resume_x_build = self.p.arrays.pop("x_build", None)  # positions of the stored run's last build (m)
         self.h_max = self.domain.max(float(self.p.h.max()) if len(self.p) else 0.0)
         self.solver.cell_size = (kernels.SUPPORT + self.numerics["skin"]) * self.h_max  # >= padded search radius
         self.skin = self.numerics["skin"]
@@ -124,7 +133,7 @@ class Simulation:
         self.last_rates = None
         self.n_ghost_rows = 0  # summed over halo builds (halo ghosts + wall mirrors)
         self.n_halo_builds = 0  # Verlet rebuilds (halo, mirrors and neighbour lists together)
-        self.force_rebuild = False  # set after a snapshot: the next step rebuilds (see module docstring)
+        self.force_rebuild = False  # the next step rebuilds (set by a caller that changed the particles)
         self._q = None  # owned + ghost + mirror rows of the last build
         self._x_build = None  # owned positions at the last build (m)
         self._p_view = None  # self.p when it is a view of the owned rows of the kept build
@@ -137,6 +146,10 @@ class Simulation:
     def halo(self) -> Particles:
         t0 = time.perf_counter()
         if not self._needs_rebuild():
+            if self._q is None:  # resumed where the stored run kept its build: build it again, the same lists
+                q = self._build(self._resume_x_build)
+                self.timings["halo"] += time.perf_counter() - t0
+                return q
             q = self._q
             n = q.n_local
             if self.p is not self._p_view:  # owned rows that are not already q's own (see `commit`)
@@ -144,34 +157,54 @@ class Simulation:
                     q.arrays[name][:n] = arr
             self.timings["halo"] += time.perf_counter() - t0
             return q  # each evaluation sends the ghosts and mirrors what its pair terms read (`mpisph.solver`)
-        self.force_rebuild = False
         self.moved = 0.0
-        self.p = self.domain.decompose(self.p)
+        q = self._build()
+        self.n_ghost_rows += len(q) - q.n_local
+        self.n_halo_builds += 1
+        self.timings["halo"] += time.perf_counter() - t0
+        return q
+
+    def _build(self, x_build: np.ndarray | None = None) -> Particles:
+        """Migrate, build the halo, the wall mirrors and the neighbour lists from the owned positions, or, given
+        `x_build` (the owned rows' positions at the stored run's last build, m), from those: the same lists,
+        ghosts and mirrors as that build; the owned rows then get their present positions back (the ghosts' and
+        mirrors' come with the evaluation's refresh)."""
+        self.force_rebuild = False
+        self._resume_x_build = None
+        p = self.p
+        if x_build is not None:
+            p = Particles(p.dim, {**p.arrays, "x": x_build, "x_build": p.x}, p.n_local)
+        self.p = self.domain.decompose(p)
         q = self.domain.build_halo(self.p, self.reach)
+        x_now = None
+        if x_build is not None:
+            n = q.n_local
+            x_now = q.arrays.pop("x_build")[:n]
         if self.walls:
             q = self.walls.add(q, self.reach)
         try:
             self.solver.begin_step(q, self.skin * self.h_max)  # one list per step: the halo skin covers the motion
         except NeighbourError as e:
             raise NeighbourError(f"step {self.step}: {e}") from None
-        self.n_ghost_rows += len(q) - q.n_local
-        self.n_halo_builds += 1
         if self.numerics["verlet"]:  # kept only where later steps reuse them
             self._q = q
             self._x_build = q.x[: q.n_local].copy()
-        self.timings["halo"] += time.perf_counter() - t0
+        if x_now is not None:
+            q.x[: q.n_local] = x_now
+            self.p = q.owned()
         return q
 
     def _needs_rebuild(self) -> bool:
         """True on every rank when the lists must be rebuilt; sets `moved`. Collective: one reduction, which also
         carries the finiteness check of the last step (`_raise_if_non_finite`)."""
-        keep = not (self._q is None or self.force_rebuild or self.skin == 0.0 or not self.numerics["verlet"])
+        x_build = self._x_build if self._q is not None else self._resume_x_build
+        keep = not (x_build is None or self.force_rebuild or self.skin == 0.0 or not self.numerics["verlet"])
         if not keep and self._unchecked is None:
             return True
         moved = vmax = 0.0
         n = self.p.n_local
         if keep and n:
-            d2, v2 = _largest_squares(self.p.x, self._x_build, self.p.v, n)
+            d2, v2 = _largest_squares(self.p.x, x_build, self.p.v, n)
             moved, vmax = math.sqrt(d2), math.sqrt(v2)
         bad_gid = self._unchecked[0] if self._unchecked is not None else np.inf
         moved_g, vmax_g, bad_g = self.domain.maxima([moved, vmax, -bad_gid])
@@ -229,6 +262,42 @@ class Simulation:
         else:
             self.p = q.owned()
         self.timings["commit"] += time.perf_counter() - t0
+
+    # ---- what a snapshot keeps ---------------------------------------------------------------------------
+    def snapshot_particles(self) -> Particles:
+        """The owned rows to write: the state, the pressure of the last evaluation (`p`, Pa, for sigma = -p I + S)
+        and the positions of the kept build (`x_build`, m, when the lists are kept between steps), from which a
+        resumed run builds the same lists (`_build`)."""
+        n = self.p.n_local
+        arrays = {k: a[:n] for k, a in self.p.arrays.items()}
+        last = self.solver.last
+        if last is not None and "pressure" in last.arrays and len(last.arrays["pressure"]) >= n:
+            arrays["p"] = np.ascontiguousarray(last.arrays["pressure"][:n])
+        if self._q is not None and self._x_build is not None and len(self._x_build) == n:
+            arrays["x_build"] = self._x_build
+        return Particles(self.p.dim, arrays, n)
+
+    def counters(self) -> dict:
+        """The run's event counts summed over the ranks (collective): what summary.json reports, kept by a
+        snapshot so that a resumed run reports the whole run."""
+        d = self.domain
+        local = [float(v) for v in self.safeguards] + [float(self.n_limited), float(self.n_reflected),
+                                                       float(self.solver.counters[0]), float(self.n_ghost_rows),
+                                                       float(self.n_pairs)]
+        tot = [int(d.sum(v)) for v in local]
+        return {"safeguards": tot[:4], "n_limited": tot[4], "n_reflected": tot[5], "correction_resets": tot[6],
+                "n_ghost_rows": tot[7], "n_pairs": tot[8], "n_halo_builds": int(self.n_halo_builds)}
+
+    def restore_counters(self, c: dict) -> None:
+        """Take the totals of `counters` (a resumed run): on rank 0, the other ranks start from zero."""
+        root = self.domain.rank == 0
+        self.safeguards[:] = c["safeguards"] if root else 0
+        self.n_limited = c["n_limited"] if root else 0
+        self.n_reflected = c["n_reflected"] if root else 0
+        self.solver.counters[0] = c["correction_resets"] if root else 0
+        self.n_ghost_rows = c["n_ghost_rows"] if root else 0
+        self.n_pairs = c["n_pairs"] if root else 0
+        self.n_halo_builds = c["n_halo_builds"]
 
     # ---- stepping ----------------------------------------------------------------------------------------
     def advance(self) -> float:

@@ -142,9 +142,11 @@ def test_diagnostics_keys_must_be_read():
     wall = {"axis": "z", "position": -R - DX, "side": "below"}
     one_line_error(raw([a], diagnostics_={"projectile": "a"}), "diagnostics.projectile = 'a'", "kind = 'none'")
     one_line_error(raw([a, b], [wall], {"kind": "bounce", "projectile": "c"}), "diagnostics.projectile = 'c': allowed a, b")
-    one_line_error(raw([a, b], [wall], {"kind": "bounce", "projectile": "b", "target": "a"}),
-                   "diagnostics.target = 'a': read only by kind = 'penetration'")
-    one_line_error(raw([a], diagnostics_={"kind": "bounce"}), "needs a [[walls]] target")
+    one_line_error(raw([a, b], [wall], {"kind": "fragmentation", "projectile": "b", "target": "a"}),
+                   "diagnostics.target = 'a': read only by kind = 'penetration' or 'bounce'")
+    one_line_error(raw([a], diagnostics_={"kind": "bounce"}), "needs a [[walls]] target or diagnostics.target")
+    one_line_error(raw([a, b], diagnostics_={"kind": "bounce", "projectile": "b", "target": "b"}),
+                   "projectile and target are both bodies.b")
     one_line_error(raw([a, b], diagnostics_={"kind": "penetration", "projectile": "a", "target": "a"}),
                    "projectile and target are both bodies.a")
 
@@ -179,8 +181,15 @@ def test_cli_prints_scene_warnings_as_one_line(monkeypatch, capsys):
 SCENES = sorted(jobs.DIR.glob("*.toml")) + sorted((ROOT / "tests").rglob("*.toml"))
 
 
+#: the warnings a shipped scene is meant to give: the seed's shifted curve puts phi2 = 0.33 below phi0 = 0.35
+EXPECTED = {"fragmentation_shifted": "phi0 = 0.35 >= phi2 = 0.33"}
+
+
 @pytest.mark.parametrize("path", SCENES, ids=lambda p: p.stem)
 def test_shipped_scenes_validate_without_warnings(path):
-    with warnings.catch_warnings():
-        warnings.simplefilter("error", SceneWarning)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", SceneWarning)
         scene.resolve(tomllib.loads(path.read_text()), str(path))
+    got = [str(w.message) for w in caught if issubclass(w.category, SceneWarning)]
+    want = EXPECTED.get(path.stem)
+    assert (len(got) == 1 and want in got[0]) if want else not got, got

@@ -1,7 +1,10 @@
-"""Command line: `python -m mpisph [run] [JOB.toml] [options]`, `bench`, `convert DIR`, `render DIR`.
+"""Command line: `python -m mpisph [run] [JOB.toml] [options]`, `bench`, `convert DIR`, `render DIR`, `study`,
+`map` (`COMMANDS`; `python -m mpisph --help` describes each).
 
 Works alone or under `mpirun -n N`. Every error becomes one line `mpisph: error: ...` printed once, and on
-several ranks the communicator is aborted so that no rank is left hanging.
+several ranks the communicator is aborted so that no rank is left hanging. Before a run allocates anything, its
+memory is estimated per rank and refused in one line when it exceeds the available memory
+(`mpisph.memory_estimate`).
 """
 from __future__ import annotations
 
@@ -9,7 +12,17 @@ import argparse
 import os
 import sys
 
-COMMANDS = ("run", "bench", "convert", "render", "study", "map")
+from .. import __version__
+
+#: the subcommands and what each does (the top-level --help)
+COMMANDS = {
+    "run": "run a scene: a TOML file or a shipped scene's name (the default scene without JOB; options below)",
+    "bench": "benchmarks, figures never gates: solver, effects, integrators, all, scaling, peer",
+    "convert": "a run folder's HDF5 snapshots to VTU files and snapshots.pvd (ParaView)",
+    "render": "a run folder's snapshots to off-screen PNG frames and a movie (pyvista)",
+    "study": "what accuracy costs: a scene over a grid of --vary values (study.csv, table, study.png)",
+    "map": "the collision-outcome map over one or two --vary keys, each case run until its outcome is decided",
+}
 
 
 def _run_parser() -> argparse.ArgumentParser:
@@ -21,8 +34,32 @@ def _run_parser() -> argparse.ArgumentParser:
                     help="override a scene key (validated like the file); repeatable")
     ap.add_argument("--max-steps", type=int, default=None, help="stop after N steps")
     ap.add_argument("--resume", default=None, metavar="DIR", help="continue from the last complete snapshot in DIR")
+    ap.add_argument("--overwrite", action="store_true", help="clear an earlier run's files in --out first")
     ap.add_argument("--quiet", action="store_true", help="no progress output")
+    ap.add_argument("--list", action="store_true", help="list the shipped scenes (name and description)")
+    ap.add_argument("--version", action="version", version=f"mpisph {__version__}")
     return ap
+
+
+def _print_help() -> None:
+    """The top-level help: one line per subcommand, then run's options."""
+    width = max(map(len, COMMANDS))
+    print(f"usage: python -m mpisph [{'|'.join(COMMANDS)}] ...   (default: run the default scene)\n")
+    print(f"mpisph {__version__}: MPI-parallel solid-body SPH for collisions of porous dust aggregates.\n")
+    print("commands (python -m mpisph COMMAND --help for each one's options):")
+    for name, what in COMMANDS.items():
+        print(f"  {name:<{width}}  {what}")
+    print()
+    _run_parser().print_help()
+
+
+def _print_scenes() -> None:
+    """`run --list`: every shipped scene's name and its one-line description."""
+    from ..jobs import shipped
+    scenes = shipped()
+    width = max(len(n) for n, _ in scenes)
+    for name, first in scenes:
+        print(f"{name:<{width}}  {first}")
 
 
 def _comm():
@@ -40,18 +77,29 @@ def cmd_run(argv: list[str], comm) -> int:
     from .run import default_out_dir, run_scene
     args = _run_parser().parse_args(argv)
     from ..materials import ConfigError
+    if args.list:
+        _print_scenes()
+        return 0
     if args.max_steps is not None and args.max_steps < 0:
         raise ConfigError(f"--max-steps = {args.max_steps}: must be >= 0")
     if args.resume:
         if args.job is not None or args.overrides:
             raise ConfigError("--resume DIR continues the run recorded in DIR: give no JOB and no --set with it")
+        if args.overwrite:
+            raise ConfigError("--overwrite clears --out, --resume continues from the snapshots there: give one")
         run_scene(None, args.out or args.resume, comm=comm, max_steps=args.max_steps, quiet=args.quiet,
                   resume=args.resume)
         return 0
     from ..jobs import scene_file
+    from ..memory_estimate import check_memory
     sc = scene_mod.load(scene_file(args.job), args.overrides)
+    if comm is not None:  # every node's answer on every rank: they refuse together
+        from ..decomposition.node_memory import node_memory
+        check_memory(sc, comm.size, nodes=node_memory(comm))
+    else:
+        check_memory(sc, 1)
     out = args.out or sc["output"]["dir"] or default_out_dir(sc)
-    run_scene(sc, out, comm=comm, max_steps=args.max_steps, quiet=args.quiet)
+    run_scene(sc, out, comm=comm, max_steps=args.max_steps, quiet=args.quiet, overwrite=args.overwrite)
     return 0
 
 
@@ -72,8 +120,7 @@ def cmd_render(argv: list[str], comm) -> int:
 
 def dispatch(argv: list[str], comm) -> int:
     if argv and argv[0] in ("-h", "--help"):
-        print(f"usage: python -m mpisph [{'|'.join(COMMANDS)}] ...   (default: run the default scene)\n")
-        _run_parser().print_help()
+        _print_help()
         return 0
     if argv and argv[0] in COMMANDS:
         cmd, rest = argv[0], argv[1:]
@@ -118,6 +165,10 @@ def main(argv: list[str] | None = None) -> int:
             comm.Abort(130)
         return 130
     except BaseException as e:  # one line, once; abort the other ranks
+        if isinstance(e, BrokenPipeError) and comm is None:
+            # the reader of stdout went away (`run --list | head`): nothing left to say, quietly
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            return 1
         rank = comm.rank if comm is not None else 0
         collective = _is_collective(e)
         if comm is None or not collective or rank == 0:

@@ -1,5 +1,11 @@
 """The `run` command: set up the domain for the ranks at hand, step to the end, log progress, write the
 resolved scene, snapshots (at the cadence of `OutputSchedule`) and `summary.json` into the output folder.
+
+One folder holds one run. A new run refuses a folder that holds an earlier one unless told to overwrite it (it
+then removes that run's files first). `--resume DIR` continues the run of DIR from its last complete snapshot:
+beside each snapshot `snap_N.state.json` keeps what the particles do not (the event counters and the
+diagnostics' history), so the resumed run's summary.json, bounce.csv, ... equal the uninterrupted run's. A run
+that has reached its end refuses to resume and keeps its results.
 """
 from __future__ import annotations
 
@@ -13,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import __version__
+from ..materials import ConfigError
 from ..scene import to_toml
 from ..neighbours import NeighbourError
 from ..simulation import NonFiniteError, Simulation
@@ -39,14 +46,24 @@ def _work_weights(p):
 
 
 class Progress:
-    """Rank-0 progress: a bar on a terminal, plain periodic lines in a log, nothing with --quiet."""
+    """Rank-0 progress: a bar on a terminal, plain periodic lines in a log, nothing with --quiet.
+
+    The ETA extrapolates the progress made since `start_clock` (called after the first step, which compiles the
+    scene's loops), measured from where the run (or the resumed part) started."""
 
     def __init__(self, sim: Simulation, t_end: float, max_steps: int, quiet: bool, every: int):
         self.sim, self.t_end, self.max_steps = sim, t_end, max_steps
         self.quiet = quiet or not sim.domain.is_root
         self.tty = bool(sim.domain.bcast(sys.stdout.isatty()))  # same choice on every rank (collectives below)
         self.every = max(1, every)
+        self.start_clock()
+
+    def _frac(self, sim) -> float:
+        return max(sim.t / self.t_end, sim.step / self.max_steps)
+
+    def start_clock(self) -> None:
         self.t0 = time.perf_counter()
+        self.frac0 = self._frac(self.sim)
 
     def __call__(self, sim: Simulation) -> None:
         if sim.step % self.every and not self.tty:
@@ -55,12 +72,13 @@ class Progress:
         n_max = sim.domain.max(float(sim.p.n_local))
         if self.quiet:
             return
-        frac = max(sim.t / self.t_end, sim.step / self.max_steps)
+        frac = self._frac(sim)
         wall = time.perf_counter() - self.t0
-        eta = wall * (1 - frac) / frac if frac > 0 else float("nan")
+        done = frac - self.frac0
+        eta = wall * (1 - frac) / done if done > 0 else float("nan")
         imb = n_max / (n_total / sim.domain.size) if n_total > 0 else 1.0
         line = (f"t = {sim.t:.4e} s  step {sim.step}  dt = {sim.dt:.3e} s  particles/rank {n_max:.0f} max  "
-                f"imbalance {imb:.2f}  ETA {eta:.0f} s")
+                f"imbalance {imb:.2f}  ETA {'-' if eta != eta else f'{eta:.0f}'} s")
         if self.tty:
             bar = "#" * int(30 * frac)
             print(f"\r[{bar:<30}] {100 * frac:5.1f}%  {line}", end="", flush=True)
@@ -73,31 +91,102 @@ class Progress:
 
 
 def resume_state(resume_dir: str | Path, comm=None):
-    """(scene, particles share of this rank, meta) of the last complete snapshot in `resume_dir`."""
+    """(scene, particles share of this rank, meta, run state or None, notes) of the last complete snapshot in
+    `resume_dir`; meta gains 'path'. notes: lines for the user (newer snapshots skipped and why, a missing run
+    state). Rank 0 chooses the snapshot and reads the run state; every rank gets the same answer."""
     import tomllib
 
-    from ..io.snapshot import SnapshotError, latest_snapshot, read_snapshot_rows
+    from ..io.snapshot import SnapshotError, latest_snapshot, read_run_state, read_snapshot_rows
     from ..particles import Particles
     from ..scene import resolve
-    path = latest_snapshot(resume_dir)
+    choice = None
+    if comm is None or comm.rank == 0:
+        skipped = []
+        path = latest_snapshot(resume_dir, skipped)
+        notes = [f"skipped {p.name}: {why}" for p, why in skipped]
+        choice = (path, notes)
+    path, notes = comm.bcast(choice, root=0) if comm is not None else choice
     if path is None:
-        raise SnapshotError(f"--resume {str(resume_dir)!r}: no complete mpisph snapshot in that folder")
+        extra = f" ({'; '.join(notes)})" if notes else ""
+        raise SnapshotError(f"--resume {str(resume_dir)!r}: no complete mpisph snapshot in that folder{extra}")
     arrays, meta = read_snapshot_rows(path, comm)
+    meta["path"] = str(path)
+    state = None
+    if comm is None or comm.rank == 0:
+        state, why = read_run_state(path, meta)
+        if state is None:
+            notes.append(f"{why}: the event counts and diagnostics of summary.json cover only the resumed part")
+    if comm is not None:
+        state, notes = comm.bcast((state, notes), root=0)
     scene = resolve(tomllib.loads(meta["scene_toml"]), str(path))
-    return scene, Particles(int(meta["dim"]), arrays), meta
+    return scene, Particles(int(meta["dim"]), arrays), meta, state, notes
+
+
+#: the files one run writes into its folder (glob patterns); `--overwrite` removes them before a new run
+RUN_FILES = ("snap_*.h5", "snap_*.d", "snap_*.state.json", ".snap_*.tmp-*", "summary.json", "scene.toml",
+             "failed_step_*_rank_*.npz", "bounce.csv", "bounce_velocity.png", "bounce_compaction.png",
+             "fragments.csv", "fragmentation.png", "penetration.csv", "trajectory.csv", "axis_profile.csv",
+             "cumulated_volume.csv", "deceleration.png", "vtu")
+
+
+def earlier_run(out: Path) -> list[str]:
+    """Names of an earlier run's snapshots and summary in folder `out` (sorted; empty when there is none)."""
+    if not out.is_dir():
+        return []
+    return sorted(e.name for pat in ("snap_*.h5", "summary.json") for e in out.glob(pat))
+
+
+def clear_run(out: Path) -> None:
+    """Remove the files of an earlier run (RUN_FILES) from `out`; other files stay."""
+    import shutil
+    for pat in RUN_FILES:
+        for e in out.glob(pat):
+            if e.is_dir() and not e.is_symlink():
+                shutil.rmtree(e)
+            else:
+                e.unlink(missing_ok=True)
+
+
+def _prepare_out(out: Path, domain, overwrite: bool, resumed: bool) -> None:
+    """Rank 0 checks `out` (one run per folder) and clears it with `overwrite`; every rank raises alike."""
+    verdict = None
+    if domain.is_root:
+        found = [] if resumed else earlier_run(out)
+        if found and not overwrite:
+            shown = ", ".join(found[:3]) + (f" and {len(found) - 3} more" if len(found) > 3 else "")
+            verdict = (f"--out {str(out)!r} holds an earlier run ({shown}): give --overwrite to replace it, "
+                       f"--resume {str(out)!r} to continue it, or another --out")
+        else:
+            try:
+                if found:
+                    clear_run(out)
+                out.mkdir(parents=True, exist_ok=True)
+            except OSError as e:
+                verdict = f"--out {str(out)!r}: {e}"
+    verdict = domain.bcast(verdict)
+    if verdict is not None:
+        raise ConfigError(verdict)
 
 
 def run_scene(scene: dict | None, out_dir: str | Path, comm=None, max_steps: int | None = None, quiet: bool = False,
-              diagnostics=None, resume: str | Path | None = None) -> dict:
+              diagnostics=None, resume: str | Path | None = None, overwrite: bool = False) -> dict:
     """Run `scene` (or continue the run in folder `resume`); returns the summary dict (also written to
-    out_dir/summary.json on rank 0). `max_steps` counts from the start of the original run."""
-    particles, meta = None, None
+    out_dir/summary.json on rank 0). `max_steps` counts from the start of the original run. A new run refuses an
+    `out_dir` holding an earlier run unless `overwrite` (then that run's files are removed first)."""
+    particles, meta, state, notes = None, None, None, []
     if resume is not None:
-        scene, particles, meta = resume_state(resume, comm if comm is not None and comm.size > 1 else None)
+        scene, particles, meta, state, notes = resume_state(resume, comm if comm is not None and comm.size > 1
+                                                            else None)
+    t_end = scene["scene"]["t_end"]
+    max_steps = scene["scene"]["max_steps"] if max_steps is None else max_steps
+    if meta is not None and (float(meta["time"]) >= t_end * (1 - 1e-12) or int(meta["step"]) >= max_steps):
+        raise ConfigError(f"--resume {str(resume)!r}: the run there has ended (step {meta['step']}, t = "
+                          f"{float(meta['time']):.6g} s of t_end {t_end:.6g} s, max_steps {max_steps}); its results "
+                          f"stay as they are: nothing to continue")
     domain = make_domain(scene, comm)
     out = Path(out_dir)
+    _prepare_out(out, domain, overwrite, resumed=meta is not None and out.resolve() == Path(resume).resolve())
     if domain.is_root:
-        out.mkdir(parents=True, exist_ok=True)
         (out / "scene.toml").write_text(to_toml(scene))
     domain.barrier()
     sim = Simulation(scene, domain, particles=particles)
@@ -105,19 +194,27 @@ def run_scene(scene: dict | None, out_dir: str | Path, comm=None, max_steps: int
         sim.t, sim.step, sim.dt = float(meta["time"]), int(meta["step"]), float(meta["dt"])
         dt_next = float(meta.get("dt_next", -1.0))
         sim.dt_next = dt_next if dt_next > 0 else None
-    t_end = scene["scene"]["t_end"]
-    max_steps = scene["scene"]["max_steps"] if max_steps is None else max_steps
+        if state is not None:
+            sim.restore_counters(state["counters"])
     n_total = int(domain.sum(float(sim.p.n_local)))
     if domain.is_root and not quiet:
         print(f"mpisph {__version__}: scene {scene['scene']['name']!r}, {scene['scene']['dim']}D, {n_total} particles "
               f"on {domain.size} rank(s) ({domain.name}), effects: {', '.join(sim.pl.stages)}; output -> {out}",
               flush=True)
-    writer = _snapshot_writer(scene, out, domain, resumed=meta)
-    progress = Progress(sim, t_end, max_steps, quiet, scene["output"]["log_every"])
+        if meta is not None:
+            print(f"resuming from {meta['path']} (step {meta['step']}, t = {float(meta['time']):.6g} s, written by "
+                  f"{meta['n_ranks']} rank(s))", flush=True)
+    if domain.is_root:
+        for line in notes:
+            print(f"mpisph: warning: {line}", file=sys.stderr, flush=True)
     if diagnostics is None:
         from ..diagnostics import for_scene
         diagnostics = for_scene(scene)
     diag = diagnostics(sim) if diagnostics is not None else None
+    if diag is not None and state is not None and state.get("diagnostics") is not None and hasattr(diag, "restore"):
+        diag.restore(state["diagnostics"])
+    writer = _snapshot_writer(scene, out, domain, resumed=meta, diag=diag)
+    progress = Progress(sim, t_end, max_steps, quiet, scene["output"]["log_every"])
 
     def callback(s):
         progress(s)
@@ -137,6 +234,7 @@ def run_scene(scene: dict | None, out_dir: str | Path, comm=None, max_steps: int
             sim.advance()
             callback(sim)
             first_steps = 1
+        progress.start_clock()
         t0 = time.perf_counter()
         cpu0 = time.process_time()
         sim.run(t_end=t_end, max_steps=max_steps, callback=callback)
@@ -168,14 +266,10 @@ def run_scene(scene: dict | None, out_dir: str | Path, comm=None, max_steps: int
         "cpu_time_s": domain.max(cpu),  # CPU seconds after the first step (largest rank): not inflated by a loaded machine
         "particle_steps_per_s": n_total * timed_steps / wall if wall > 0 and timed_steps > 0 else None,
         "last_dt_s": sim.dt,
+        "resumed_from": None if meta is None else {"snapshot": Path(meta["path"]).name, "step": int(meta["step"]),
+                                                   "time_s": float(meta["time"])},
         "effects": list(sim.pl.stages),
-        "safeguards": {"sirono_compressive_flow": int(domain.sum(float(sim.safeguards[0]))),
-                       "sirono_tensile_flow": int(domain.sum(float(sim.safeguards[1]))),
-                       "density_floor_clamps": int(domain.sum(float(sim.safeguards[2]))),
-                       "at_phi2": int(domain.sum(float(sim.safeguards[3]))),
-                       "correction_resets": int(domain.sum(float(sim.solver.counters[0]))),
-                       "von_mises_limited": int(domain.sum(float(sim.n_limited))),
-                       "wall_reflections": int(domain.sum(float(sim.n_reflected)))},
+        "safeguards": _safeguards(sim.counters()),
         "timings_s": {k: domain.max(v) for k, v in sim.timings.items()},
         "domain_timings_s": {k: domain.max(v) for k, v in sorted(getattr(domain, "timings", {}).items())},
         "imbalance": getattr(domain, "last_imbalance", None),
@@ -193,8 +287,18 @@ def run_scene(scene: dict | None, out_dir: str | Path, comm=None, max_steps: int
             print(f"done: {sim.step} steps to t = {sim.t:.4e} s in {wall + t_first:.1f} s "
                   f"({summary['particle_steps_per_s'] or 0:.3g} particle-steps/s); summary: {out / 'summary.json'}",
                   flush=True)
+            if diag is not None and hasattr(diag, "headline"):
+                print(f"result: {diag.headline(summary['diagnostics'])}", flush=True)
     summary["_simulation"] = sim
     return summary
+
+
+def _safeguards(c: dict) -> dict:
+    """summary.json's safeguard counts from `Simulation.counters`."""
+    s = c["safeguards"]
+    return {"sirono_compressive_flow": s[0], "sirono_tensile_flow": s[1], "density_floor_clamps": s[2],
+            "at_phi2": s[3], "correction_resets": c["correction_resets"], "von_mises_limited": c["n_limited"],
+            "wall_reflections": c["n_reflected"]}
 
 
 def _dump_rank(sim, out: Path, domain) -> None:
@@ -257,13 +361,15 @@ class OutputSchedule:
         self._last_step = step
 
 
-def _snapshot_writer(scene: dict, out: Path, domain, resumed: dict | None = None):
-    """A callable writing snapshots at the scene's output cadence, or None when output is off."""
+def _snapshot_writer(scene: dict, out: Path, domain, resumed: dict | None = None, diag=None):
+    """A callable writing snapshots at the scene's output cadence, or None when output is off. Before each
+    snapshot rank 0 publishes its run state (`snap_N.state.json`: step, time, the summed event counters and the
+    diagnostics' history, collective), which a resume needs besides the particles."""
     cfg = scene["output"]
     if cfg["every_time"] <= 0 and cfg["every_steps"] <= 0:
         return None
     try:
-        from ..io.snapshot import write_snapshot
+        from ..io.snapshot import snapshot_name, write_run_state, write_snapshot
     except ImportError:  # the io layer is optional for a bare solver install
         return None
     sched = OutputSchedule(cfg["every_time"] or None, cfg["every_steps"] or None)
@@ -283,8 +389,19 @@ def _snapshot_writer(scene: dict, out: Path, domain, resumed: dict | None = None
                 "scene_toml": toml_text, "code_version": __version__,
                 "dt_next": sim.dt_next if sim.dt_next is not None else -1.0,
                 "solid_density_by_material": [float(r) for r in sim.pl.table[:, 1]]}
-        write_snapshot(out, state["index"], sim.p, meta, comm=getattr(domain, "comm", None))
-        sim.force_rebuild = True  # a run resumed from this snapshot starts with a rebuild: so does this one
+        run_state = {"step": sim.step, "time": sim.t, "counters": sim.counters(),
+                     "diagnostics": diag.state(sim) if diag is not None and hasattr(diag, "state") else None}
+        failed = None
+        if domain.is_root:
+            try:
+                write_run_state(out / snapshot_name(state["index"]), run_state)
+            except OSError as e:
+                failed = f"cannot write the run state beside snapshot {state['index']} in {out}: {e}"
+        failed = domain.bcast(failed)  # every rank stops together
+        if failed is not None:
+            from ..io.snapshot import SnapshotError
+            raise SnapshotError(failed)
+        write_snapshot(out, state["index"], sim.snapshot_particles(), meta, comm=getattr(domain, "comm", None))
         state["index"] += 1
         state["last_step"] = sim.step
 

@@ -14,6 +14,7 @@ class Body:
             from ..materials import ConfigError
             raise ConfigError(f"diagnostics: body {name!r} not in the scene (have {', '.join(names)})")
         self.index = names.index(name) if name else 0
+        self.name = names[self.index]
         self.first_gid, self.stop_gid = gid_range(sim.scene, self.index)
 
     def mask(self, p):

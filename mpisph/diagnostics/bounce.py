@@ -1,8 +1,12 @@
-"""Bounce of a projectile off a wall (seed 5.1.1): restitution, contact time, compaction.
+"""Bounce of a projectile off a wall or off another body (seed 5.1.1): restitution, contact time, compaction.
 
-v_n(t) is the projectile's centre-of-mass velocity along the wall normal (positive away from the wall, m/s), from
-exact sums rounded once (rank independent). Contact: some particle within h of the plane (it then feels its
-mirror image, pair distance < 2 h).
+Against a wall, v_n(t) is the projectile's centre-of-mass velocity along the wall normal (positive away from the
+wall, m/s), from exact sums rounded once (rank independent). Contact: some particle within h of the plane (it then
+feels its mirror image, pair distance < 2 h).
+Two bodies (`[diagnostics] target` names a body; needs effects.contact): v_n(t) is the relative centre-of-mass
+velocity (v_projectile - v_target) along the axis on which their centres lie farthest apart at t = 0, positive
+when they separate. Contact: some pair of particles of the two bodies within the kernel support 2 h (the contact
+effect's `contact_pairs`, counted in the step's last evaluation); separated once no such pair is left.
 Coefficient of restitution e = v_n(t_end) / |v_n(0)|: the lab's definition once `separated` (contact ended before
 t_end); an aggregate that sticks oscillates about v_n = 0, and `max_rebound_velocity_m_s` (largest v_n) says how
 far it came from bouncing. Compaction: largest filling factor reached, mass-mean and minimum filling factor at the
@@ -16,32 +20,53 @@ from numba import njit
 from .. import kernels
 from ..materials import EOS, EOS_KINDS, MU_RATIO
 from .bodies import Body
+from .resumable import Resumable
 
 
 FLUSH_STEPS = 32  # steps whose sums travel in one reduction (`Domain.exact_totals`); the results are the same
 
 
-class Bounce:
+class Bounce(Resumable):
     """The bounce of seed 5.1.1, sampled every step. A step's sums are made on each rank at once and reduced with
-    those of the next steps, FLUSH_STEPS at a time (and before `result`): one collective per FLUSH_STEPS steps,
-    the same exact sums, so the same bits as a reduction per step."""
+    those of the next steps, FLUSH_STEPS at a time (and before `result` or a snapshot): one collective per
+    FLUSH_STEPS steps, the same exact sums, so the same bits as a reduction per step."""
+
+    RESUMED = ("axis", "sign", "v0", "e_kin0", "phi_start", "contact_start", "contact_end", "t", "vn", "phi_max",
+               "e_el_max", "e_kin_end")
 
     def __init__(self, sim):
         cfg = sim.scene["diagnostics"]
+        from ..materials import ConfigError
         self.body = Body(sim, cfg["projectile"])
-        if not sim.scene["walls"]:
-            from ..materials import ConfigError
-            raise ConfigError("diagnostics.kind = 'bounce': needs a [[walls]] target")
-        w = sim.scene["walls"][0]
-        self.axis = "xyz".index(w["axis"])
-        self.plane = w["position"]
-        self.sign = 1.0 if w["side"] == "below" else -1.0
+        self.partner = None
+        self.plane = 0.0
         self.reach = 0.5 * kernels.SUPPORT * sim.h_max  # a particle feels its mirror image once 2 d < 2 h
+        if cfg["target"]:
+            self.partner = Body(sim, cfg["target"])
+            if self.partner.index == self.body.index:
+                raise ConfigError(f"diagnostics.target = {cfg['target']!r}: the projectile itself; allowed another "
+                                  f"body of the scene")
+            if not sim.pl.options.on("contact"):
+                raise ConfigError(f"diagnostics.target = {cfg['target']!r}: a two-body bounce needs "
+                                  f"effects.contact = true (its contact pairs say when the bodies touch)")
+            sep = self.body.state(sim)[0] - self.partner.state(sim)[0]
+            self.axis = int(np.argmax(np.abs(sep)))
+            self.sign = 1.0 if sep[self.axis] >= 0.0 else -1.0
+        else:
+            if not sim.scene["walls"]:
+                raise ConfigError("diagnostics.kind = 'bounce': needs a [[walls]] target or diagnostics.target "
+                                  "naming the other body")
+            w = sim.scene["walls"][0]
+            self.axis = "xyz".index(w["axis"])
+            self.plane = w["position"]
+            self.sign = 1.0 if w["side"] == "below" else -1.0
         self.contact_start = self.contact_end = None
         self.t, self.vn = [], []
         self.phi_max = 0.0
         p = sim.p
         sel = self.body.mask(p)
+        if self.partner is not None:
+            sel = sel | self.partner.mask(p)
         phi = p.rho[: p.n_local][sel] / sim.pl.table[p.mat[: p.n_local][sel], 1]
         self.phi_start = sim.domain.min(float(phi.min()) if len(phi) else 1.0)  # initial filling factor
         self.final = (np.zeros((0, p.dim)), np.zeros(0), np.zeros(0))
@@ -63,6 +88,10 @@ class Bounce:
         self._pending.append((sim.t, partial))
         if len(self._pending) >= FLUSH_STEPS:
             self._flush(sim)
+
+    def before_state(self, sim) -> None:
+        self._flush(sim)
+        self.phi_max = sim.domain.max(self.phi_max)  # the global maximum: a resume may use another rank count
 
     def _flush(self, sim) -> None:
         """Reduce the pending steps' sums (one collective) and take them in step order."""
@@ -88,8 +117,14 @@ class Bounce:
         """(centre-of-mass velocity, (elastic, kinetic) energy in J or None, touching) from the sums `tot` of
         `_partial`. touching: some projectile particle is within `reach` of the wall plane (the count of such
         particles is a column of the same sum, exact)."""
+        k = 2 + d + (2 if self.track_energy else 0)
         v = tot[1:1 + d] / tot[0]
-        return v, (tot[2 + d:] if self.track_energy else None), bool(tot[1 + d] > 0)
+        energies = tot[2 + d:k] if self.track_energy else None
+        if self.partner is not None:  # the target's columns follow: relative velocity, energies of both
+            v = v - tot[k + 1:k + 1 + d] / tot[k]
+            if energies is not None:
+                energies = energies + tot[k + 2 + d:2 * k]
+        return v, energies, bool(tot[1 + d] > 0)
 
     def _partial(self, sim):
         """(this rank's exact accumulators of the projectile's columns (`_sample`), its largest filling factor)."""
@@ -97,10 +132,21 @@ class Bounce:
         n = p.n_local
         empty = np.zeros(0)
         energy = self.track_energy
-        cols, phi_max = _sample(p.gid[:n], self.body.first_gid, self.body.stop_gid, p.x[:n], p.v[:n], p.m[:n],
-                                p.rho[:n], p.mat[:n], table[:, 1], self.axis, self.plane, self.sign, self.reach,
-                                energy, p.K[:n] if energy else empty, p.rho0p[:n] if energy else empty,
-                                table[:, MU_RATIO], p.S[:n] if "S" in p else np.zeros((0, p.dim, p.dim)))
+        touch = empty
+        if self.partner is not None:
+            last = sim.solver.last
+            touch = last.arrays["contact_pairs"][:n] if last is not None else np.zeros(n)
+        args = (p.x[:n], p.v[:n], p.m[:n], p.rho[:n], p.mat[:n], table[:, 1], self.axis, self.plane, self.sign,
+                self.reach, touch, energy, p.K[:n] if energy else empty, p.rho0p[:n] if energy else empty,
+                table[:, MU_RATIO], p.S[:n] if "S" in p else np.zeros((0, p.dim, p.dim)))
+        cols, phi_max = _sample(p.gid[:n], self.body.first_gid, self.body.stop_gid, *args)
+        if self.partner is not None:  # one block of columns per body, zeros elsewhere: still one exact sum
+            cols_b, phi_b = _sample(p.gid[:n], self.partner.first_gid, self.partner.stop_gid, *args)
+            k = cols.shape[1]
+            both = np.zeros((len(cols) + len(cols_b), 2 * k))
+            both[:len(cols), :k] = cols
+            both[len(cols):, k:] = cols_b
+            cols, phi_max = both, max(phi_max, phi_b)
         return sim.domain.exact_partial(cols), phi_max
 
     def result(self, sim) -> dict:
@@ -111,6 +157,8 @@ class Bounce:
         out = None
         if g is not None:
             sel = (g.gid >= self.body.first_gid) & (g.gid < self.body.stop_gid)
+            if self.partner is not None:
+                sel |= (g.gid >= self.partner.first_gid) & (g.gid < self.partner.stop_gid)
             phi = g.rho[sel] / sim.pl.table[g.mat[sel], 1]
             self.final = (g.x[sel], phi, g.h[sel])
             out = {"mean_filling_factor_end": float(np.sum(g.m[sel] * phi) / np.sum(g.m[sel])),
@@ -118,10 +166,13 @@ class Bounce:
                                                     / np.sum(g.m[sel])),
                    "min_filling_factor_end": float(phi.min()) if len(phi) else 0.0}
         out = sim.domain.bcast(out)
+        status = "separated" if self.contact_end is not None else (
+            "in contact" if self.contact_start is not None else "not touched yet")
         return {
             "impact_velocity_m_s": -self.v0,
             "rebound_velocity_m_s": vn_end,
             "coefficient_of_restitution": -vn_end / self.v0 if self.v0 != 0 else None,
+            "restitution_status": status,  # e is the lab's restitution only once 'separated
             "contact_started_s": self.contact_start,
             "contact_time_s": (self.contact_end - self.contact_start) if self.contact_end is not None
             and self.contact_start is not None else None,
@@ -136,6 +187,18 @@ class Bounce:
             **out,
         }
 
+    @staticmethod
+    def headline(res: dict) -> str:
+        """The run's result in one line (printed at the end of a run)."""
+        e, status = res["coefficient_of_restitution"], res["restitution_status"]
+        phi = f"max filling factor {res['max_filling_factor']:.3f}"
+        if status == "separated":
+            return f"bounced: e = {e:.3f}, contact time {res['contact_time_s'] * 1e3:.3g} ms, {phi}"
+        if status == "in contact":
+            return (f"not separated yet: still in contact since t = {res['contact_started_s']:.4g} s "
+                    f"(v_n / v0 = {e:+.3f} now; e needs the run to go on until they separate), {phi}")
+        return f"not touched yet (v_n / v0 = {e:+.3f}): the run ended before contact"
+
     def write_outputs(self, sim, out, res: dict) -> None:
         """bounce.csv (t, normal velocity of the centre of mass) and two PNGs: v_n(t)/v0 against the lab
         restitution ~0.2 (Blum & Muench 1993, seed 5.1.1), and the compaction map (filling factor on a cut
@@ -143,8 +206,11 @@ class Bounce:
         from ..calibration.plots import write_csv
         from ..plotting import pyplot
         write_csv(out / "bounce.csv", {"t_s": np.array(self.t), "v_normal_m_s": np.array(self.vn)},
-                  [f"scene {sim.scene['scene']['name']}: centre-of-mass velocity along the wall normal "
-                   f"(positive away from the wall)"])
+                  [f"scene {sim.scene['scene']['name']}: " + (
+                      "centre-of-mass velocity along the wall normal (positive away from the wall)"
+                      if self.partner is None else
+                      f"relative centre-of-mass velocity of {self.body.name} and {self.partner.name} along "
+                      f"{'xyz'[self.axis]} (positive when they separate)")])
         plt = pyplot()
         fig, ax = plt.subplots(figsize=(6.0, 4.0))
         ax.plot(np.array(self.t) * 1e3, np.array(self.vn) / -self.v0, "-", label="SPH")
@@ -212,9 +278,10 @@ def compare_runs(run_dirs, png, labels=None) -> None:
 
 
 @njit(cache=True)
-def _sample(gid, first, stop, x, v, m, rho, mat, rho_s, axis, plane, sign, reach, energy, K, rho0p, mu_ratio, S):
+def _sample(gid, first, stop, x, v, m, rho, mat, rho_s, axis, plane, sign, reach, touch, energy, K, rho0p, mu_ratio,
+            S):
     """The projectile's rows (first <= gid < stop) for one exact sum: m, m v (kg, kg m/s), touching
-    (1 within `reach` of the plane), then with `energy` the recoverable elastic energy
+    (1 within `reach` of the plane; with a `touch` array, 1 where touch > 0: the row's contact pairs), then with `energy` the recoverable elastic energy
     V_i (p_i^2 / (2 K_i) + S_i:S_i / (4 mu_i)), p_i = K_i (rho_i / rho0'_i - 1) the elastic pressure of the Sirono
     state (seed eq. 7), mu_i = MU_RATIO K_i, and the kinetic energy m v^2 / 2 (J); and the largest filling factor
     rho / rho_s of these rows (0 for none). The bound e^2 <= max E_el / E_kin(0) follows from the energy sums."""
@@ -236,7 +303,10 @@ def _sample(gid, first, stop, x, v, m, rho, mat, rho_s, axis, plane, sign, reach
         for a in range(dim):
             out[r, 1 + a] = mi * v[i, a]
             v2 += v[i, a] * v[i, a]
-        out[r, 1 + dim] = 1.0 if (x[i, axis] - plane) * sign < reach else 0.0
+        if touch.shape[0] > 0:
+            out[r, 1 + dim] = 1.0 if touch[i] > 0.0 else 0.0
+        else:
+            out[r, 1 + dim] = 1.0 if (x[i, axis] - plane) * sign < reach else 0.0
         phi_max = max(phi_max, rho[i] / rho_s[mat[i]])
         if energy:
             pel = K[i] * (rho[i] / rho0p[i] - 1.0)

@@ -7,9 +7,10 @@ import numpy as np
 
 from .. import kernels, neighbours
 from .bodies import Body
+from .resumable import Resumable
 
 
-class Fragmentation:
+class Fragmentation(Resumable):
     """At the end of the run: projectile particles are grouped into fragments (connected sets of particles within
     kernel support 2 h of each other). A fragment is stuck when one of its particles is within 2 h of the target
     (the wall plane, or the top of the other bodies) and its centre of mass moves slower than `RECEDE_FRACTION`
@@ -20,6 +21,7 @@ class Fragmentation:
     """
 
     RECEDE_FRACTION = 0.05
+    RESUMED = ("v0",)  # the impact speed of t = 0 (the rest is measured at the end)
 
     def __init__(self, sim):
         cfg = sim.scene["diagnostics"]
@@ -88,6 +90,16 @@ class Fragmentation:
                "power_law_exponent": self.power_law[0] if self.power_law else None,
                "ejection_angles_deg": [float(a) for a in angles[:200]]}
         return sim.domain.bcast(res)
+
+    @staticmethod
+    def headline(res: dict) -> str:
+        """The run's result in one line (printed at the end of a run)."""
+        if res is None:
+            return "no fragmentation result"
+        k = res["power_law_exponent"]
+        return (f"stuck {res['sticking_mass_fraction']:.3f} of the mass, sliding {res['sliding_mass_fraction']:.3f}, "
+                f"{res['n_fragments']} fragments (largest {res['largest_fragment_mass_fraction']:.3f})"
+                + (f", power law N(>m) ~ m^-{k:.2f}" if k is not None else ""))
 
     def write_outputs(self, sim, out, res: dict) -> None:
         """fragments.csv (ejected fragment mass fractions) and fragmentation.png: cumulative number of ejected

@@ -31,6 +31,7 @@ import numpy as np
 
 from ..materials import RHO0
 from .bodies import Body
+from .resumable import Resumable
 from .lab_fits import eq12_depth_m, eq13_time_s
 
 #: filling factors at which the cumulated compressed volume is reported in summary.json
@@ -66,7 +67,10 @@ def constant_deceleration_rms(t_s: np.ndarray, h_m: np.ndarray, T_s: float, D_m:
     return float(np.sqrt(np.mean((h_m[sel] / D_m + 2 * tt - tt ** 2) ** 2)))
 
 
-class Penetration:
+class Penetration(Resumable):
+    RESUMED = ("top_row", "surface", "offset", "v_start", "mass", "t_contact", "z_contact", "v_contact", "t_stop",
+               "t_stop_raw", "t", "h", "vz", "rec")
+
     def __init__(self, sim):
         cfg = sim.scene["diagnostics"]
         scene = sim.scene
@@ -228,6 +232,20 @@ class Penetration:
                                                     "volume_revolved": f["cum_rev"]}
             out["axis_profile"] = {"depth_m": [d for d, _ in f["profile"]], "phi": [p for _, p in f["profile"]]}
         return out
+
+    @staticmethod
+    def headline(res: dict) -> str:
+        """The run's result in one line (printed at the end of a run)."""
+        D, T = res["penetration_depth_m"], res["stopping_time_s"]
+        if res["contact_time_s"] is None:
+            return "not touched yet: the run ended before contact"
+        if T is None:
+            return f"still moving: depth so far {D * 1e3:.4g} mm (the run ended before the projectile stopped)"
+        line = f"depth D = {D * 1e3:.4g} mm, stopping time T = {T * 1e3:.4g} ms"
+        if res.get("eq12_depth_m"):
+            line += (f" ({D / res['eq12_depth_m']:.3f} of eq. 12, {T / res['eq13_stopping_time_s']:.3f} of "
+                     f"eq. 13)")
+        return line
 
     def write_outputs(self, sim, out_dir, summary: dict) -> None:
         """penetration.csv (t, intrusion), cumulated_volume.csv, axis_profile.csv and the PNGs (rank 0 only)."""

@@ -20,6 +20,7 @@ declares
     `kinematic_pair(i, j, ck, vol_j, dv, cg, st, sc, Gs)`   velocity-gradient terms (rates and strain pass)
     `pair(i, j, sk, r, r2, hij, wr, inv_rr, dx, dv, gw, st, sc, accs)`   momentum and other pair terms
                                                    (rates); wr = W(r, h_ij) where an effect `needs_w`, else 0
+    `pair_gate(i, j, vr, dx, r2, st) -> 0|1|2`     which of a pair's terms count (contact between bodies)
     `correct(i, st, sc, Gs, drs, counters)`        after the pairs (rates): corrects the summed velocity
                                                    gradient Gs[0] and continuity drs[0] (tensorial correction)
     `kinematic_correct(...)`                       the same in the strain pass
@@ -48,10 +49,10 @@ from .base import (C, CORE, H, INDEX, IRHO, M, MAT, OFFSETS, P, PARAMS, RHO, TAB
 
 
 def _registry():
-    from . import (artificial_stress, gravity, plasticity, porosity, solid_stress, tensorial_correction,
+    from . import (artificial_stress, contact, gravity, plasticity, porosity, solid_stress, tensorial_correction,
                    viscosity, xsph)
     return [porosity.EFFECT, solid_stress.EFFECT, plasticity.EFFECT, tensorial_correction.EFFECT,
-            viscosity.EFFECT, artificial_stress.EFFECT, xsph.EFFECT, gravity.EFFECT]
+            viscosity.EFFECT, artificial_stress.EFFECT, xsph.EFFECT, gravity.EFFECT, contact.EFFECT]
 
 
 #: the effects, in the order their terms run (one line per effect)

@@ -59,6 +59,7 @@ class Effect:
     checked: tuple = ()  # fields, besides the integrated ones, whose finiteness is checked after each step
     absorbs_pressure: bool = False  # its pair term adds the pressure force too (the core's is then left out)
     needs_w: bool = False  # its pair term reads the kernel value wr (computed once per pair for all effects)
+    reads_walls: bool = False  # its terms read wall_of / wall_tab (the loops then get them whenever a wall exists)
     bench: tuple = (True, {})  # how `bench effects` switches it on: (value of effects.<name>, material keys)
 
     # ---- scene side ---------------------------------------------------------------------------------------
@@ -93,6 +94,9 @@ class Effect:
     def halo_for(self, opts: tuple) -> dict:
         return self.halo
 
+    def ghost_fields_for(self, opts: tuple) -> tuple[str, ...]:
+        return self.ghost_fields
+
     def initialise(self, p, table) -> None:
         """Set this effect's fields of freshly built particles (default: zeros, as allocated)."""
 
@@ -122,6 +126,12 @@ class Effect:
         return None
 
     def pair(self, b: Build):
+        return None
+
+    def pair_gate(self, b: Build):
+        """njit (i, j, vr, dx, r2, st) -> 0 (the pair is left out), 1 (its continuity and velocity-gradient terms
+        only) or 2 (all its terms), called for every pair within the support (rates and strain pass). At most
+        one enabled effect provides it; with a gate the walls' own one-sided sinks are off (the gate decides)."""
         return None
 
     def kinematic_finish(self, b: Build):

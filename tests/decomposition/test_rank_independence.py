@@ -18,7 +18,11 @@ CASES = {
     "bead2d_rigid": ("jobs/bead_drop_2d.toml", 200,
                      ["bodies.dust.spacing=1.6e-4", "bodies.bead.spacing=1.6e-4", "bodies.dust.size=[3.2e-3, 1.6e-3]",
                       "bodies.dust.center=[0, -0.8e-3]", "materials.glass.rigid=true", "output.every_time=0"]),
-    # 3D aggregate on a mirror wall (wall ghosts of halo particles)
+    # two aggregates head-on through the contact effect (interface pairs across ranks, their pieces on ghosts)
+    "contact3d": ("jobs/two_aggregates.toml", 200,
+                  ["bodies.upper.radius=0.25e-3", "bodies.lower.radius=0.25e-3", "bodies.upper.center=[0, 0, 0.3e-3]",
+                   "bodies.lower.center=[0, 0, -0.3e-3]", "output.every_time=0"]),
+    # 3D aggregate on the glass target (wall ghosts of halo particles, the contact effect on their images)
     "wall3d": ("jobs/default.toml", 200, ["bodies.aggregate.radius=0.25e-3", "bodies.aggregate.center=[0, 0, 0.28e-3]",
                                          "output.every_time=0"]),
 }

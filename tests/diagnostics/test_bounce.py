@@ -1,11 +1,13 @@
-"""The seed's bouncing aggregate (5.1.1) at reduced resolution: a 1 mm, phi 0.15 aggregate at 0.2 m/s onto a rigid
-wall, 4 particles per radius (251 particles), through the full run driver (summary.json diagnostics), with the
-project's parameter set (jobs/bouncing_aggregate.toml: K0 = 10 kPa calibrated on the restitution, a target that
-pushes and never pulls; docs/VALIDATION.md).
-Physical facts asserted: the aggregate leaves the wall (contact ends) with a coefficient of restitution in the lab's
-band (e ~ 0.2: Blum & Muench 1993 and the seed; 0.15-0.25 is the band the seed's figure is judged by, and the
-resolution study measures 0.20-0.23 at 4-8 particles per radius), and the dust compacts near the contact only
-(Sirono plastic branch: the contact pressure exceeds Sigma(0.15) = 37 Pa, while the far side stays near phi0).
+"""The seed's bouncing aggregate (5.1.1) at reduced resolution: a 1 mm, phi 0.15 aggregate at 0.2 m/s onto the glass
+target, 4 particles per radius (251 particles), through the full run driver (summary.json diagnostics), with the
+project's parameter set (jobs/bouncing_aggregate.toml; docs/VALIDATION.md).
+What is a calibration and what is not: K0 = 10 kPa was chosen so that this bounce's restitution lies in the lab's
+band (e ~ 0.2: Blum & Muench 1993 and the seed; 0.15-0.25). `test_calibration_keeps_the_wall_bounce_in_the_lab_band`
+therefore checks that the calibration still holds on today's code (a regression check of the calibration, not a
+prediction); the predictions are the two-aggregate collision (tests/effects/test_contact.py), the bead drop and the
+fragmentation outcomes. Physical facts asserted besides: the aggregate leaves the target (contact ends), most of the
+impact energy is dissipated, and the dust compacts near the contact only (Sirono plastic branch: the contact
+pressure exceeds Sigma(0.15) = 37 Pa, while the far side stays near phi0).
 The seed-literal set (K0 = 300 kPa, a target that holds like the aggregate's mirror image) sticks: that
 disagreement with the seed is recorded as a strict xfail.
 """
@@ -33,7 +35,7 @@ def bounce(tmp_path_factory):
     return run_bounce(out, "bouncing_aggregate", 6e-3), out  # contact ends at ~3.4 ms
 
 
-def test_aggregate_bounces_with_the_lab_restitution(bounce):
+def test_calibration_keeps_the_wall_bounce_in_the_lab_band(bounce):
     d, _ = bounce
     assert d["contact_started_s"] is not None
     assert d["separated"], d  # no particle within h of the wall at the end: it has left the target

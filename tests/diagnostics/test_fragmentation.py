@@ -1,13 +1,15 @@
 """The seed's fragmentation case (5.1.2) at reduced resolution: a phi 0.35, 1 mm aggregate at 8.4 m/s onto a glass
-plate (an adhesive, no-slip rigid wall), 5 particles per radius (485 particles), through the run driver, with the
-project's parameter set (K0 = 10 kPa) and the seed's contact viscosity (alpha = 1 on the dust touching the target).
+plate (the glass target: a no-slip rigid plane under the contact effect), 5 particles per radius (485 particles),
+through the run driver, with the project's parameter set (K0 = 10 kPa, weld pressure 3 kPa) and the seed's contact
+viscosity (alpha = 1 on the dust touching the target). Neither calibrated value was set on these runs: both
+outcomes are predictions.
 
 Seed: with the calibrated parameter set "the predominant part of the dust sample sticks to the target"; only a few
 chunks and single particles burst off. With the shifted unidirectional curve and Y = |T| it fragments as in the lab,
 where ~10 % of the mass sticks and the rest leaves as power-law fragments at flat angles. Stuck: a piece within 2 h
 of the target moving slower than 5 % of v0 in every direction. Asserted: the calibrated set keeps more than half
-of the mass stuck, the shifted set less than half with many fragments, the runs stay finite and the impact is
-inelastic. Measured at this resolution: stuck 0.65 (calibrated) and 0.17 (shifted, 174 fragments, largest 2 %).
+of the mass stuck, the shifted set the lab's 0.05-0.20 with many fragments, the runs stay finite and the impact is
+inelastic. Measured at this resolution: stuck 0.84 (calibrated) and 0.165 (shifted, 174 fragments, largest 2 %).
 """
 import json
 
@@ -39,7 +41,8 @@ def shifted(tmp_path_factory):
 def test_shifted_set_fragments(shifted):
     # less than half of the mass stuck (seed SPH and lab: fragments; lab ~10 % sticks), the rest in many pieces,
     # none of which carries a fifth of the mass
-    assert shifted["sticking_mass_fraction"] < 0.5, shifted["sticking_mass_fraction"]
+    # the lab keeps ~10 % of the mass on the plate (seed 5.1.2); a prediction of the contact model, 0.05-0.20
+    assert 0.05 <= shifted["sticking_mass_fraction"] <= 0.20, shifted["sticking_mass_fraction"]
     assert shifted["n_ejected_fragments"] >= 20
     assert shifted["largest_ejected_mass_fraction"] < 0.2
 

@@ -109,3 +109,12 @@ def test_main_convert(tmp_path, capsys):
     write_run(tmp_path, 2, 10, times=(0.0,))
     assert main_convert([str(tmp_path), "--out", str(tmp_path / "v")]) == 0
     assert (tmp_path / "v" / "snapshots.pvd").is_file() and (tmp_path / "v" / "snap_000000.vtu").is_file()
+
+
+def test_main_convert_names_a_skipped_snapshot(tmp_path, capsys):
+    write_run(tmp_path, 2, 10, times=(0.0, 1e-5))
+    (tmp_path / "snap_000007.h5").write_bytes(b"junk, not HDF5")
+    assert main_convert([str(tmp_path)]) == 0
+    cap = capsys.readouterr()
+    assert "wrote 2 VTU files" in cap.out
+    assert "skipped snap_000007.h5" in cap.err and cap.err.count("\n") == 1, cap.err

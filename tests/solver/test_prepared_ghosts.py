@@ -14,8 +14,10 @@ RAW = ("rho", "S", "rho0p", "K")  # what the EOS and the effects' prepare terms 
 
 @pytest.fixture(scope="module")
 def in_contact():
-    """The default scene (895 particles) 400 steps in: in contact with the wall, which mirrors its lowest rows."""
-    sim = Simulation(scene_mod.load(scene_file("default"), ["output.every_time=0"]))
+    """The default scene (895 particles) 400 steps in: in contact with the wall, which mirrors its lowest rows
+    (without the contact viscosity, so that c is a stage array no image needs)."""
+    sets = ["output.every_time=0", "effects.viscosity=off", "walls.0.alpha=0"]
+    sim = Simulation(scene_mod.load(scene_file("default"), sets))
     for _ in range(400):
         sim.advance()
     q = sim.halo()

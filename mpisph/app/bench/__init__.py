@@ -68,6 +68,11 @@ def _parser() -> argparse.ArgumentParser:
     i.add_argument("--t-end", type=_positive_float, default=2.0e-4, help="simulated time, s (default 2e-4)")
     i.add_argument("--courant", type=_positive_float, default=0.3, help="Courant number C (default 0.3)")
     sub.add_parser("all", parents=[common], help="solver, effects and integrators with their defaults")
+    # run by their own modules (main below hands them the rest of the command line): listed here for --help only
+    sub.add_parser("scaling", add_help=False, help="1 vs 2 ranks against the machine's ceiling and a weak-scaling "
+                   "model, multi-rank subprocesses (bench scaling --help)")
+    sub.add_parser("peer", add_help=False, help="mpisph against PySPH 1.0b2 on PySPH's rings example "
+                   "(bench peer --help)")
     return ap
 
 

@@ -1,0 +1,137 @@
+"""Contact: bodies touch through an interface that pushes, and pulls only once it has welded (docs/PHYSICS.md,
+"Contact between bodies").
+
+Two particles of different pieces (different `[[bodies]]` entries), or a particle and the image of a wall that
+is not adhesive, are an interface pair. Its normal stress across the pair axis e = (x_i - x_j)/r is
+
+  t_n = e . (sigma_i + sigma_j)/2 . e,   sigma = S - p I   (Pa, tension positive)
+
+An interface pair counts in full (continuity, velocity gradient, momentum) while it is in compression (t_n <= 0),
+or once it has welded: both particles have been pressed to at least `[contact] weld_pressure` (Pa), recorded
+per particle as the largest pressure it has had, `p_peak` (a wall image has its source's record). Between a porous
+and a non-porous particle (dust on a glass bead) the porous one's record decides: glass is pressed as hard as the
+dust it holds, and a rigid body's particles keep p = 0.
+An open pair in tension is left out, except that an approaching one (v_ij . r_ij < 0) keeps its continuity and
+velocity-gradient terms: approaching surfaces compress, which is how a contact starts from p = 0. So two
+aggregates that have just touched hold each other only by compression, and a contact pressed to the weld
+pressure holds with the strength of the material itself (the Sirono tensile branch). The default, 3 kPa, is the
+project's parameter set, calibrated on one lab fact: the 0.2 m/s aggregate bounces, so its contact must not weld
+(docs/VALIDATION.md); inf never welds.
+
+The decision depends only on the pair (t_n, the weld test and v_ij . r_ij are symmetric in i, j), so the two
+particles of a pair take the same one: momentum stays exactly conserved, and the results stay the same on any
+rank count. A wall's images are the other body of their pairs: a free-slip wall under this effect is the
+symmetry plane of a head-on collision of two equal bodies (seed 5.1.1), and equals that two-body run.
+
+`contact_pairs` (a stage array) counts, for each owned row, its interface pairs within the kernel support in the
+last evaluation: the two-body bounce diagnostic's contact.
+"""
+from __future__ import annotations
+
+import math
+import warnings
+
+from numba import njit
+
+from ..materials import EOS, EOS_KINDS, ConfigError
+from ..scene_checks import SceneWarning
+from .base import MAT, P, PARAMS, TABLE, WALL_OF, WALL_TAB, Build, Effect
+from .compose import stable, term
+
+SIRONO = EOS_KINDS["sirono"]
+
+
+class Contact(Effect):
+    def options(self, scene):
+        return (True, bool(scene["effects"]["solid_stress"]))
+
+    def stages(self, opts):
+        return ("contact",)
+
+    def reads_for(self, opts):
+        return ("piece", "p_peak", "contact_pairs") + (("Slim",) if opts[1] else ())
+
+    def check(self, scene):
+        walls = [w for w in scene["walls"] if not w["adhesion"]]
+        if len(scene["bodies"]) < 2 and not walls:
+            warnings.warn("effects.contact = true: one body and no wall with adhesion = false: nothing to be in "
+                          "contact with (the effect does no work)", SceneWarning, stacklevel=2)
+        for k, w in enumerate(scene["walls"]):
+            if w["friction"] > 0.0:
+                raise ConfigError(f"walls[{k}].friction = {w['friction']!r}: not with effects.contact (the contact "
+                                  f"decides pair by pair); allowed 0 (use slip = false for a wall that holds)")
+        pw = scene["contact"]["weld_pressure"]
+        if not pw > 0.0:
+            raise ConfigError(f"contact.weld_pressure = {pw!r}: allowed a pressure > 0 Pa (inf: never welds)")
+
+    def prepare(self, b: Build):
+        PK = b.at["p_peak"]
+
+        @term
+        def prepare(i, st):
+            pk, pres = st[PK], st[P]
+            if pres[i] > pk[i]:
+                pk[i] = pres[i]
+        return stable(prepare, "contact.prepare|" + b.key("contact"))
+
+    def row(self, b: Build):
+        CNT = b.at["contact_pairs"]
+
+        @term
+        def row(i, st, sc, counters):
+            st[CNT][i] = 0.0
+        return stable(row, "contact.row|" + b.key("contact"))
+
+    def pair_gate(self, b: Build):
+        DIM = b.dim
+        solid = b.options["contact"][1]
+        PIECE, PK, CNT, PW = b.at["piece"], b.at["p_peak"], b.at["contact_pairs"], b.par["contact"]
+        SL = b.at["Slim"] if solid else -1
+
+        if solid:
+            @njit(inline="always")
+            def deviatoric_normal(i, j, dx, r2, st):
+                Sl = st[SL]
+                s = 0.0
+                for a in range(DIM):
+                    for c in range(DIM):
+                        s += dx[a] * dx[c] * (Sl[i, a, c] + Sl[j, a, c])
+                return s / r2
+        else:
+            @njit(inline="always")
+            def deviatoric_normal(i, j, dx, r2, st):
+                return 0.0
+        stable(deviatoric_normal, f"contact.deviatoric_normal{int(solid)}|" + b.key("contact"))
+
+        @njit(inline="always")
+        def welded(i, j, st):
+            pk, mat, table = st[PK], st[MAT], st[TABLE]
+            por_i, por_j = table[mat[i], EOS] == SIRONO, table[mat[j], EOS] == SIRONO
+            p_i = pk[i] if por_i or not por_j else math.inf  # the porous side decides a dust-glass pair
+            p_j = pk[j] if por_j or not por_i else math.inf
+            return min(p_i, p_j) >= st[PARAMS][PW]
+        stable(welded, "contact.welded|" + b.key("contact"))
+
+        @term
+        def gate(i, j, vr, dx, r2, st):
+            piece, wall_of, wall_tab = st[PIECE], st[WALL_OF], st[WALL_TAB]
+            wk = wall_of[j] if j < wall_of.shape[0] else -1
+            if wk < 0:
+                if piece[i] == piece[j]:
+                    return 2
+            elif wall_tab[wk, 2] != 0.0:
+                return 2  # an adhesive wall is welded from the start
+            st[CNT][i] += 1.0
+            if welded(i, j, st):
+                return 2
+            pres = st[P]
+            tn = deviatoric_normal(i, j, dx, r2, st) - (pres[i] + pres[j])  # 2 t_n
+            if tn <= 0.0:
+                return 2
+            return 1 if vr < 0.0 else 0
+        return stable(gate, "contact.gate|" + b.key("contact"))
+
+
+EFFECT = Contact("contact", __doc__.splitlines()[0], params={"weld_pressure": 3.0e3},
+                 fields=("piece", "p_peak"), stage_arrays={"contact_pairs": "scalar"}, ghost_fields=("p_peak",),
+                 reads_walls=True)

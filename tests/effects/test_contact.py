@@ -1,0 +1,179 @@
+"""The contact effect (mpisph/effects/contact.py; docs/PHYSICS.md, "Contact between bodies").
+
+Physical facts asserted:
+- an interface between two bodies transmits compression and no tension until it has welded: two elastic blocks
+  side by side, held in tension, exert no force on each other (each block's rates are those it has alone); in
+  compression they push each other apart; welded, they hold each other in tension like one body;
+- the interface decision is the pair's, so every pair term stays antisymmetric: the total force of a random
+  two-body cloud in mixed tension and compression vanishes to round-off (momentum is exact);
+- the gate leaves a single body alone: a scene of one body gives the same bits with the effect on or off;
+- seed 5.1.1's symmetry: an aggregate on a free-slip wall under the contact effect (the symmetry plane of a head-on
+  collision) follows the two-aggregate collision at twice the speed to 1e-3 of v0 in its whole velocity history.
+"""
+import json
+import warnings
+
+import numpy as np
+import pytest
+from solver.solver_helpers import elastic, make_sim, rates_now
+
+from mpisph import jobs, scene
+from mpisph.app.run import run_scene
+from mpisph.materials import ConfigError
+from mpisph.scene_checks import SceneWarning
+
+DX = 1.0e-3  # m
+
+
+def blocks(contact: dict | None, rho: float, weld_pressure: float = float("inf"), p_peak: float = 0.0,
+           only_a: bool = False):
+    """Two 4 x 3 x 3 elastic blocks touching along x (gap one spacing) at uniform density rho (kg/m^3): rho < rho0
+    is tension, rho > rho0 compression. Returns (sim, particles, rates)."""
+    box = {"shape": "box", "material": "el", "spacing": DX, "size": [4 * DX * 0.999, 3 * DX * 0.999, 3 * DX * 0.999]}
+    bodies = [{**box, "name": "a", "center": [-2.0 * DX, 0.0, 0.0]}]
+    if not only_a:
+        bodies.append({**box, "name": "b", "center": [2.0 * DX, 0.0, 0.0]})
+    sections = {"contact": {"weld_pressure": weld_pressure}} if contact else {}
+    sim = make_sim(3, bodies, materials={"el": elastic()}, effects=contact or {}, **sections)
+    sim.p.rho[:] = rho
+    if "p_peak" in sim.p:
+        sim.p.p_peak[:] = p_peak
+    q, k = rates_now(sim)
+    return sim, q, k
+
+
+def body_a_force(sim, k):
+    n = sim.p.n_local
+    a = sim.p.x[:n, 0] < 0.0
+    return np.sum(sim.p.m[:n][a, None] * k.dvdt[a], axis=0)
+
+
+ON = {"contact": True}
+
+
+def same_to_round_off(a, b):
+    """Equal to the last bits of the largest term: two compiled loops (with and without the gate) may contract
+    their sums into fused multiply-adds differently."""
+    return np.abs(a - b).max() <= 1e-12 * np.abs(b).max()
+
+
+def test_open_interface_transmits_no_tension():
+    with pytest.warns(Warning):
+        alone_sim, _, alone = blocks(ON, 990.0, only_a=True)
+    sim, _, k = blocks(ON, 990.0)
+    n_a = alone_sim.p.n_local
+    # body a's rows come first (gid order); with b in tension across the interface, nothing reaches them
+    assert np.array_equal(k.dvdt[:n_a], alone.dvdt)
+    assert np.array_equal(k.drho[:n_a], alone.drho)
+    assert np.array_equal(k.dS[:n_a], alone.dS)
+    # without the effect the two blocks are one continuum, which pulls a towards b (+x)
+    sim_off, _, k_off = blocks(None, 990.0)
+    assert body_a_force(sim_off, k_off)[0] > 0.0
+
+
+def test_interface_in_compression_pushes_apart():
+    sim, _, k = blocks(ON, 1010.0)
+    f = body_a_force(sim, k)
+    assert f[0] < 0.0  # a is pushed away from b (-x)
+    sim_off, _, k_off = blocks(None, 1010.0)
+    assert same_to_round_off(k.dvdt, k_off.dvdt)  # in compression the interface is the continuum's
+
+
+def test_welded_interface_holds_in_tension():
+    # both sides have been pressed beyond the weld pressure: the interface is the material's own
+    sim, _, k = blocks(ON, 990.0, weld_pressure=1.0e3, p_peak=2.0e3)
+    sim_off, _, k_off = blocks(None, 990.0)
+    assert same_to_round_off(k.dvdt, k_off.dvdt)
+    assert body_a_force(sim, k)[0] > 0.0
+    # pressed below the weld pressure: open, as if b were not there
+    with pytest.warns(Warning):
+        alone_sim, _, alone = blocks(ON, 990.0, weld_pressure=1.0e3, p_peak=0.5e3, only_a=True)
+    sim, _, k = blocks(ON, 990.0, weld_pressure=1.0e3, p_peak=0.5e3)
+    assert np.array_equal(k.dvdt[:alone_sim.p.n_local], alone.dvdt)
+
+
+def test_pair_decisions_keep_momentum_exact():
+    """A random two-body cloud (jittered, mixed tension and compression, random stresses and velocities): the
+    gate takes each pair's decision once for both sides, so the total force still vanishes to round-off."""
+    rng = np.random.default_rng(7)
+    box = {"shape": "box", "material": "el", "spacing": DX, "size": [4 * DX * 1.001] * 3}
+    bodies = [{**box, "name": "a", "center": [-2.0 * DX, 0.0, 0.0]}, {**box, "name": "b", "center": [3.0 * DX, 0, 0]}]
+    sim = make_sim(3, bodies, materials={"el": elastic()}, effects={"contact": True, "tensorial_correction": True})
+    p = sim.p
+    n = len(p)
+    p.x[:] += rng.uniform(-0.3, 0.3, size=p.x.shape) * DX
+    p.v[:] = rng.normal(size=p.v.shape)
+    p.rho[:] = 1000.0 * rng.uniform(0.97, 1.03, size=n)
+    s = rng.normal(size=(n, 3, 3)) * 1e4
+    s = s + np.transpose(s, (0, 2, 1))
+    s -= np.eye(3) * (np.trace(s, axis1=1, axis2=2) / 3)[:, None, None]
+    p.S[:] = s
+    q, k = rates_now(sim)
+    assert len(q) == q.n_local
+    ev = sim.solver.last
+    cross = ev.arrays["contact_pairs"][:n]
+    assert cross.sum() > 20  # many interface pairs, some open and some closed
+    f = p.m[:, None] * k.dvdt
+    assert (np.abs(f.sum(axis=0)) < 1e-13 * np.abs(f).sum(axis=0)).all()
+
+
+def test_one_body_is_left_alone():
+    box = {"shape": "box", "material": "el", "spacing": DX, "size": [4 * DX * 0.999] * 3, "name": "a"}
+    wall = [{"axis": "x", "position": -3.0 * DX, "side": "below", "adhesion": True}]
+    k = []
+    for effects in ({}, ON):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # one body: the contact effect warns that it has nothing to touch
+            sim = make_sim(3, [box], materials={"el": elastic()}, effects=effects, walls=wall)
+        sim.p.rho[:] = 990.0
+        sim.p.v[:, 0] = -0.1
+        k.append(rates_now(sim)[1])
+    assert same_to_round_off(k[1].dvdt, k[0].dvdt) and same_to_round_off(k[1].drho, k[0].drho)
+
+
+def test_contact_with_nothing_to_touch_warns_and_bad_values_are_refused():
+    box = {"shape": "box", "material": "el", "spacing": DX, "size": [3 * DX] * 3, "name": "a"}
+    with pytest.warns(SceneWarning, match="effects.contact"):
+        make_sim(3, [box], materials={"el": elastic()}, effects=ON)
+    with pytest.raises(ConfigError, match="contact.weld_pressure = -1.0"):
+        make_sim(3, [box, {**box, "name": "b", "center": [4 * DX, 0, 0]}], materials={"el": elastic()}, effects=ON,
+                 contact={"weld_pressure": -1.0})
+    wall = [{"axis": "x", "position": -3.0 * DX, "side": "below", "friction": 0.3}]
+    with pytest.raises(ConfigError, match=r"walls\[0\].friction = 0.3"):
+        make_sim(3, [box], materials={"el": elastic()}, effects=ON, walls=wall)
+
+
+def _bounce_history(tmp_path, job: str, sets: list[str]):
+    sc = scene.load(jobs.path(job), ["bodies.0.spacing=1.25e-4", "scene.t_end=4.5e-3", "output.every_time=0",
+                                     *sets])
+    out = tmp_path / job
+    run_scene(sc, out, quiet=True)
+    t, vn = np.loadtxt(out / "bounce.csv", delimiter=",", comments="#", skiprows=2, unpack=True)
+    return t, vn, json.loads((out / "summary.json").read_text())["diagnostics"]
+
+
+@pytest.fixture(scope="module")
+def two_body_and_plane(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("contact")
+    two = _bounce_history(tmp, "two_aggregates", ["bodies.1.spacing=1.25e-4"])
+    plane = _bounce_history(tmp, "two_aggregates_plane", [])
+    return two, plane
+
+
+@pytest.mark.slow
+def test_symmetry_plane_equals_the_two_body_collision(two_body_and_plane):
+    (t2, v2, d2), (tp, vp, dp) = two_body_and_plane
+    assert len(t2) == len(tp) and np.array_equal(t2, tp)  # the same time steps
+    # v_rel / (2 v0) of the two bodies against v_n / v0 on the plane, over the whole history
+    assert np.abs(v2 / 0.4 - vp / 0.2).max() < 1e-3
+    assert d2["separated"] and dp["separated"]
+
+
+@pytest.mark.slow
+def test_two_aggregates_bounce_off_each_other(two_body_and_plane):
+    """A prediction (nothing was tuned on the two-body collision): two phi = 0.15 aggregates at 0.4 m/s
+    separate with the lab's e ~ 0.2 (Blum & Muench 1993, seed 5.1.1; band 0.15-0.25), at 4 per radius."""
+    (_, _, d), _ = two_body_and_plane
+    assert d["separated"], d
+    assert d["contact_time_s"] is not None and d["contact_time_s"] > 0.0
+    assert 0.15 <= d["coefficient_of_restitution"] <= 0.25, d["coefficient_of_restitution"]

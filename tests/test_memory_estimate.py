@@ -1,0 +1,32 @@
+"""The memory estimate (mpisph.memory_estimate): the particle count of each shape against the built lattice,
+and a refusal in one line of what exceeds the available memory."""
+import pytest
+
+from mpisph import jobs, scene
+from mpisph.geometry import build_bodies
+from mpisph.materials import ConfigError
+from mpisph.memory_estimate import GIB, check_memory, estimate, estimate_particles
+
+
+@pytest.mark.parametrize("name", ["default", "bead_drop_2d_reduced", "fragmentation"])
+def test_particle_count_within_a_few_percent_of_the_built_set(name):
+    sc = scene.load(jobs.path(name))
+    built = build_bodies(sc)["x"].shape[0]
+    # the lattice's surface layer: a sphere of 6-10 spacings per radius is within ~5 % of its volume count
+    assert abs(estimate_particles(sc) / built - 1.0) < 0.06, (estimate_particles(sc), built)
+
+
+def test_more_ranks_need_less_memory_each():
+    sc = scene.load(jobs.path("default"), ["bodies.aggregate.spacing=2e-5"])
+    one, four = estimate(sc, 1), estimate(sc, 4)
+    assert four["run_bytes"] < one["run_bytes"]
+    assert four["per_rank"] < one["per_rank"]
+
+
+def test_refusal_names_count_and_estimate():
+    sc = scene.load(jobs.path("default"), ["bodies.aggregate.spacing=2.5e-6"])
+    with pytest.raises(ConfigError) as e:
+        check_memory(sc, 2, available=8 * GIB)
+    msg = str(e.value)
+    assert "\n" not in msg and "particles" in msg and "GiB per rank on 2 rank(s)" in msg and "8 GiB" in msg
+    assert check_memory(scene.load(jobs.path("default")), 1, available=8 * GIB)["particles"] > 800
