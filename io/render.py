@@ -8,6 +8,9 @@ snapshot) choose another cut. Every frame cuts the same plane and uses one camer
 named axis to the right, the second up), lengths in m, time in ms on the frame. Colours: a perceptual map
 (viridis), one range for all frames (by default the finite range of the drawn values over every snapshot), tick
 labels with as many decimals as the range needs; NaN (a glass bead, whose filling factor is undefined) is grey.
+A vector or tensor field is coloured by its magnitude, and the colour bar's range and title (with the unit) are
+the magnitude's. The walls of the scene that cross the view are drawn as black lines; a length scale stands at
+the lower left.
 Fields are those of `mpisph.io.vtu.point_data`.
 
 Under MPI (`comm`) each rank renders a contiguous range of the frames; the colour range and camera are agreed
@@ -28,7 +31,7 @@ import numpy as np
 from mpisph.errors import one_line
 
 from .snapshot import SnapshotError, list_snapshots, read_snapshot, scan_snapshots
-from .vtu import point_data
+from .vtu import point_data, unit_of
 
 SLAB_HALF_WIDTH = 1.5  # in units of the mean smoothing length
 H_OVER_DX = 1.25  # typical h / particle spacing, to size the drawn points
@@ -112,8 +115,45 @@ def _widen(lo: float, hi: float) -> tuple[float, float]:
     return (lo, hi) if hi > lo else (lo - 0.5 * abs(lo) - 0.5, hi + 0.5 * abs(hi) + 0.5)
 
 
+def drawn_values(a: np.ndarray) -> np.ndarray:
+    """The values a frame colours: a scalar field as it is, a vector or (flattened) tensor by its magnitude
+    (Euclidean, Frobenius), so that the colour range is the range of what is drawn."""
+    a = np.asarray(a, dtype=np.float64)
+    return a if a.ndim == 1 else np.sqrt(np.sum(a * a, axis=1))
+
+
+def colour_title(field: str, ndim: int) -> str:
+    """The colour bar's title: the field (|field| for a magnitude) and its unit."""
+    name = field.replace("_", " ")
+    unit = unit_of(field)
+    name = f"|{name}|" if ndim > 1 else name
+    return f"{name} ({unit})" if unit not in (None, "1") else name
+
+
+def scale_length(extent_m: float) -> float:
+    """A round length (1, 2 or 5 x 10^k m) of about a fifth of `extent_m`, for the length scale."""
+    target = 0.2 * extent_m * (1.0 + 1e-9)  # a round fifth itself is taken
+    k = math.floor(math.log10(target))
+    return max(f * 10.0 ** k for f in (1.0, 2.0, 5.0) if f * 10.0 ** k <= target)
+
+
+def wall_lines(scene_toml: str, axes: tuple[int, int, int]) -> list[tuple[int, float]]:
+    """(view axis 0 or 1, position m) of each wall of the recorded scene whose plane crosses the view."""
+    try:
+        walls = tomllib.loads(scene_toml).get("walls", []) if scene_toml else []
+    except tomllib.TOMLDecodeError:
+        return []
+    out = []
+    for w in walls:
+        a = "xyz".find(str(w.get("axis", "")))
+        if a in axes[:2]:
+            out.append((axes.index(a), float(w.get("position", 0.0))))
+    return out
+
+
 def _frame(path: Path, field: str, axes: tuple[int, int, int], at: float | None):
-    """(points in the view's coordinates (n, 3), values, mean h, meta) of the particles drawn from one snapshot."""
+    """(points in the view's coordinates (n, 3), drawn values, mean h, meta, ndim of the field) of the particles
+    drawn from one snapshot."""
     arrays, meta = read_snapshot(path)
     points, data = point_data(arrays, meta)
     if field not in data:
@@ -121,7 +161,8 @@ def _frame(path: Path, field: str, axes: tuple[int, int, int], at: float | None)
     keep = slab_mask(arrays["x"], arrays["h"], at, axes[2])
     view = np.zeros((int(keep.sum()), 3))
     view[:, 0], view[:, 1] = points[keep, axes[0]], points[keep, axes[1]]
-    return view, np.asarray(data[field], dtype=np.float64)[keep], float(np.mean(arrays["h"])), meta
+    a = np.asarray(data[field])
+    return view, drawn_values(a[keep]), float(np.mean(arrays["h"])), meta, a.ndim
 
 
 def _agree(comm, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -160,16 +201,19 @@ def render(snapshot_dir: str | os.PathLike, out_dir: str | os.PathLike | None = 
     mine = snaps[rank * len(snaps) // size:(rank + 1) * len(snaps) // size]
     frames = {s: _frame(s, field, axes, at) for s in mine}
     # one camera and one colour range for all frames: the extent and field range over every rank's frames
-    pts = np.concatenate([p for p, _, _, _ in frames.values()] or [np.zeros((0, 3))])
-    vlo, vhi = _finite_range([v for _, v, _, _ in frames.values()])
+    pts = np.concatenate([f[0] for f in frames.values()] or [np.zeros((0, 3))])
+    vlo, vhi = _finite_range([f[1] for f in frames.values()])
     lo = np.array([*(pts.min(axis=0) if len(pts) else [np.inf] * 3), vlo])
-    mean_h = max([h for _, _, h, _ in frames.values()] or [0.0])
+    mean_h = max([f[2] for f in frames.values()] or [0.0])
     hi = np.array([*(pts.max(axis=0) if len(pts) else [-np.inf] * 3), vhi, mean_h])
     lo, hi = _agree(comm, lo, hi)
     if comm is not None:
         comm.barrier()  # rank 0 made the folder
     if clim is None:
         clim = _widen(float(lo[3]), float(hi[3]))
+    walls = wall_lines(meta0.get("scene_toml", ""), axes)
+    for axis, pos in walls:  # the frame holds the walls too
+        lo[axis], hi[axis] = min(lo[axis], pos), max(hi[axis], pos)
     pad = hi[4] / H_OVER_DX  # m: about a particle spacing, so that the outermost drawn squares stay in the frame
     lo, hi = (lo[:3] - pad, hi[:3] + pad) if np.isfinite(lo[:3]).all() else (np.zeros(3), np.ones(3))
     extent = np.maximum(hi - lo, 1e-12)
@@ -179,7 +223,9 @@ def render(snapshot_dir: str | os.PathLike, out_dir: str | os.PathLike | None = 
     names = "xyz"
     cut = "" if dim == 2 else f", cut {names[axes[2]]} = {1e3 * at:.3f} mm"
     caption = f"{names[axes[0]]} right, {names[axes[1]]} up{cut}"
-    for s, (points, values, mean_h, meta) in frames.items():
+    title = colour_title(field, _frame(snaps[0], field, axes, at)[4])
+    bar = scale_length(float(extent[0]))
+    for s, (points, values, mean_h, meta, _) in frames.items():
         cloud = pv.PolyData(points)
         cloud[field] = values
         pl = pv.Plotter(off_screen=True, window_size=list(window_size))
@@ -187,11 +233,20 @@ def render(snapshot_dir: str | os.PathLike, out_dir: str | os.PathLike | None = 
         size_px = max(1.0, pixels_per_m * mean_h / H_OVER_DX)
         pl.add_mesh(cloud, scalars=field, cmap="viridis", clim=clim, nan_color="lightgray", point_size=size_px,
                     render_points_as_spheres=False,
-                    scalar_bar_args={"title": field.replace("_", " "), "color": "black", "vertical": True,
+                    scalar_bar_args={"title": title, "color": "black", "vertical": True,
                                      "n_labels": N_LABELS, "fmt": label_format(*clim),
                                      "position_x": 0.86, "position_y": 0.1, "width": 0.08, "height": 0.8})
         pl.add_text(f"t = {1e3 * meta['time']:.3f} ms\n{caption}", position="upper_left", font_size=12,
                     color="black")
+        for axis, pos in walls:  # the target's plane, across the frame
+            a, b = [lo[0], pos, 0.0], [hi[0], pos, 0.0]
+            if axis == 0:
+                a, b = [pos, lo[1], 0.0], [pos, hi[1], 0.0]
+            pl.add_mesh(pv.Line(a, b), color="black", line_width=3)
+        y0 = lo[1] + 0.02 * extent[1]  # the length scale, lower left
+        pl.add_mesh(pv.Line([lo[0], y0, 0.0], [lo[0] + bar, y0, 0.0]), color="black", line_width=4)
+        pl.add_point_labels([[lo[0] + 0.5 * bar, y0, 0.0]], [f"{1e3 * bar:g} mm"], show_points=False,
+                            shape=None, text_color="black", font_size=12, always_visible=True)
         pl.view_xy()
         pl.enable_parallel_projection()
         center = 0.5 * (lo + hi)

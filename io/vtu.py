@@ -4,15 +4,18 @@ One `snap_NNNNNN.vtu` per complete snapshot (meshio, one vertex cell per particl
 listing them with their simulated times (s). Points are the positions in m (2D padded with z = 0). Point data:
 
 - velocity (N, 3) m/s, density kg/m^3, pressure Pa (when stored), material, rank, gid;
-- filling_factor phi = rho / rho_s (SPEC section 1), from the first source present:
+- filling_factor phi = rho / rho_s (docs/PHYSICS.md: Solid SPH), from the first source present:
   a stored dataset `filling_factor` (or `phi`); a per-snapshot attribute `solid_density` (kg/m^3, one
   value for all particles); the attribute `solid_density_by_material` (a list indexed by `mat`: an entry
   > 0 is that material's rho_s, an entry <= 0 marks a dense non-porous material, phi = 1.0; NaN or a
   material beyond the list is unknown, phi = NaN). With none of them phi is NaN everywhere;
-- stress sigma = -p I + S in Pa (tension positive, SPEC sign convention), flattened row-major to (N, 9);
+- stress sigma = -p I + S in Pa (tension positive, docs/PHYSICS.md conventions), flattened row-major to (N, 9);
   in 2D S is padded to 3 x 3 with zeros and -p sits on all three diagonal entries (plane strain with
   S_zz = 0). Written when p or S is stored; S alone also goes out as deviatoric_stress (N, 9);
 - every other stored field under its own name (vectors padded to 3, tensors flattened to 9).
+
+The field data holds `unit:<name>` for the points and every array whose unit is known (`unit_of`): the unit as
+UTF-8 bytes (UInt8; meshio cannot read VTK's String arrays).
 """
 from __future__ import annotations
 
@@ -100,12 +103,50 @@ def point_data(arrays: dict[str, np.ndarray], meta: dict) -> tuple[np.ndarray, d
     return points, data
 
 
+#: units of the VTU arrays that are not stored fields under their own name
+DERIVED_UNITS = {"filling_factor": "1", "stress": "Pa", "Points": "m"}
+
+
+def unit_of(name: str) -> str | None:
+    """Unit of the VTU array `name` (m, Pa, ...; '1' for a pure number), None when unknown."""
+    if name in DERIVED_UNITS:
+        return DERIVED_UNITS[name]
+    field = next((k for k, v in RENAMED.items() if v == name), name)
+    return FIELDS[field].unit if field in FIELDS else None
+
+
+def _units_block(names) -> str:
+    """A VTK XML <FieldData> holding `unit:<name>` (the unit's UTF-8 bytes, UInt8) for each known array.
+
+    UInt8 rather than VTK's String arrays, which meshio cannot read back; pyvista: bytes(field_data[key])."""
+    rows = []
+    for name in ["Points", *names]:
+        unit = unit_of(name)
+        if unit is None:
+            continue
+        code = unit.encode()
+        rows.append(f'<DataArray type="UInt8" Name={quoteattr("unit:" + name)} NumberOfTuples="{len(code)}" '
+                    f'format="ascii">{" ".join(map(str, code))}</DataArray>')
+    return "<FieldData>\n" + "\n".join(rows) + "\n</FieldData>\n" if rows else ""
+
+
+def _add_units(path: Path, names) -> None:
+    """Insert the units block into the meshio-written file `path`, before its <Piece>."""
+    text = path.read_bytes()
+    at = text.find(b"<Piece ")
+    if at < 0:
+        raise ValueError(f"{path}: no <Piece> in the VTU meshio wrote")
+    path.write_bytes(text[:at] + _units_block(names).encode() + text[at:])
+
+
 def write_vtu(path: Path, points: np.ndarray, data: dict[str, np.ndarray]) -> Path:
-    """Write one vertex-cell point cloud atomically (meshio leaves a partial file when it fails)."""
+    """Write one vertex-cell point cloud atomically (meshio leaves a partial file when it fails), with the unit
+    of each array in its field data (`unit:<name>`)."""
     cells = [("vertex", np.arange(len(points), dtype=np.int64).reshape(-1, 1))]
     tmp = path.with_name(f".{path.name}.tmp-{uuid.uuid4().hex}")
     try:
         meshio.write(tmp, meshio.Mesh(points, cells, point_data=data), file_format="vtu")
+        _add_units(tmp, data)
         os.replace(tmp, path)
     except BaseException:
         tmp.unlink(missing_ok=True)

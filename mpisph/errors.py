@@ -1,7 +1,7 @@
 """The one way an error becomes one line of text: the command line, the MPI entry guard
 (`mpisph.decomposition.errors.run_guarded`), the snapshot reader and writers, `convert`, `render` and `study`.
 
-No MPI and no I/O here, so every layer can import it (STYLE.md, dependency direction).
+No MPI and no I/O here, so every layer can import it (README, Layout: the layers).
 """
 from __future__ import annotations
 

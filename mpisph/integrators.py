@@ -1,4 +1,4 @@
-"""Time integrators (SPEC section 5). Both end with the committed Sirono update and plastic limiting.
+"""Time integrators (docs/PHYSICS.md: time step). Both end with the committed Sirono update and plastic limiting.
 
 predictor_corrector (explicit midpoint, 2 rate evaluations per step):
     k1 = f(y_n);  y* = y_n + dt/2 k1;  k2 = f(y*);  y_{n+1} = y_n + dt k2

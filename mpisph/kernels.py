@@ -1,4 +1,4 @@
-"""SPH smoothing kernels W(r, h) with support 2h, in 2D and 3D (SPEC section 1).
+"""SPH smoothing kernels W(r, h) with support 2h, in 2D and 3D (docs/PHYSICS.md: Solid SPH).
 
 Cubic B-spline (Monaghan & Lattanzio 1985): W = sigma_d (1 - 1.5 q^2 + 0.75 q^3) for q < 1,
 sigma_d 0.25 (2 - q)^3 for 1 <= q < 2, q = r/h, sigma_d = 10/(7 pi h^2) (2D), 1/(pi h^3) (3D).

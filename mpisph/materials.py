@@ -2,7 +2,7 @@
 
 The table has one row per material and the columns named by the integer constants below (numba treats
 these module globals as compile-time constants). EOS kinds: linear elastic p = K0 (rho/rho0 - 1);
-Murnaghan p = (K0/n) ((rho/rho0)^n - 1) (seed eq. 14); Sirono (seed eq. 7, SPEC section 2).
+Murnaghan p = (K0/n) ((rho/rho0)^n - 1) (seed eq. 14); Sirono (seed eq. 7, docs/PHYSICS.md: the Sirono model).
 """
 from __future__ import annotations
 
@@ -17,15 +17,15 @@ RHO0 = 1  # kg/m^3: reference density (linear, Murnaghan); solid (matrix) densit
 K0 = 2  # Pa: bulk modulus (linear, Murnaghan); K0 of seed eq. 15 for Sirono
 N_MURN = 3  # Murnaghan exponent n (seed eq. 14)
 MU = 4  # Pa: fixed shear modulus (dense solids); < 0 means mu = MU_RATIO * K (Sirono)
-MU_RATIO = 5  # mu / K for Sirono (SPEC: 1/2)
+MU_RATIO = 5  # mu / K for Sirono (docs/PHYSICS.md: mu = K/2)
 RHO_I = 6  # kg/m^3: reference density of seed eq. 15
-K_FLOOR = 7  # Pa: floor of K(rho) (SPEC: 2000 Pa)
+K_FLOOR = 7  # Pa: floor of K(rho) (docs/PHYSICS.md, safeguards: 2 kPa)
 K_EXP = 8  # exponent of K(rho) (seed eq. 15: 4)
 PHI1 = 9  # compressive strength curve phi1 (seed eq. 10)
 PHI2 = 10  # compressive strength curve phi2
 PM = 11  # Pa: compressive strength curve pm
 DELTA = 12  # dex: compressive strength curve Delta
-PHI_CUT = 13  # offset above phi1 below which Sigma is constant (SPEC: 0.005)
+PHI_CUT = 13  # offset above phi1 below which Sigma is constant (docs/PHYSICS.md: 0.005)
 T_A = 14  # tensile strength T = -10^(T_A + T_B phi) Pa (seed eq. 8)
 T_B = 15
 SHEAR_MODEL = 16  # -1 none (elastic), 0 sqrt(Sigma |T|), 1 Sigma, 2 |T|, 3 C Sigma^beta |T|^(1-beta), 4 constant
@@ -35,7 +35,7 @@ YIELD = 19  # Pa: constant shear strength for SHEAR_MODEL 4
 LIMITER = 20  # 0 Benz-Asphaug S *= min(Y^2/(3 J2), 1); 1 radial return S *= min(Y/sqrt(3 J2), 1)
 ALPHA = 21  # Monaghan-Gingold alpha of this material
 BETA = 22  # Monaghan-Gingold beta
-RHO_FLOOR = 23  # density floor as a fraction of RHO0 (SPEC: 0.01)
+RHO_FLOOR = 23  # density floor as a fraction of RHO0 (docs/PHYSICS.md, safeguards: 0.01)
 RIGID = 24  # 1: particles of this material move as a rigid body
 N_COLUMNS = 25
 
@@ -57,7 +57,7 @@ DEFAULTS: dict[str, dict] = {
     # glass projectile (seed eq. 14)
     "murnaghan": {**_COMMON, "eos": "murnaghan", "rho0": 2540.0, "K0": 5.0e9, "n": 4.0, "mu": 2.5e9,
                   "shear_model": "none", "yield_strength": math.inf, "limiter": "benz-asphaug"},
-    # porous RBD dust (seed sections 3-4, SPEC section 6)
+    # porous RBD dust (seed sections 3-4, docs/PHYSICS.md: materials and scenes)
     "sirono": {**_COMMON, "eos": "sirono", "rho_s": 2000.0, "phi0": 0.15, "K0": 3.0e5, "rho_i": 300.0,
                "K_floor": 2000.0, "K_exponent": 4.0, "mu_ratio": 0.5, "sigma_curve": "dynamic_calibrated",
                "phi1": None, "phi2": None, "pm": None, "Delta": None, "phi_cut_offset": 0.005,

@@ -1,6 +1,6 @@
 """The pair loop: one skeleton of solid SPH whose terms come from the scene's effects (`mpisph.effects`).
 
-Core terms (always present; SPEC section 1, seed eq. 1-3):
+Core terms (always present; docs/PHYSICS.md: Solid SPH, seed eq. 1-3):
   continuity   d rho_i/dt = rho_i sum_j V_j v_ij . C_i grad W_ij                                   (seed eq. 1)
   momentum     dv_i/dt = -sum_j m_j (p_i + p_j)/(rho_i rho_j) grad W_ij + (the effects' pair terms)   (seed eq. 2)
                (solid stress takes the pressure into its own term, (sigma_i + sigma_j)/(rho_i rho_j) . grad W_ij
@@ -18,7 +18,7 @@ All three are compiled without numba's reference counting (they allocate nothing
 - `rates(n_own, st, ...)`: the owned rows, gather form, neighbours in their fixed order;
 - `strain_rates(n_own, st, ...)`: continuity and the velocity-gradient terms alone (leapfrog's second half).
 
-Decision (deviates from the SPEC's sigma_i/rho_i^2 + sigma_j/rho_j^2): the momentum pair terms use
+Decision (against the sigma_i/rho_i^2 + sigma_j/rho_j^2 form): the momentum pair terms use
 (sigma_i + sigma_j)/(rho_i rho_j) (Libersky & Petschek 1991), the energy conjugate of the seed's volume-form
 continuity and of the velocity gradient -sum_j V_j v_ij (x) grad W: the work of the stresses equals the change of
 the elastic energy pair by pair. The sigma/rho^2 form differs at density contrasts by the density ratio: a rigid

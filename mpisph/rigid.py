@@ -1,4 +1,4 @@
-"""Rigid bodies: the particles of a rigid material move as one body (SPEC section 6: rigid projectile option).
+"""Rigid bodies: the particles of a rigid material move as one body (docs/PHYSICS.md: materials and scenes).
 
 From the SPH accelerations a_i of its particles, body b gets the force F = sum m_i a_i and the torque
 tau = sum m_i r_i x a_i about its centre of mass; its particles then get the rigid-body acceleration

@@ -1,8 +1,8 @@
-"""Adaptive time step (SPEC section 5).
+"""Adaptive time step (docs/PHYSICS.md: time step).
 
 dt = min_i ( C h_i / c_i,  h_i / (c_i + 1.2 (alpha_i c_i + beta_i max_j |mu_ij|)),  f_a sqrt(h_i / |a_i|),
              dt_max,  (skin h_max / 2 - d) / v_max )
-with c_i the P-wave speed (courant limit), the viscosity limit of the SPEC (no Courant factor: with alpha = 1 it
+with c_i the P-wave speed (courant limit), the viscosity limit (no Courant factor: with alpha = 1 it
 is 0.45 h/c and the courant limit 0.3 h/c rules), the acceleration limit, and a last term that keeps every
 particle within skin h_max / 2 of its position at the last build of the halo and the lists (d: the largest
 displacement since that build at the start of the step, 0 right after it; `mpisph.simulation`).

@@ -1,4 +1,4 @@
-"""Rigid planar walls as mirror ghosts (SPEC section 6: 'flat rigid target').
+"""Rigid planar walls as mirror ghosts (docs/PHYSICS.md: rigid walls).
 
 Every particle (owned or halo ghost) closer than `reach` to a wall plane gets a mirror image across it:
 x'_a = 2 c - x_a on the wall axis a; free-slip walls reflect the normal velocity (v'_a = -v_a), no-slip walls

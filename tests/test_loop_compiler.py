@@ -21,8 +21,8 @@ from mpisph.pair_loop import FAST, work_arrays
 from mpisph.simulation import Simulation
 
 
-def _evaluated(job: str, steps: int = 1):
-    sim = Simulation(scene_mod.load(scene_file(job), ["output.every_time=0"]))
+def _evaluated(job: str, steps: int = 1, overrides=()):
+    sim = Simulation(scene_mod.load(scene_file(job), ["output.every_time=0", *overrides]))
     for _ in range(steps):
         sim.advance()
     q = sim.halo()
@@ -53,11 +53,13 @@ def test_an_overlap_would_be_seen():
 
 
 @pytest.mark.slow
-def test_noalias_loops_agree_with_the_default_pipeline_to_rounding():
+@pytest.mark.parametrize("contact", [True, False])
+def test_noalias_loops_agree_with_the_default_pipeline_to_rounding(contact):
     """The porous bounce's three loops, compiled again with numba's default pipeline (which assumes every array
     may overlap every other), agree with the noalias loops the solver uses to 1e-13 of each output's largest
-    value: one rounding (1.1e-16) per fused multiply-add, over ~100 neighbours, is below 1e-13."""
-    sim = _evaluated("default", steps=150)  # in contact with the wall (from step ~60)
+    value: one rounding (1.1e-16) per fused multiply-add, over ~100 neighbours, is below 1e-13. With the contact
+    effect (its pair gate decides the wall pairs) and without it (the wall's own one-sided push)."""
+    sim = _evaluated("default", steps=150, overrides=[f"effects.contact={str(contact).lower()}"])  # in contact
     assert sim.walls.wall_of is not None
     s, ev = sim.solver, sim.solver.last
     p, n = ev.p, ev.p.n_local
@@ -77,7 +79,10 @@ def test_noalias_loops_agree_with_the_default_pipeline_to_rounding():
     fast = run(s.pair_loop, s.prepare, s.strain_loop)
     plain = run(plain_rates, plain_prepare, plain_strain)
     assert int(s.nb[0][-1]) > 10 * n  # real neighbour lists
-    assert np.count_nonzero(fast[5]) > 0  # the wall pushes
+    if contact:  # the aggregate's particles have mirror neighbours: the gate's wall pairs are in the loop
+        assert len(p) > n and np.count_nonzero(sim.walls.wall_of >= 0) > 0
+    else:
+        assert np.count_nonzero(fast[5]) > 0  # the wall pushes
     for a, b in zip(fast, plain):
         finite = np.abs(b[np.isfinite(b)])
         np.testing.assert_allclose(a, b, rtol=0.0, atol=1e-13 * finite.max(initial=0.0))  # infs (table) equal

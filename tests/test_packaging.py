@@ -1,5 +1,5 @@
 """The installed package imports from any working directory, `python -m mpisph` works from the repository root
-and from elsewhere, and the solver core does not pull in mpi4py (dependency direction of STYLE.md)."""
+and from elsewhere, and the solver core does not pull in mpi4py (the layers of the README's Layout)."""
 import pytest
 from mpi_helpers import ROOT, run_python
 

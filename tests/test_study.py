@@ -42,6 +42,16 @@ def test_study_runs_the_grid_and_reports_deviation_and_cost(tmp_path):
     assert lab == (float(rows[0]["max_filling_factor"]) - 0.3) / 0.3
     assert all(int(r["steps"]) == 5 and float(r["cpu_time_s"]) >= 0 for r in rows)
     assert (out / "study.png").stat().st_size > 0 and (out / "case_000" / "summary.json").is_file()
+    assert (out / "study_vs_key.png").stat().st_size > 0  # the metric against the varied key, with the lab line
+
+
+def test_default_metric_is_the_lab_one_else_the_diagnostics_primary():
+    from mpisph import jobs, scene
+    from mpisph.app.study import default_metric
+    sc = scene.load(jobs.path("default"))
+    ref = {"impact_velocity_m_s": -0.2, "coefficient_of_restitution": 0.21}
+    assert default_metric(sc, {}, ref) == "coefficient_of_restitution"  # not the first key, the impact speed
+    assert default_metric(sc, {"max_filling_factor": 0.3}, ref) == "max_filling_factor"
 
 
 @pytest.mark.slow

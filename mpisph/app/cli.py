@@ -180,7 +180,9 @@ def main(argv: list[str] | None = None) -> int:
         if comm is not None:
             if collective and rank != 0:
                 import time
-                time.sleep(2.0)  # let rank 0 print the shared message before the abort
+                # rank 0 raises the same error, prints it and aborts every rank; wait for that (a loaded rank 0
+                # may be seconds behind), and abort alone only if it never comes
+                time.sleep(30.0)
             comm.Abort(1)
         return 1
 

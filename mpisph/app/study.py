@@ -4,7 +4,10 @@ Runs the scene over the grid (outer product) of the numerical choices given, and
 scene's diagnostics, their deviation from the reference case (by default the last value of every --vary
 key, e.g. the finest resolution; `--reference k` picks case k) and from a lab figure (`--lab key=value`),
 the wall and CPU time (without the first step, which compiles) and particle-steps per second: a CSV, a table
-on the terminal and a PNG of error against cost with the Pareto front. Under `mpirun -n N` the cases run as
+on the terminal, a PNG of error against cost with the Pareto front (study.png) and, with one --vary key, the
+plotted diagnostic against that key with the lab's figure (study_vs_key.png). The plotted diagnostic is --metric,
+else the first --lab one, else the scene diagnostic's primary observable (the bounce's e, the stuck fraction, the
+penetration depth). Under `mpirun -n N` the cases run as
 independent jobs, several at once: the communicator is split into min(N, cases) groups, each running its share
 of the cases.
 """
@@ -173,25 +176,35 @@ def main(argv: list[str], comm=None) -> int:
         w.writerows(rows)
     (out / "study.json").write_text(json.dumps({"cases": grid, "reference": ref_k, "lab": lab, "rows": rows},
                                                indent=2, default=float))
-    metric = args.metric or next(iter(ref), None)
+    metric = args.metric or default_metric(base, lab, ref)
     _print_table(rows, vary_keys(vary), metric)
     if metric is not None:
         _plot(rows, metric, out / "study.png", ref_k)
+        if len(vary) == 1:
+            _plot_against(rows, vary_keys(vary)[0], metric, lab.get(metric), out / "study_vs_key.png")
     print(f"study: {len(grid)} cases; {out / 'study.csv'}, {out / 'study.png'}")
     return 0
+
+
+def default_metric(scene: dict, lab: dict, ref: dict) -> str | None:
+    """The diagnostic a study plots without --metric: the first --lab one, else the scene diagnostic's PRIMARY
+    observable (the bounce's e, the stuck fraction, the penetration depth), else the first numeric one."""
+    from ..diagnostics import for_scene
+    if lab:
+        return next(iter(lab))
+    primary = getattr(for_scene(scene), "PRIMARY", None)
+    return primary if primary in ref else next(iter(ref), None)
 
 
 def _print_table(rows, keys, metric):
     head = ["case", *keys, "wall_time_s", "cpu_time_s", "particle_steps_per_s"]
     if metric:
         head += [metric, f"{metric}.rel_dev_from_reference"]
-    print("  ".join(f"{h:>14.14}" for h in head))
-    for r in rows:
-        cells = []
-        for h in head:
-            v = r.get(h, "")
-            cells.append(f"{v:>14.4g}" if isinstance(v, float) else f"{str(v):>14.14}")
-        print("  ".join(cells))
+    cells = [[f"{r.get(h, ''):.4g}" if isinstance(r.get(h), float) else str(r.get(h, "")) for h in head] for r in rows]
+    width = [max([len(h)] + [len(c[i]) for c in cells]) for i, h in enumerate(head)]  # full names, never cut
+    print("  ".join(f"{h:>{w}}" for h, w in zip(head, width)))
+    for c in cells:
+        print("  ".join(f"{v:>{w}}" for v, w in zip(c, width)))
 
 
 def _plot(rows, metric, path, ref_k):
@@ -210,6 +223,33 @@ def _plot(rows, metric, path, ref_k):
         ax.set_yscale("log")
     ax.set_xlabel("wall time (s)")
     ax.set_ylabel(f"|relative deviation of {metric}| from case {ref_k}")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def _plot_against(rows, key, metric, lab, path):
+    """`metric` against the varied `key` (one point per case, failed cases left out), with the lab's figure as a
+    horizontal line when --lab gave one."""
+    from ..plotting import pyplot
+    plt = pyplot()
+    pts = []
+    for r in rows:
+        try:
+            x, y = float(r[key]), float(r.get(metric))
+        except (TypeError, ValueError):
+            continue
+        if math.isfinite(x) and math.isfinite(y):
+            pts.append((x, y))
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    if pts:
+        pts.sort()
+        ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", label="mpisph")
+    if lab is not None:
+        ax.axhline(lab, color="k", ls="--", label=f"lab {lab:g}")
+    ax.set_xlabel(key)
+    ax.set_ylabel(metric)
     ax.legend()
     fig.tight_layout()
     fig.savefig(path, dpi=120)

@@ -1,4 +1,4 @@
-"""Quasi-static compression of a porous box under an imposed affine velocity field (SPEC section 7, check 2).
+"""Quasi-static compression of a porous box under an imposed affine velocity field (docs/PHYSICS.md, check 2).
 
 Two load paths, both imposed on *every* particle after each step (and before the first), so that positions
 follow from the integrator and the constitutive response is read from the committed state:

@@ -31,6 +31,8 @@ class Bounce(Resumable):
     those of the next steps, FLUSH_STEPS at a time (and before `result` or a snapshot): one collective per
     FLUSH_STEPS steps, the same exact sums, so the same bits as a reduction per step."""
 
+    #: the observable a study plots by default (its summary key)
+    PRIMARY = "coefficient_of_restitution"
     RESUMED = ("axis", "sign", "v0", "e_kin0", "phi_start", "contact_start", "contact_end", "t", "vn", "phi_max",
                "e_el_max", "e_kin_end")
 
@@ -171,8 +173,10 @@ class Bounce(Resumable):
         return {
             "impact_velocity_m_s": -self.v0,
             "rebound_velocity_m_s": vn_end,
-            "coefficient_of_restitution": -vn_end / self.v0 if self.v0 != 0 else None,
-            "restitution_status": status,  # e is the lab's restitution only once 'separated
+            # e only once the bodies have separated (None before: a run cut short has no e yet)
+            "coefficient_of_restitution": -vn_end / self.v0 if self.v0 != 0 and status == "separated" else None,
+            "normal_velocity_ratio_end": -vn_end / self.v0 if self.v0 != 0 else None,  # -v_n / v0 at the end
+            "restitution_status": status,
             "contact_started_s": self.contact_start,
             "contact_time_s": (self.contact_end - self.contact_start) if self.contact_end is not None
             and self.contact_start is not None else None,
@@ -190,7 +194,9 @@ class Bounce(Resumable):
     @staticmethod
     def headline(res: dict) -> str:
         """The run's result in one line (printed at the end of a run)."""
-        e, status = res["coefficient_of_restitution"], res["restitution_status"]
+        e, status = res["normal_velocity_ratio_end"], res["restitution_status"]
+        if e is None:
+            return "no approach: the projectile's initial normal velocity is 0"
         phi = f"max filling factor {res['max_filling_factor']:.3f}"
         if status == "separated":
             return f"bounced: e = {e:.3f}, contact time {res['contact_time_s'] * 1e3:.3g} ms, {phi}"
@@ -222,7 +228,8 @@ class Bounce(Resumable):
         ax.set_xlabel("t [ms]")
         ax.set_ylabel("v_n / v0 (centre of mass)")
         e = res.get("coefficient_of_restitution")
-        ax.set_title(f"{sim.scene['scene']['name']}: e = {e:.3f}" if e is not None else sim.scene["scene"]["name"])
+        ax.set_title(f"{sim.scene['scene']['name']}: e = {e:.3f}" if e is not None else
+                     f"{sim.scene['scene']['name']}: {res['restitution_status']}, no e yet")
         ax.legend(fontsize=8)
         fig.tight_layout()
         fig.savefig(out / "bounce_velocity.png", dpi=110)

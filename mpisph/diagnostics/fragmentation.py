@@ -21,6 +21,8 @@ class Fragmentation(Resumable):
     """
 
     RECEDE_FRACTION = 0.05
+    #: the observable a study plots by default (its summary key)
+    PRIMARY = "sticking_mass_fraction"
     RESUMED = ("v0",)  # the impact speed of t = 0 (the rest is measured at the end)
 
     def __init__(self, sim):

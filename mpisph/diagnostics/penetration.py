@@ -68,6 +68,8 @@ def constant_deceleration_rms(t_s: np.ndarray, h_m: np.ndarray, T_s: float, D_m:
 
 
 class Penetration(Resumable):
+    #: the observable a study plots by default (its summary key)
+    PRIMARY = "penetration_depth_m"
     RESUMED = ("top_row", "surface", "offset", "v_start", "mass", "t_contact", "z_contact", "v_contact", "t_stop",
                "t_stop_raw", "t", "h", "vz", "rec")
 

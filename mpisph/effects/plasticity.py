@@ -1,4 +1,4 @@
-"""Plasticity: von Mises limiting of the deviatoric stress by the shear strength Y(phi) (SPEC section 3).
+"""Plasticity: von Mises limiting of the deviatoric stress by the shear strength Y(phi) (docs/PHYSICS.md: the Sirono model).
 
 In every stage the pair terms read S limited to |S| <= Y (`limit_deviator` on the stage copy `Slim`); after each
 step the integrated S itself is limited (`limit_all`), counted in `n_limited`.

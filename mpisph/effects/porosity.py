@@ -1,4 +1,4 @@
-"""Porosity: the modified Sirono model (seed section 3, eq. 7-11; SPEC section 2).
+"""Porosity: the modified Sirono model (seed section 3, eq. 7-11; docs/PHYSICS.md: the Sirono model).
 
 Per particle it keeps the stress-free density rho0' (kg/m^3) and the stored bulk modulus K(rho0') (Pa), which the
 EOS reads (`eos_state`); after every step the committed update moves rho0' along Sigma(phi) in compressive flow

@@ -1,4 +1,4 @@
-"""Tensorial correction: kernel gradients made exact for linear fields (SPEC section 1; Randles & Libersky 1996).
+"""Tensorial correction: kernel gradients made exact for linear fields (docs/PHYSICS.md: Solid SPH; Randles & Libersky 1996).
 
 C_i = (M_i^T)^-1 with M_i^ab = sum_j V_j (x_j - x_i)^a dW_ij/dx_i^b; the continuity and velocity-gradient terms
 use C_i grad W_ij (the momentum terms keep grad W_ij, so that they stay antisymmetric). The safeguard's resets

@@ -2,7 +2,7 @@
 
 The stress sigma_i is diagonalised; each positive (tensile) principal value sigma_k gives R_k = -eps sigma_k
 (zero otherwise); R_i is rotated back to the frame of the particle. The pair term added to the acceleration is
-sum_j m_j f_ij^n (R_i/rho_i^2 + R_j/rho_j^2) . grad W_ij with f_ij = W(r_ij)/W(dp) (SPEC section 4). Pa.
+sum_j m_j f_ij^n (R_i/rho_i^2 + R_j/rho_j^2) . grad W_ij with f_ij = W(r_ij)/W(dp) (docs/PHYSICS.md: stabilisation). Pa.
 
 The 3D eigen-decomposition is a cyclic Jacobi iteration written out here: numba's np.linalg.eigh needs SciPy's
 LAPACK, which is not a dependency (and numba compiles both branches, so it broke 2D scenes as well).

@@ -1,4 +1,4 @@
-"""Linear-consistency (tensorial) correction of kernel gradients (SPEC section 1; Randles & Libersky 1996).
+"""Linear-consistency (tensorial) correction of kernel gradients (docs/PHYSICS.md: Solid SPH; Randles & Libersky 1996).
 
 M_i^ab = sum_j V_j (x_j - x_i)^a dW_ij/dx_i^b; corrected gradient C_i grad W_ij with C_i = (M_i^T)^-1, so that
 sum_j V_j (f_j - f_i) (C_i grad W_ij) is exact for linear f (dimensionless matrices).
@@ -8,7 +8,7 @@ line-like neighbourhood: some direction holds less than ~1/5 of the full-support
 |det C_i| < DET_MIN = 0.2 (neighbours crowded beyond their volumes, e.g. interpenetrating bodies); the caller
 counts resets.
 
-Decision (deviates from the SPEC's "|det C| > 5" reset, measured in tests/solver/test_rigid_rotation.py): an
+Decision (against a "|det C| > 5" reset, measured in tests/solver/test_rigid_rotation.py): an
 ordinary free surface has M ~ 0.5-0.6 I, so det C is ~3.4 on a flat 3D face, ~12 on a 3D edge, ~48 on a cube
 corner and 6-13 on most surface particles of a lattice-carved sphere (8.4 on the tips of a 2D disc). Resetting
 those well-conditioned particles to C = I makes the velocity gradient of a rigid rotation W there W M, whose

@@ -2,7 +2,7 @@
 
 linear elastic: p = K0 (rho/rho0 - 1); Murnaghan (seed eq. 14): p = (K0/n) ((rho/rho0)^n - 1);
 Sirono (seed eq. 7): the clipped elastic branch of `sirono.stage_pressure`. Pressure in Pa, compression positive.
-The bulk stiffness rho dp/drho sets the P-wave speed c_P = sqrt((K + 2 mu (1 - 1/d))/rho) (SPEC section 5).
+The bulk stiffness rho dp/drho sets the P-wave speed c_P = sqrt((K + 2 mu (1 - 1/d))/rho) (docs/PHYSICS.md: time step).
 
 These small functions are not cached on their own (`@njit` without cache): they are compiled into the cached
 loops that call them (the cache folder is keyed on all sources, see `mpisph/__init__.py`).
@@ -41,7 +41,7 @@ def bulk_stiffness(rho, K, row):
 
 @njit
 def p_wave_speed(rho, K, row, dim, solid):
-    """c_P = sqrt((K + 2 mu (1 - 1/d)) / rho) in m/s; mu = 0 unless `solid` (SPEC section 5)."""
+    """c_P = sqrt((K + 2 mu (1 - 1/d)) / rho) in m/s; mu = 0 unless `solid` (docs/PHYSICS.md: time step)."""
     kb = bulk_stiffness(rho, K, row)
     mu = shear_modulus(kb, row) if solid else 0.0
     return math.sqrt(max(kb + 2.0 * mu * (1.0 - 1.0 / dim), 0.0) / rho)

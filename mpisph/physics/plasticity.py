@@ -1,4 +1,4 @@
-"""Von Mises limiting of the deviatoric stress S (SPEC section 3), in Pa.
+"""Von Mises limiting of the deviatoric stress S (docs/PHYSICS.md: the Sirono model), in Pa.
 
 J2 = S_ab S_ab / 2 over the d x d components; the von Mises stress is sqrt(3 J2).
 Limiter 0, Benz & Asphaug (default): S <- min(Y^2 / (3 J2), 1) S.

@@ -1,10 +1,10 @@
-"""Modified Sirono equation of state (seed eq. 7) as a per-particle state machine (SPEC section 2), in Pa.
+"""Modified Sirono equation of state (seed eq. 7) as a per-particle state machine (docs/PHYSICS.md: the Sirono model), in Pa.
 
 State per particle: density rho, reference (stress-free) density rho0', stored bulk modulus K and the
 diagnostics rho_c+ (largest density in compressive flow) and rho_c- (smallest in tensile flow).
 Filling factor phi = rho / rho_s with rho_s = row[RHO0]. Pressure is positive in compression.
 
-Committed update, once per accepted step (ungated rule, SPEC decision):
+Committed update, once per accepted step (ungated rule):
   p_tr = K (rho/rho0' - 1);
   p_tr >= Sigma(phi): compressive flow, p = Sigma, K = K(rho), rho0' = rho / (1 + Sigma/K), rho_c+ = max;
   p_tr <= T(phi):     tensile flow,     p = T,     K = K(rho), rho0' = rho / (1 + T/K),     rho_c- = min;

@@ -1,14 +1,14 @@
-"""Strength relations of porous dust and the moduli (SPEC sections 2 and 4), in Pa.
+"""Strength relations of porous dust and the moduli (docs/PHYSICS.md: the Sirono model), in Pa.
 
 phi = rho / rho_s is the filling factor; `row` is one row of `mpisph.materials.material_table`.
 
 - compressive strength (seed eq. 10): Sigma(phi) = pm ((phi2 - phi1)/(phi2 - phi) - 1)^(Delta ln 10);
   constant Sigma(phi1 + PHI_CUT) below phi1 + PHI_CUT (constant and continuous); +inf at phi >= phi2.
 - tensile strength (seed eq. 8): T(phi) = -10^(T_A + T_B phi), negative (tension).
-- bulk modulus (seed eq. 15 with the SPEC floor): K(rho) = max(K0 (rho/rho_i)^K_EXP, K_FLOOR).
+- bulk modulus (seed eq. 15 with the floor of docs/PHYSICS.md): K(rho) = max(K0 (rho/rho_i)^K_EXP, K_FLOOR).
 - shear strength Y(phi) by SHEAR_MODEL: -1 none (+inf), 0 sqrt(Sigma |T|), 1 Sigma, 2 |T|,
   3 C Sigma^beta |T|^(1-beta) (seed's generalisation), 4 constant row[YIELD].
-- shear modulus: row[MU] when >= 0 (dense solids), else MU_RATIO K (Sirono, SPEC: mu = K/2).
+- shear modulus: row[MU] when >= 0 (dense solids), else MU_RATIO K (Sirono: mu = K/2).
 
 Shear strength near phi2 (decision): Sigma diverges at phi2, but Y must stay finite for models 0, 1 and 3.
 Y evaluates Sigma at min(phi, phi2 - Y_PHI_MARGIN) with Y_PHI_MARGIN = 1e-3 (filling-factor units): the Sigma
@@ -53,7 +53,7 @@ def tensile_strength(phi, row):
 
 @njit(cache=True)
 def bulk_modulus(rho, row):
-    """K(rho) = max(K0 (rho/rho_i)^K_EXP, K_FLOOR) in Pa (seed eq. 15, SPEC floor)."""
+    """K(rho) = max(K0 (rho/rho_i)^K_EXP, K_FLOOR) in Pa (seed eq. 15, the floor of docs/PHYSICS.md)."""
     k = row[K0] * (rho / row[RHO_I]) ** row[K_EXP]
     return max(k, row[K_FLOOR])
 

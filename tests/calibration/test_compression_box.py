@@ -1,4 +1,4 @@
-"""Porous box under imposed affine compression (SPEC section 7, check 2) with the full solver.
+"""Porous box under imposed affine compression (docs/PHYSICS.md, check 2) with the full solver.
 
 Interior particles (kernel support inside the box) of an affinely compressed box stay uniform, and the committed
 Sirono pressure on the compressive branch is Sigma(phi) per particle. The checks are therefore on the
@@ -34,7 +34,7 @@ def test_isotropic_box_follows_sigma(curve):
     band = (phi >= 0.16) & (phi <= 0.5)
     assert band.sum() >= 30 and phi[band].min() < 0.175  # the band is sampled from just after yield
     rel = p[band] / fermi_sigma(phi[band], *material_curve(sc)) - 1.0
-    # SPEC check 2: within 1 % once yielded (measured: |rel| < 1e-5, the interior is uniform)
+    # docs/PHYSICS.md, check 2: within 1 % once yielded (measured: |rel| < 1e-5, the interior is uniform)
     assert np.abs(rel).max() < 0.01
     # interior uniformity: spread of p over the interior. Its source is the midpoint stage, whose velocity
     # v + dt/2 a is not affine where the surface pressure gradient accelerates particles (a ~ p / (rho h)), so it

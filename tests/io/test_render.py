@@ -128,3 +128,23 @@ def test_movie_from_frames(tmp_path):
     movie = make_movie(frames, tmp_path / "m.mp4", fps=5)
     assert movie == tmp_path / "m.mp4"
     assert imageio.get_reader(movie, format="FFMPEG").count_frames() == 3
+
+
+def test_a_vector_is_drawn_by_its_magnitude_with_its_unit():
+    from mpisph.io.render import colour_title, drawn_values
+    v = np.array([[3.0, -4.0, 0.0], [0.0, 0.0, -0.5]])
+    assert drawn_values(v).tolist() == [5.0, 0.5]  # the colour range is that of |v|, not of the components
+    assert colour_title("velocity", 2) == "|velocity| (m/s)"
+    assert colour_title("filling_factor", 1) == "filling factor"
+
+
+@pytest.mark.parametrize("extent,bar", [(1e-3, 2e-4), (2.3e-3, 2e-4), (0.05, 1e-2), (3e-2, 5e-3)])
+def test_length_scale_is_a_round_fifth(extent, bar):
+    from mpisph.io.render import scale_length
+    assert scale_length(extent) == pytest.approx(bar)
+
+
+def test_walls_crossing_the_view_are_found():
+    from mpisph.io.render import wall_lines
+    toml = '[[walls]]\naxis = "z"\nposition = 0.0\n[[walls]]\naxis = "y"\nposition = 1e-3\n'
+    assert wall_lines(toml, (0, 2, 1)) == [(1, 0.0)]  # the xz cut shows the z wall, not the y wall

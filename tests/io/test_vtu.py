@@ -118,3 +118,13 @@ def test_main_convert_names_a_skipped_snapshot(tmp_path, capsys):
     cap = capsys.readouterr()
     assert "wrote 2 VTU files" in cap.out
     assert "skipped snap_000007.h5" in cap.err and cap.err.count("\n") == 1, cap.err
+
+
+def test_vtu_field_data_gives_every_array_its_unit(tmp_path):
+    write_run(tmp_path, 3, 12, times=(0.0,))
+    path = convert(tmp_path)[0]
+    m = meshio.read(path)
+    units = {k.split(":", 1)[1]: bytes(v.astype(np.uint8)).decode() for k, v in m.field_data.items()}
+    assert units["Points"] == "m" and units["velocity"] == "m/s" and units["stress"] == "Pa"
+    assert units["density"] == "kg/m^3" and units["filling_factor"] == "1" and units["pressure"] == "Pa"
+    assert set(m.point_data) <= set(units), set(m.point_data) - set(units)

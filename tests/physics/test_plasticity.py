@@ -1,4 +1,4 @@
-"""Von Mises limiting (SPEC section 3) and SPEC section 7 check 5: simple shear saturates at sqrt(3 J2) = Y."""
+"""Von Mises limiting (docs/PHYSICS.md: the Sirono model) and docs/PHYSICS.md check 5: simple shear saturates at sqrt(3 J2) = Y."""
 import math
 
 import numpy as np

@@ -1,4 +1,4 @@
-"""Sirono state machine (seed eq. 7, SPEC section 2) on single particles: SPEC section 7 check 1, commit_all."""
+"""Sirono state machine (seed eq. 7, docs/PHYSICS.md: the Sirono model) on single particles: docs/PHYSICS.md check 1, commit_all."""
 import math
 
 import numpy as np
@@ -157,7 +157,7 @@ def test_at_phi2_no_compaction_but_tension_flows():
     assert regime == 0 and rho0p == rho / 1.01 and k_new == k
     assert p == pytest.approx(0.01 * k, rel=1e-12)  # 0.77 MPa, elastic, far above any finite Sigma nearby
     assert stage_pressure(rho, rho / 1.01, k, row) == p
-    # SPEC: Sigma = +inf only; tensile strength stays finite at phi >= phi2
+    # Sigma = +inf only; tensile strength stays finite at phi >= phi2
     p, rho0p, _, _, rho_cm, regime = commit_particle(rho, rho * 1.01, k, rho, rho, row)
     assert regime == 2 and p == tensile_strength(0.6, row) and rho_cm == rho
 

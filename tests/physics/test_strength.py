@@ -1,4 +1,4 @@
-"""Strength relations (seed eqs. 8, 10, 15; SPEC sections 2 and 4) against hand formulas and SPEC's table."""
+"""Strength relations (seed eqs. 8, 10, 15; docs/PHYSICS.md: the Sirono model) against hand formulas and the values of eqs. 8, 10, 15."""
 import math
 
 import pytest
@@ -43,7 +43,7 @@ def test_sigma_other_curves(curve, params):
         assert compressive_strength(phi, row) == pytest.approx(sigma_hand(phi, *params), rel=1e-12)
 
 
-# SPEC section 2 reference values: phi, Sigma (Pa), |T| (Pa), Y (Pa), K (MPa, digits quoted)
+# docs/PHYSICS.md: the Sirono model reference values: phi, Sigma (Pa), |T| (Pa), Y (Pa), K (MPa, digits quoted)
 REFERENCE = [(0.15, 37, 1052, 198, "0.30"), (0.23, 277, 1382, 619, "1.66"), (0.35, 1300, 2080, 1644, "8.9")]
 
 

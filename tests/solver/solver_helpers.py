@@ -19,7 +19,7 @@ def elastic(rho0: float = RHO0, K: float = K0, mu: float = MU, **extra) -> dict:
 
 
 def p_wave_speed(dim: int, rho0: float = RHO0, K: float = K0, mu: float = MU) -> float:
-    """c_P = sqrt((K + 2 mu (1 - 1/d)) / rho) in m/s (SPEC section 5)."""
+    """c_P = sqrt((K + 2 mu (1 - 1/d)) / rho) in m/s (docs/PHYSICS.md: time step)."""
     return float(np.sqrt((K + 2.0 * mu * (1.0 - 1.0 / dim)) / rho0))
 
 

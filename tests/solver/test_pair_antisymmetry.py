@@ -1,4 +1,4 @@
-"""Pair antisymmetry of the momentum equation (SPEC section 1; after SWIFT's testSymmetry).
+"""Pair antisymmetry of the momentum equation (docs/PHYSICS.md: Solid SPH; after SWIFT's testSymmetry).
 
 The pair term m_i m_j (sigma_i/rho_i^2 + sigma_j/rho_j^2 - Pi_ij I + f^n (R_i/rho_i^2 + R_j/rho_j^2)) . grad W_ij
 changes sign under i <-> j (grad W_ji = -grad W_ij with h_ij the pair mean, Pi_ij and alpha_ij symmetric), so

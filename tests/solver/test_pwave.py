@@ -1,4 +1,4 @@
-"""Plane P-wave in an elastic bar (SPEC check 3): speed sqrt((K + 2 mu (1 - 1/d)) / rho), 2D and 3D.
+"""Plane P-wave in an elastic bar (docs/PHYSICS.md, check 3): speed sqrt((K + 2 mu (1 - 1/d)) / rho), 2D and 3D.
 
 Method. A bar of 2 particle rows (2 x 2 in 3D; one body per row, the lattice of one body is centred and has an
 odd number of rows) along x lies between free-slip adhesive mirror walls (symmetry planes) on its lateral faces, 1 dx from the rows'

@@ -1,4 +1,4 @@
-"""Rigid rotation v = omega x r of an elastic body (SPEC check 4), 2D and 3D.
+"""Rigid rotation v = omega x r of an elastic body (docs/PHYSICS.md, check 4), 2D and 3D.
 
 - rates: zero strain rate and zero density rate to round-off with the tensorial correction; bounded without;
 - Jaumann sign: with a pre-stress S0 the stress rate is exactly W S0 - S0 W (W the spin of the rotation);

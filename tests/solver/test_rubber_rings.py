@@ -1,4 +1,4 @@
-"""Colliding elastic rubber rings (Gray, Monaghan & Swift 2001; SPEC check 7), 2D, scaled to SI.
+"""Colliding elastic rubber rings (Gray, Monaghan & Swift 2001; docs/PHYSICS.md, check 7), 2D, scaled to SI.
 
 Rings of inner radius 3 cm and outer radius 4 cm, E = 1e7 Pa, nu = 0.3975 (K = E / (3 (1 - 2 nu)) = 16.3 MPa,
 mu = E / (2 (1 + nu)) = 3.58 MPa), rho = 1000 kg/m^3, each moving at 0.059 c0 (c0 = sqrt(K/rho) = 128 m/s) towards

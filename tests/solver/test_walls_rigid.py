@@ -1,4 +1,4 @@
-"""Rigid boundaries: an elastic ball bouncing on a mirror wall (SPEC check 6) and a rigid body hitting an elastic
+"""Rigid boundaries: an elastic ball bouncing on a mirror wall (docs/PHYSICS.md, check 6) and a rigid body hitting an elastic
 block (rigid materials, `mpisph.rigid`)."""
 import numpy as np
 import pytest
@@ -30,7 +30,7 @@ def test_elastic_ball_bounces_on_mirror_wall(integrator):
     assert touched and sim.p.x[:, 2].min() > 0.5 * SUPPORT
     e = np.average(sim.p.v[:, 2], weights=sim.p.m) / v
     # Restitution: the elastic energy left in the ball's vibrations after contact is all that is lost (no
-    # viscosity); measured e = 0.96 with both integrators. SPEC check 6 asks for near 1; > 0.8 at 251 particles.
+    # viscosity); measured e = 0.96 with both integrators. docs/PHYSICS.md, check 6 asks for near 1; > 0.8 at 251 particles.
     assert 0.8 < e < 1.0 + 1e-3
     # no particle crosses the wall: the bottom layer stops at ~0.7 DX (measured 0.68 DX)
     assert lowest > 0.3 * DX

@@ -33,7 +33,7 @@ def raw_scene(**numerics):
 
 
 def courant_limit(p) -> float:
-    """C min_i h_i / c_i with c = sqrt((K + 2 mu (1 - 1/d))/rho), mu = K/2, d = 2 (SPEC section 5), from the state."""
+    """C min_i h_i / c_i with c = sqrt((K + 2 mu (1 - 1/d))/rho), mu = K/2, d = 2 (docs/PHYSICS.md: time step), from the state."""
     c = np.sqrt((p.K + 2.0 * 0.5 * p.K * 0.5) / p.rho)
     return float(COURANT * np.min(p.h / c))
 
@@ -77,7 +77,7 @@ def test_compaction_stays_finite_dissipative_and_compacts(impact):
 
 
 def test_plastic_compaction_stops_at_phi2(impact):
-    # Sigma = +inf at phi >= phi2: the permanent filling factor rho0'/rho_s (seed eq. 7, SPEC section 2) never
+    # Sigma = +inf at phi >= phi2: the permanent filling factor rho0'/rho_s (seed eq. 7, docs/PHYSICS.md: the Sirono model) never
     # passes phi2 (measured max 0.5703)
     assert impact["phi_perm"].max() < PHI2
     # away from the wall (beyond 2h of it) the filling factor stays below phi2 (measured max 0.52)
