@@ -126,8 +126,10 @@ def colour_title(field: str, ndim: int) -> str:
     """The colour bar's title: the field (|field| for a magnitude) and its unit."""
     name = field.replace("_", " ")
     unit = unit_of(field)
-    name = f"|{name}|" if ndim > 1 else name
-    return f"{name} ({unit})" if unit not in (None, "1") else name
+    unit = "" if unit in (None, "1") else unit
+    if ndim > 1:  # two lines: the scalar bar's title is as wide as the bar
+        return f"{name}\n(magnitude{', ' + unit if unit else ''})"
+    return f"{name} ({unit})" if unit else name
 
 
 def scale_length(extent_m: float) -> float:
@@ -245,7 +247,7 @@ def render(snapshot_dir: str | os.PathLike, out_dir: str | os.PathLike | None = 
             pl.add_mesh(pv.Line(a, b), color="black", line_width=3)
         y0 = lo[1] + 0.02 * extent[1]  # the length scale, lower left
         pl.add_mesh(pv.Line([lo[0], y0, 0.0], [lo[0] + bar, y0, 0.0]), color="black", line_width=4)
-        pl.add_point_labels([[lo[0] + 0.5 * bar, y0, 0.0]], [f"{1e3 * bar:g} mm"], show_points=False,
+        pl.add_point_labels([[lo[0] + 0.5 * bar, y0 + 0.03 * extent[1], 0.0]], [f"{1e3 * bar:g} mm"], show_points=False,
                             shape=None, text_color="black", font_size=12, always_visible=True)
         pl.view_xy()
         pl.enable_parallel_projection()

@@ -134,7 +134,7 @@ def test_a_vector_is_drawn_by_its_magnitude_with_its_unit():
     from mpisph.io.render import colour_title, drawn_values
     v = np.array([[3.0, -4.0, 0.0], [0.0, 0.0, -0.5]])
     assert drawn_values(v).tolist() == [5.0, 0.5]  # the colour range is that of |v|, not of the components
-    assert colour_title("velocity", 2) == "|velocity| (m/s)"
+    assert colour_title("velocity", 2) == "velocity\n(magnitude, m/s)"
     assert colour_title("filling_factor", 1) == "filling factor"
 
 
