@@ -12,7 +12,8 @@ leapfrog (drift-kick-drift, 1 full rate evaluation and 1 strain-rate pass per st
   grows every mode by sqrt(1 + (omega dt)^2) per step). In this reading rho and S after a step belong to
   t_{n+1} + dt/2; the first step starts them there with a half step from the initial rates. The strain pass
   reuses the neighbour lists of x*; it does not repeat the EOS, the momentum sum or the neighbour search.
-  The time step comes from the previous evaluation.
+  The time step comes from the previous evaluation. An effect's integrated fields (`Effect.rates`) are advanced
+  with their rates at x*, as v is.
 
 Both finish a step of every rigid body with an exact rigid motion (`mpisph.rigid.rigidify`).
 """
@@ -28,7 +29,9 @@ from .rigid import rigidify
 
 
 def _rate_of(k, name):
-    return {"x": k.dxdt, "v": k.dvdt, "rho": k.drho, "S": k.dS}[name]
+    """The rate of integrated field `name` in the evaluation `k`: the core's, else an effect's (`k.extra`)."""
+    core = {"x": k.dxdt, "v": k.dvdt, "rho": k.drho, "S": k.dS}
+    return core[name] if name in core else k.extra[name]
 
 
 def _rate_rows(k, names, n):
@@ -56,7 +59,7 @@ def predictor_corrector(sim) -> float:
     dt = sim.time_step(q, k1)
     names = tuple(sim.pl.integrated)
     n = q.n_local
-    rows = q.float_row_views(names)  # x, v, rho, S: float64 fields
+    rows = q.float_row_views(names)  # x, v, rho, S and the effects' integrated fields: float64
     y0 = tuple(r[:n].copy() for r in rows)
     _axpy_rows(rows, y0, _rate_rows(k1, names, n), 0.5 * dt)
     k2 = sim.evaluate(q)  # it sends the ghosts their predicted x, v and prepared values
@@ -83,6 +86,8 @@ def leapfrog(sim) -> float:
     q.x[:n] += 0.5 * dt * v0
     k = sim.evaluate(q)  # it sends the ghosts x* and the values prepared from rho and S
     q.v[:n] += dt * k.dvdt
+    for f, rate in k.extra.items():  # the effects' integrated fields: with their rates at x*
+        q.arrays[f][:n] += dt * rate
     sim.refresh(q, ("v",))
     t0 = time.perf_counter()
     drho, dS = sim.solver.strain_rates(q)

@@ -5,27 +5,19 @@ rows are the particles this rank owns; rows `n_local:` are ghosts (halo copies f
 images at walls), whose contents are valid only for the fields the domain layer last refreshed.
 
 Which fields exist is decided by the scene's effects (`mpisph.pipeline`): a switched-off effect allocates
-nothing. Units are SI. In 2D, mass is per unit length (kg/m) and density stays kg/m^3.
+nothing. Each effect declares its own fields (`Effect.field_specs`); this module declares the core's. Units are
+SI. In 2D, mass is per unit length (kg/m) and density stays kg/m^3.
 """
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections.abc import Mapping
 
 import numpy as np
 
+from .fieldspec import FieldSpec
 
-@dataclass(frozen=True)
-class FieldSpec:
-    """What a field is: `shape` is 'scalar', 'vector' (d) or 'tensor' (d x d); `unit` is SI."""
-
-    name: str
-    shape: str
-    dtype: str
-    unit: str
-    description: str
-
-
+#: the core's fields (every effect's own are in its module)
 _SPECS = [
     FieldSpec("gid", "scalar", "int64", "1", "global particle id, unique over all ranks"),
     FieldSpec("mat", "scalar", "int32", "1", "material index into the scene's material table"),
@@ -34,18 +26,10 @@ _SPECS = [
     FieldSpec("m", "scalar", "float64", "kg (3D), kg/m (2D)", "particle mass (per unit length in 2D)"),
     FieldSpec("h", "scalar", "float64", "m", "smoothing length (kernel support 2h)"),
     FieldSpec("rho", "scalar", "float64", "kg/m^3", "density, integrated with the continuity equation"),
-    FieldSpec("S", "tensor", "float64", "Pa", "deviatoric stress tensor (tension positive)"),
-    FieldSpec("rho0p", "scalar", "float64", "kg/m^3", "Sirono reference density rho0' (stress-free density)"),
-    FieldSpec("K", "scalar", "float64", "Pa", "Sirono stored bulk modulus K(rho0')"),
-    FieldSpec("rho_cp", "scalar", "float64", "kg/m^3", "largest density reached in compressive flow (diagnostic)"),
-    FieldSpec("rho_cm", "scalar", "float64", "kg/m^3", "smallest density reached in tensile flow (diagnostic)"),
     FieldSpec("boundary", "scalar", "int8", "1", "1 for boundary particles whose acceleration is zeroed"),
     FieldSpec("body", "scalar", "int32", "1", "rigid-body index, -1 for deformable particles"),
     FieldSpec("piece", "scalar", "int32", "1", "index of the scene's [[bodies]] entry the particle was built in "
               "(the contact effect acts between different pieces)"),
-    FieldSpec("p_peak", "scalar", "float64", "Pa", "largest pressure the particle has had (the contact effect's "
-              "weld record)"),
-    FieldSpec("alpha", "scalar", "float64", "1", "artificial viscosity alpha from the contact rule (seed 4.1)"),
     FieldSpec("work", "scalar", "float64", "1", "neighbour count of the last evaluation (load-balance weight)"),
     FieldSpec("rank", "scalar", "int32", "1", "owning MPI rank (output only)"),
     FieldSpec("p", "scalar", "float64", "Pa", "pressure of the step's last evaluation (output only; compression "
@@ -53,7 +37,40 @@ _SPECS = [
     FieldSpec("x_build", "vector", "float64", "m", "position at the last neighbour-list build (snapshot only: a "
               "resumed run builds the same lists from it)"),
 ]
-FIELDS: dict[str, FieldSpec] = {s.name: s for s in _SPECS}
+CORE_SPECS: dict[str, FieldSpec] = {s.name: s for s in _SPECS}
+
+
+class _Fields(Mapping):
+    """Every field a run can have: the core's (`CORE_SPECS`) and those the registered effects declare
+    (`Effect.field_specs`), looked up in the registry as it is now (a test's `effects.registered` included)."""
+
+    def __init__(self):
+        self._cache = (None, CORE_SPECS)
+
+    def _all(self) -> dict:
+        from .effects import REGISTRY
+        key = tuple(id(e) for e in REGISTRY)
+        if self._cache[0] != key:
+            specs = dict(CORE_SPECS)
+            for e in REGISTRY:
+                for spec in e.field_specs:
+                    if specs.setdefault(spec.name, spec) != spec:
+                        raise ValueError(f"effect {e.name!r} declares field {spec.name!r} anew, differently")
+            self._cache = (key, specs)
+        return self._cache[1]
+
+    def __getitem__(self, name: str) -> FieldSpec:
+        return self._all()[name]
+
+    def __iter__(self):
+        return iter(self._all())
+
+    def __len__(self) -> int:
+        return len(self._all())
+
+
+#: name -> FieldSpec of every field (core and effects'); `shape` also sets how a wall mirror treats it
+FIELDS: Mapping[str, FieldSpec] = _Fields()
 
 #: fields every scene has
 CORE_FIELDS = ("gid", "mat", "x", "v", "m", "h", "rho")

@@ -17,8 +17,10 @@ from . import effects, kernels
 from .effects import CORE
 from .materials import material_table
 from .pair_loop import Options
-from .particles import CORE_FIELDS
+from .particles import CORE_FIELDS, FIELDS
 
+#: the integrated fields whose rates the core's loops compute (`mpisph.solver.Derivatives`)
+CORE_RATES = ("x", "v", "rho", "S")
 #: the core's stage arrays (one row per particle, computed by `prepare`): p (Pa), c (m/s), 1/rho (m^3/kg), V (m^3)
 CORE_STAGE_ARRAYS = {"pressure": "scalar", "c": "scalar", "irho": "scalar", "vol": "scalar"}
 
@@ -28,6 +30,7 @@ class Pipeline:
     options: Options
     fields: tuple[str, ...]  # allocated per-particle fields
     integrated: tuple[str, ...]  # fields advanced by the integrator
+    rates: dict  # integrated field of an effect -> the stage array holding its rate (the core's: x, v, rho, S)
     checked: tuple[str, ...]  # fields whose finiteness is checked after each step
     ghost_fields: tuple[str, ...]  # changing particle fields the pair terms read on ghost rows
     ghost_arrays: tuple[str, ...]  # stage arrays the pair terms read on ghost rows (computed by their owners)
@@ -56,6 +59,7 @@ def build(scene: dict) -> Pipeline:
     ghost_fields = ["x", "v"]
     ghost_arrays = ["pressure", "irho", "vol"]  # the core's pair terms read p_j, 1/rho_j and V_j
     stage_arrays: dict = {}
+    rates: dict = {}
     at = {name: i for i, name in enumerate(CORE)}
     sc: dict = {}
     par: dict = {}
@@ -69,6 +73,7 @@ def build(scene: dict) -> Pipeline:
         ghost_fields += [f for f in e.ghost_fields_for(o) if f not in ghost_fields]
         ghost_arrays += [f for f in e.ghost_arrays if f not in ghost_arrays]
         stage_arrays.update(e.stage_arrays)
+        rates.update(e.rates)
         for name in e.reads_for(o):
             if name not in at:
                 at[name] = len(at)
@@ -100,7 +105,14 @@ def build(scene: dict) -> Pipeline:
         if kind not in ("scalar", "vector", "tensor"):
             raise ValueError(f"ghost array {name!r}: allowed a stage array of one row per particle (scalar, vector "
                              f"or tensor), not {kind!r}")
-    return Pipeline(opts, tuple(fields), tuple(integrated), tuple(checked), tuple(ghost_fields),
+    for name in integrated:
+        if name not in CORE_RATES and name not in rates:
+            raise ValueError(f"integrated field {name!r}: no rate (the core's are {', '.join(CORE_RATES)}; an effect "
+                             "names the stage array of its own fields' rates in Effect.rates)")
+    for name, arr in rates.items():
+        if stage_arrays.get(arr) != FIELDS[name].shape:
+            raise ValueError(f"rate of {name!r}: stage array {arr!r} must be a {FIELDS[name].shape} stage array")
+    return Pipeline(opts, tuple(fields), tuple(integrated), rates, tuple(checked), tuple(ghost_fields),
                     tuple(ghost_arrays), stage_arrays,
                     np.asarray(params, dtype=float), table, int(scene["numerics"]["max_neighbours"]), rigid_ids,
                     tuple(stages))

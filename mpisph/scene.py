@@ -142,8 +142,10 @@ def resolve(raw: dict, source: str = "<scene>") -> dict:
     dim = out["scene"]["dim"]
     if dim not in (2, 3):
         raise ConfigError(f"scene.dim = {dim!r}: allowed 2 or 3")
-    g = out["gravity"]["g"] or [0.0] * (dim - 1) + [-9.81]
-    out["gravity"]["g"] = _vector("gravity.g", g, dim)
+    from . import effects
+    for e in effects.REGISTRY:  # each effect completes its own table (defaults that depend on the dimension)
+        if e.name in out:
+            out[e.name] = e.resolve(out[e.name], dim)
     if not 0 <= out["numerics"]["skin"] < 1:
         raise ConfigError(f"numerics.skin = {out['numerics']['skin']!r}: allowed 0 <= skin < 1 (fraction of h)")
 

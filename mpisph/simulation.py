@@ -25,6 +25,7 @@ the same displacement budget: writing a snapshot never changes the run (bitwise 
 """
 from __future__ import annotations
 
+import functools
 import math
 import time
 
@@ -32,6 +33,7 @@ import numpy as np
 from numba import njit
 
 from . import geometry, kernels, pipeline
+from .effects import Effect
 from .domain import SerialDomain
 from .integrators import INTEGRATORS
 from .neighbours import NeighbourError
@@ -125,8 +127,12 @@ class Simulation:
         self.step = 0
         self.dt = 0.0
         self.dt_next = None
-        self.safeguards = np.zeros(4, dtype=np.int64)  # Sirono: compressive flow, tensile flow, density floor, phi2
-        self.n_limited = 0
+        #: the enabled effects' event counts (Effect.counters), by effect name: this rank's share
+        self.counts = {e.name: np.zeros(len(e.counters), dtype=np.int64)
+                       for e, _ in self.pl.effect_options() if e.counters}
+        #: the enabled effects' time-step limits (Effect.dt_limit), for mpisph.timestep
+        self.dt_limits = tuple((e.name, functools.partial(e.dt_limit, table=self.pl.table, opts=o))
+                               for e, o in self.pl.effect_options() if type(e).dt_limit is not Effect.dt_limit)
         self.n_reflected = 0  # particles put back across a wall plane (Walls.keep_inside)
         self.n_pairs = 0
         self.timings = {"rates": 0.0, "halo": 0.0, "commit": 0.0}
@@ -241,8 +247,8 @@ class Simulation:
         return k
 
     def time_step(self, q: Particles, k) -> float:
-        return global_step(q, k, self.pl.table, self.numerics, self.h_max, self.skin, self.domain, self.step,
-                           self.moved)
+        return global_step(q, k, self.numerics, self.h_max, self.skin, self.domain, self.step, self.moved,
+                           self.dt_limits)
 
     def commit(self, q: Particles, k) -> None:
         """The effects' committed updates (Sirono, von Mises) of the owned rows; keep only owned rows."""
@@ -278,21 +284,33 @@ class Simulation:
         return Particles(self.p.dim, arrays, n)
 
     def counters(self) -> dict:
-        """The run's event counts summed over the ranks (collective): what summary.json reports, kept by a
-        snapshot so that a resumed run reports the whole run."""
-        d = self.domain
-        local = [float(v) for v in self.safeguards] + [float(self.n_limited), float(self.n_reflected),
-                                                       float(self.solver.counters[0]), float(self.n_ghost_rows),
-                                                       float(self.n_pairs)]
-        tot = [int(d.sum(v)) for v in local]
-        return {"safeguards": tot[:4], "n_limited": tot[4], "n_reflected": tot[5], "correction_resets": tot[6],
-                "n_ghost_rows": tot[7], "n_pairs": tot[8], "n_halo_builds": int(self.n_halo_builds)}
+        """The run's event counts summed over the ranks (collective, one reduction): what summary.json reports
+        (each enabled effect's declared counters, by name; the core's), kept by a snapshot so that a resumed
+        run reports the whole run."""
+        local = [int(v) for c in self.counts.values() for v in c]
+        core = [int(self.n_reflected), int(self.solver.counters[0]), int(self.n_ghost_rows), int(self.n_pairs)]
+        tot = [int(v) for v in np.asarray(self.domain.sum(np.array(local + core, dtype=np.int64))).reshape(-1)]
+        effects_tot, core_tot = tot[:len(local)], tot[len(local):]
+        by_effect, k = {}, 0
+        for e, c in self.counts.items():
+            by_effect[e] = effects_tot[k:k + len(c)]
+            k += len(c)
+        return {"effects": by_effect, "n_reflected": core_tot[0], "correction_resets": core_tot[1],
+                "n_ghost_rows": core_tot[2], "n_pairs": core_tot[3], "n_halo_builds": int(self.n_halo_builds)}
+
+    def count(self, name: str) -> int:
+        """This rank's count of the event `name` that an enabled effect declares (`Effect.counters`), 0 when no
+        enabled effect counts it."""
+        for effect, _ in self.pl.effect_options():
+            if name in effect.counters:
+                return int(self.counts[effect.name][effect.counters.index(name)])
+        return 0
 
     def restore_counters(self, c: dict) -> None:
         """Take the totals of `counters` (a resumed run): on rank 0, the other ranks start from zero."""
         root = self.domain.rank == 0
-        self.safeguards[:] = c["safeguards"] if root else 0
-        self.n_limited = c["n_limited"] if root else 0
+        for e, arr in self.counts.items():
+            arr[:] = c["effects"].get(e, [0] * len(arr)) if root else 0
         self.n_reflected = c["n_reflected"] if root else 0
         self.solver.counters[0] = c["correction_resets"] if root else 0
         self.n_ghost_rows = c["n_ghost_rows"] if root else 0

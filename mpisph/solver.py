@@ -37,8 +37,8 @@ class Derivatives:
     dS: np.ndarray | None
     c: np.ndarray  # P-wave speed, m/s
     mu_max: np.ndarray  # largest |mu_ij| of approaching pairs with viscosity, m/s
-    alpha: np.ndarray | None  # per-particle alpha for the time step; None: the material table's
     wall_an: np.ndarray | None = None  # (n, n_walls) push of each non-adhesive wall, m/s^2 (0: no contact)
+    extra: dict = field(default_factory=dict)  # rates of the effects' integrated fields (Effect.rates), owned rows
     n_pairs: int = 0
     timings: dict = field(default_factory=dict)
 
@@ -166,10 +166,7 @@ class LocalSolver:
     def __init__(self, pipeline, table: np.ndarray):
         self.pl = pipeline
         self.opts = pipeline.options
-        self.solid = self.opts.on("solid_stress")  # dS is integrated
-        self.viscous = self.opts.on("viscosity")
-        self.contact_alpha_dt = self.opts.get("viscosity")[:1] == ("contact",)  # the time step reads p.alpha
-        self._no_alpha = np.zeros(0)  # the time step's alpha without viscosity (zeros, kept per n)
+        self.solid = "S" in pipeline.integrated  # the loops' dS output is integrated
         self.table = table
         self.loops = make_loops(self.opts)
         # the compiled loops, as attributes the benchmarks' stage clock can wrap
@@ -208,26 +205,15 @@ class LocalSolver:
             stage.run(self, ev)
         self.last = ev
         n = p.n_local
-        alpha = p.alpha if self.contact_alpha_dt else None
         return Derivatives(ev.dxdt, ev.dvdt, ev.drho, ev.dS if self.solid else None,
-                           ev.arrays["c"][:n], ev.mu_max, self._alpha_for_dt(alpha, n),
-                           ev.wall_an if self.opts.n_walls else None, n_pairs=int(self.nb[0][-1]))
+                           ev.arrays["c"][:n], ev.mu_max, ev.wall_an if self.opts.n_walls else None,
+                           {f: ev.arrays[a][:n] for f, a in self.pl.rates.items()}, n_pairs=int(self.nb[0][-1]))
 
     def _wall_rows(self, walls):
         """(wall_of, wall_tab) for the loops: empty unless a wall is non-adhesive or has a contact alpha."""
         if not self.opts.n_walls:
             return np.zeros(0, dtype=np.int8), np.zeros((0, 4))
         return walls.wall_of, walls.table
-
-    def _alpha_for_dt(self, alpha, n):
-        """The alpha the time step must respect: the contact rule's, none without viscosity, else the table's."""
-        if alpha is not None:
-            return alpha[:n]
-        if not self.viscous:
-            if len(self._no_alpha) != n:
-                self._no_alpha = np.zeros(n)
-            return self._no_alpha
-        return None
 
     def strain_rates(self, p):
         """(drho, dS) of the owned rows from the current velocities, reusing the neighbour lists and the stage

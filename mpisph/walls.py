@@ -2,7 +2,8 @@
 
 Every particle (owned or halo ghost) closer than `reach` to a wall plane gets a mirror image across it:
 x'_a = 2 c - x_a on the wall axis a; free-slip walls reflect the normal velocity (v'_a = -v_a), no-slip walls
-reverse the whole velocity; S'_ab = s_a s_b S_ab with s = -1 on the wall axis; all other fields are copied.
+reverse the whole velocity; any other vector field v'_a = -v_a, any tensor field T'_ab = s_a s_b T_ab with s = -1
+on the wall axis (S among them); scalar fields are copied: a field's declared shape sets its rule.
 Walls are taken in scene order and each one also mirrors the images made by the walls before it, so two
 perpendicular walls (a channel in 3D, a corner) get the doubly reflected images their edge needs.
 Mirror ids set bit 40 + k of the source id for wall k (gid + 2^(40+k)): unique also for images of images, so
@@ -22,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .particles import Particles, row_views
+from .particles import FIELDS, Particles, row_views
 
 GID_BIT = 40  # mirror ids: gid | 2^(GID_BIT + k) for wall k (global ids stay below 2^40)
 
@@ -117,11 +118,11 @@ class Walls:
 
     def _mirror(self, views: tuple, names: tuple, arrays: tuple, dim: int) -> None:
         """Mirror rows of the (n, w) float64 `views` (the fields `names`, then the stage `arrays`) from their
-        sources, wall after wall, each by its kind (`MIRROR_KIND`, `STAGE_KIND`)."""
+        sources, wall after wall, each by its kind (`mirror_kind`, `STAGE_KIND`)."""
         key = (names, tuple(kind for _, _, kind in arrays))
         kind_arr = self._kinds.get(key)
         if kind_arr is None:
-            kinds = [MIRROR_KIND.get(k, COPY) for k in names] + [STAGE_KIND[kind] for _, _, kind in arrays]
+            kinds = [mirror_kind(k) for k in names] + [STAGE_KIND[kind] for _, _, kind in arrays]
             kind_arr = self._kinds[key] = np.array(kinds, dtype=np.int64)
         for k, (start, src) in enumerate(self.stages):
             if len(src):
@@ -138,9 +139,13 @@ class Walls:
                 p.v[rows, a] = -p.v[rows, a]
             else:
                 p.v[rows] = -p.v[rows]
-        if "S" in names and "S" in p:
-            p.S[rows, a, :] *= -1.0
-            p.S[rows, :, a] *= -1.0
+        for name in names:  # the other vectors and the tensors by their declared shape (`mirror_kind`)
+            kind = mirror_kind(name)
+            if kind == VECTOR:
+                p.arrays[name][rows, a] *= -1.0
+            elif kind == STRESS:
+                p.arrays[name][rows, a, :] *= -1.0
+                p.arrays[name][rows, :, a] *= -1.0
         if "gid" in names:
             p.gid[rows] += 1 << (GID_BIT + k)
 
@@ -158,10 +163,20 @@ def _reflect_crossed(x, v, n, axis, c, below):
 
 
 COPY, POSITION, VELOCITY, STRESS, VECTOR = 0, 1, 2, 3, 4
-#: how a mirror row of a float field follows its source (`_transform` spells out the same rules in numpy)
-MIRROR_KIND = {"x": POSITION, "v": VELOCITY, "S": STRESS}
-#: the same for a stage array by its kind: a scalar is copied, a vector and a tensor reflect as true ones
+#: how a mirror row of an array follows its source, by the array's shape: a scalar is copied, a vector and a
+#: tensor reflect as true ones (the stage arrays by their kind, the fields by their FieldSpec's shape)
 STAGE_KIND = {"scalar": COPY, "vector": VECTOR, "tensor": STRESS}
+
+
+def mirror_kind(name: str) -> int:
+    """How the mirror row of field `name` follows its source: the position and the velocity by the wall's rules,
+    any other field by its declared shape (`mpisph.particles.FIELDS`); `_transform` spells out the same rules in
+    numpy."""
+    if name == "x":
+        return POSITION
+    if name == "v":
+        return VELOCITY
+    return STAGE_KIND[FIELDS[name].shape] if name in FIELDS else COPY
 
 
 @njit(cache=True)

@@ -59,9 +59,12 @@ def checked(res: subprocess.CompletedProcess) -> subprocess.CompletedProcess:
     return res
 
 
-def dump_run(scene: Path | str, steps: int, out: Path | str, ranks: int, sets: list[str] = ()) -> dict:
-    """One run of a scene_dumps plan: SCENE for STEPS steps on RANKS ranks with `sets` overrides, saved to OUT."""
-    return {"scene": str(scene), "steps": steps, "out": str(out), "ranks": ranks, "sets": list(sets)}
+def dump_run(scene: Path | str, steps: int, out: Path | str, ranks: int, sets: list[str] = (),
+             effect: str | None = None) -> dict:
+    """One run of a scene_dumps plan: SCENE for STEPS steps on RANKS ranks with `sets` overrides, saved to OUT;
+    `effect` ("FILE.py:NAME") registers an effect a test module defines for the run."""
+    run = {"scene": str(scene), "steps": steps, "out": str(out), "ranks": ranks, "sets": list(sets)}
+    return {**run, "effect": effect} if effect else run
 
 
 def scene_dumps(phases: list[list[dict]], folder: Path, *, ranks: int, timeout: float) -> None:

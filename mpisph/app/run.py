@@ -269,7 +269,7 @@ def run_scene(scene: dict | None, out_dir: str | Path, comm=None, max_steps: int
         "resumed_from": None if meta is None else {"snapshot": Path(meta["path"]).name, "step": int(meta["step"]),
                                                    "time_s": float(meta["time"])},
         "effects": list(sim.pl.stages),
-        "safeguards": _safeguards(sim.counters()),
+        "safeguards": _safeguards(sim, sim.counters()),
         "timings_s": {k: domain.max(v) for k, v in sim.timings.items()},
         "domain_timings_s": {k: domain.max(v) for k, v in sorted(getattr(domain, "timings", {}).items())},
         "imbalance": getattr(domain, "last_imbalance", None),
@@ -293,12 +293,14 @@ def run_scene(scene: dict | None, out_dir: str | Path, comm=None, max_steps: int
     return summary
 
 
-def _safeguards(c: dict) -> dict:
-    """summary.json's safeguard counts from `Simulation.counters`."""
-    s = c["safeguards"]
-    return {"sirono_compressive_flow": s[0], "sirono_tensile_flow": s[1], "density_floor_clamps": s[2],
-            "at_phi2": s[3], "correction_resets": c["correction_resets"], "von_mises_limited": c["n_limited"],
-            "wall_reflections": c["n_reflected"]}
+def _safeguards(sim, c: dict) -> dict:
+    """summary.json's safeguard counts from `Simulation.counters`: every counter the enabled effects declare
+    (`Effect.counters`), by its name, then the core's."""
+    out = {}
+    for effect, _ in sim.pl.effect_options():
+        out.update(zip(effect.counters, c["effects"].get(effect.name, [])))
+    out.update({"correction_resets": c["correction_resets"], "wall_reflections": c["n_reflected"]})
+    return out
 
 
 def _dump_rank(sim, out: Path, domain) -> None:

@@ -70,7 +70,7 @@ def _compression(args, scene, out: Path) -> dict:
     write_csv(out / f"{args.kind}.csv", res.columns, comments)
     summary = {"kind": args.kind, "strain_rate": res.strain_rate, "n_particles": res.n_particles,
                "steps": res.steps, "phi_final": float(phi[-1]), "p_final": float(p[-1]),
-               "safeguards": res.safeguards.tolist(), "curve": curve}
+               "safeguards": res.safeguards, "curve": curve}
     yielded = phi >= mat["phi0"] + 0.01
     rel = p[yielded] / res.array("sigma_of_mean_phi")[yielded] - 1.0
     summary["max_rel_dev_p_vs_sigma"] = float(abs(rel).max()) if rel.size else math.nan
@@ -115,7 +115,7 @@ def _tension(args, scene, out: Path) -> dict:
             "peak_over_sigma_f": res.peak_stress / pred["sigma_f"], "peak_over_T_abs": res.peak_stress / pred["T_abs"],
             "strain_at_peak": res.strain_at_peak, "separated": res.separated,
             "strain_at_separation": res.strain_at_separation, "final_stress": float(res.array("stress")[-1]),
-            "safeguards": res.safeguards.tolist()}
+            "safeguards": res.safeguards}
 
 
 def main(argv: list[str] | None = None) -> int:

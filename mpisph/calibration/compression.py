@@ -140,7 +140,7 @@ class CompressionResult:
     strain_rate: float  # edot, 1/s
     n_particles: int
     columns: dict[str, list] = field(default_factory=dict)
-    safeguards: np.ndarray | None = None
+    safeguards: dict | None = None  # event counts by name (Simulation.count)
     steps: int = 0
 
     def add(self, **values) -> None:
@@ -192,7 +192,7 @@ def run_compression(scene: dict, mode: str = "isotropic", strain_rate: float | N
     core_gid = p.gid[interior_mask(p.x, p.h, interior_factor)]
     core_ext0 = np.ptp(p.x[np.isin(p.gid, core_gid)], axis=0)
     phi0 = float(np.sum(p.m) / np.sum(p.m / p.rho)) / rho_s
-    res = CompressionResult(mode, edot, len(p), safeguards=sim.safeguards)
+    res = CompressionResult(mode, edot, len(p), safeguards=sirono_counts(sim))
 
     def impose():
         q = sim.p
@@ -239,3 +239,9 @@ def run_compression(scene: dict, mode: str = "isotropic", strain_rate: float | N
         record()
     res.steps = sim.step
     return res
+
+
+def sirono_counts(sim) -> dict:
+    """The Sirono safeguard counts of this (serial) run, by name."""
+    return {k: sim.count(k) for k in ("sirono_compressive_flow", "sirono_tensile_flow", "density_floor_clamps",
+                                      "at_phi2")}

@@ -28,7 +28,7 @@ from .. import kernels
 from ..materials import ConfigError
 from ..physics.strength import shear_strength, tensile_strength
 from ..simulation import Simulation
-from .compression import check_box_scene, particle_state
+from .compression import check_box_scene, particle_state, sirono_counts
 
 
 def bar_prediction(row: np.ndarray, phi: float) -> dict[str, float]:
@@ -58,7 +58,7 @@ class TensionResult:
     separated: bool = False
     strain_at_separation: float = math.nan
     steps: int = 0
-    safeguards: np.ndarray | None = None
+    safeguards: dict | None = None  # event counts by name (Simulation.count)
 
     def add(self, **values) -> None:
         for k, v in values.items():
@@ -122,7 +122,7 @@ def run_tension(scene: dict, strain_rate: float = 100.0, grip_layers: int = 2, s
     mu0 = K0 * mat["mu_ratio"]
     nu = poisson_ratio(K0, mu0)
     phi0 = float(p.rho[0]) / rho_s
-    res = TensionResult(strain_rate, len(p), area0, phi0, bar_prediction(row, phi0), safeguards=sim.safeguards)
+    res = TensionResult(strain_rate, len(p), area0, phi0, bar_prediction(row, phi0), safeguards=sirono_counts(sim))
     p.v[:, :-1] = -nu * strain_rate * (p.x[:, :-1] - x_c[:-1])
     p.v[:, -1] = strain_rate * (p.x[:, -1] - x_c[-1])
     reach = kernels.SUPPORT * float(p.h.max())
@@ -183,3 +183,4 @@ def run_tension(scene: dict, strain_rate: float = 100.0, grip_layers: int = 2, s
     sim.check_finite()  # the last step's (advance leaves its collective part to the next step)
     res.steps = sim.step
     return res
+

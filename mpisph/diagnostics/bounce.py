@@ -48,7 +48,7 @@ class Bounce(Resumable):
             if self.partner.index == self.body.index:
                 raise ConfigError(f"diagnostics.target = {cfg['target']!r}: the projectile itself; allowed another "
                                   f"body of the scene")
-            if not sim.pl.options.on("contact"):
+            if "contact_pairs" not in sim.pl.stage_arrays:  # the contact effect's count of contact pairs
                 raise ConfigError(f"diagnostics.target = {cfg['target']!r}: a two-body bounce needs "
                                   f"effects.contact = true (its contact pairs say when the bodies touch)")
             sep = self.body.state(sim)[0] - self.partner.state(sim)[0]
@@ -74,7 +74,7 @@ class Bounce(Resumable):
         self.final = (np.zeros((0, p.dim)), np.zeros(0), np.zeros(0))
         # the elastic-energy bound needs the Sirono state (porosity) of every projectile particle
         mats = np.unique(p.mat[: p.n_local][sel])
-        ok = sim.pl.options.on("porosity") and all(sim.pl.table[int(k), EOS] == EOS_KINDS["sirono"] for k in mats)
+        ok = {"rho0p", "K"} <= set(sim.pl.fields) and all(sim.pl.table[int(k), EOS] == EOS_KINDS["sirono"] for k in mats)
         self.track_energy = sim.domain.min(1.0 if ok else 0.0) > 0  # same decision on every rank
         self.e_el_max, self.e_kin_end, self.e_kin0 = 0.0, None, None
         self._pending = []  # (t, this rank's accumulators) of the steps not yet reduced

@@ -6,7 +6,11 @@ declares
 - its scene key `effects.<name>` (a bool, or one of `choices`) and its own table `[<name>]` of parameters with
   defaults (`params`), which the scene schema is derived from;
 - `options(scene)`: its compile-time constants (hashable), which become part of the pipeline's `Options`;
-- `fields` (per-particle, allocated and migrated), `integrated` (advanced by the integrator), `stage_arrays`
+- `field_specs`: the fields it introduces (`mpisph.fieldspec.FieldSpec`: shape, dtype, unit), which join
+  `mpisph.particles.FIELDS`; a field's shape also sets its wall-mirror rule (a scalar is copied, a vector and a
+  tensor are reflected);
+- `fields` (per-particle, allocated and migrated), `integrated` (advanced by the integrator, each with its rate:
+  the core's for x, v, rho and S, else the stage array named in `rates`), `stage_arrays`
   (scratch per evaluation, one row per owned + ghost row) and what its pair terms read on ghost rows:
   `ghost_fields` (particle fields as they are) and `ghost_arrays` (stage arrays that `prepare` computes). Each
   evaluation runs `prepare` on the owned rows only, then sends both to the ghosts in one message (and mirrors
@@ -26,7 +30,15 @@ declares
     `kinematic_correct(...)`                       the same in the strain pass
     `kinematic_finish(i, st, sc, G, out)`          after the pairs (rates and strain pass), out = (drho, dS)
     `finish(i, st, sc, acc, out)`                  after the pairs (rates), out = (dxdt, dvdt, mu_max)
-  and Python hooks `commit(sim, q)` (after a step) and `check(scene)` (combinations it needs).
+  each compiled with `compiled(b, fn)`, which derives its numba cache id from the effect, the term and the build;
+- Python hooks: `resolve(table, dim)` (its parameter table, completed), `check(scene)` (combinations it needs),
+  `initialise(p, table)` (its fields of new particles), `commit(sim, q)` (after a step), `dt_limit(p, rates,
+  table, opts)` (its limit on the time step, taken with the core's by `mpisph.timestep`);
+- `counters`: the names of the event counts it reports (summary.json's safeguards); its hooks add to
+  `sim.counts[name]`.
+
+Nothing outside this package names an effect: the integrator, the wall mirrors, the time step and the summary read
+these declarations.
 
 The pair loop (`mpisph.pair_loop`) is one skeleton that calls the composition of the enabled effects' terms in
 registry order; an effect that is off is not part of the composition (its code does not exist in the
@@ -68,15 +80,10 @@ def by_name(name: str) -> Effect:
 
 @contextlib.contextmanager
 def registered(effect: Effect):
-    """Add `effect` to the end of the registry for the duration of a `with` block (tests)."""
-    from ..particles import FIELDS
-    added = [s for s in effect.field_specs if s.name not in FIELDS]
-    for s in added:
-        FIELDS[s.name] = s
+    """Add `effect` to the end of the registry for the duration of a `with` block (tests); its fields join
+    `mpisph.particles.FIELDS` with it, as every registered effect's do."""
     REGISTRY.append(effect)
     try:
         yield effect
     finally:
         REGISTRY.remove(effect)
-        for s in added:
-            FIELDS.pop(s.name, None)

@@ -13,7 +13,7 @@ from ..materials import ConfigError
 from ..physics.artificial_stress import artificial_stress_tensor_into
 from .base import H, P, PARAMS, Build, Effect
 from .base import M as MASS
-from .compose import stable, term
+from .compose import term
 
 
 class ArtificialStress(Effect):
@@ -41,7 +41,7 @@ class ArtificialStress(Effect):
                     sig[a, c] = Sl[i, a, c]
                 sig[a, a] -= pi
             artificial_stress_tensor_into(sig, params[P0], DIM, Rr[i], st[EVAL][0], st[EVEC][0])
-        return stable(prepare, "astress.prepare|" + b.key("artificial_stress"))
+        return self.compiled(b, prepare)
 
     def row(self, b: Build):
         DIM, KIND, P0, S0 = b.dim, b.kernel, b.par["artificial_stress"], b.sc["artificial_stress"]
@@ -50,7 +50,7 @@ class ArtificialStress(Effect):
         def row(i, st, sc, counters):
             h, params = st[H], st[PARAMS]
             sc[S0] = 1.0 / w(params[P0 + 1], h[i], DIM, KIND)  # 1/W(dp, h_i), for the pairs of equal h
-        return stable(row, "astress.row|" + b.key("artificial_stress"))
+        return self.compiled(b, row)
 
     def pair(self, b: Build):
         DIM, KIND, R, P0, S0 = b.dim, b.kernel, b.at["R"], b.par["artificial_stress"], b.sc["artificial_stress"]
@@ -76,7 +76,7 @@ class ArtificialStress(Effect):
                 for c in range(DIM):
                     s += (Rr[i, a, c] + Rr[j, a, c]) * inv_rr * gw[c]
                 accs[sk, a] += mj * fn * s
-        return stable(pair, "astress.pair|" + b.key("artificial_stress"))
+        return self.compiled(b, pair)
 
 
 EFFECT = ArtificialStress("artificial_stress", __doc__.splitlines()[0], params={"epsilon": 0.3, "exponent": 4.0},

@@ -55,7 +55,12 @@ class Effect:
     ghost_arrays: tuple = ()  # stage arrays (its own or the core's "pressure", "c", "irho", "vol") its pair terms
     # read on ghost rows: `prepare` computes them on the owned rows only, and the owners send them with the fields
     scratch: int = 0  # float slots per owned row in sc
-    field_specs: tuple = ()  # particles.FieldSpec of new fields this effect introduces
+    field_specs: tuple = ()  # fieldspec.FieldSpec of the fields this effect introduces (their shape sets the
+    # wall-mirror rule: a scalar is copied, a vector and a tensor are reflected)
+    rates: dict = field(default_factory=dict)  # integrated field -> the stage array (same shape) its terms fill
+    # with the field's rate (x, v, rho and S have the core's rates)
+    counters: tuple = ()  # names of the event counts it reports in summary.json's safeguards; its hooks add to
+    # sim.counts[name] (an int64 array of that length, summed over the ranks at the end)
     checked: tuple = ()  # fields, besides the integrated ones, whose finiteness is checked after each step
     absorbs_pressure: bool = False  # its pair term adds the pressure force too (the core's is then left out)
     needs_w: bool = False  # its pair term reads the kernel value wr (computed once per pair for all effects)
@@ -74,6 +79,11 @@ class Effect:
     def values(self, scene: dict) -> tuple[float, ...]:
         """Scalar run-time parameters put in `params` (only asked when enabled)."""
         return tuple(float(scene[self.name][k]) for k in self.params if isinstance(self.params[k], float))
+
+    def resolve(self, table: dict, dim: int) -> dict:
+        """This effect's `[name]` table of a scene, typed, with what its defaults depend on filled in (e.g. the
+        dimension); raises ConfigError for a bad value. Default: as given."""
+        return table
 
     def check(self, scene: dict) -> None:
         """Raise ConfigError where the scene lacks what this effect needs (only asked when enabled)."""
@@ -97,8 +107,22 @@ class Effect:
     def ghost_fields_for(self, opts: tuple) -> tuple[str, ...]:
         return self.ghost_fields
 
+    def dt_limit(self, p, rates, table, opts: tuple):
+        """This effect's limit on the time step, (dt in s, row of the limiting owned particle) over the owned rows
+        of `p` with the evaluation `rates` (`mpisph.solver.Derivatives`), or None for no limit (the default).
+        `mpisph.timestep` takes the smallest of the core's and the enabled effects' limits."""
+        return None
+
     def initialise(self, p, table) -> None:
         """Set this effect's fields of freshly built particles (default: zeros, as allocated)."""
+
+    def compiled(self, b: Build, dispatcher, variant: str = ""):
+        """`dispatcher` (a term of this effect, compiled for the build `b`) with its numba cache id derived from
+        the effect, the term (the function's name, plus `variant` where one factory makes several) and the
+        build's key (`Build.key`): `<effect>.<term><variant>|<key>`. The id is checked unique
+        (`mpisph.effects.compose.stable`)."""
+        from .compose import stable
+        return stable(dispatcher, f"{self.name}.{dispatcher.py_func.__name__}{variant}|{b.key(self.name)}")
 
     # ---- numba factories (None: no such term) -------------------------------------------------------------
     def eos_state(self, b: Build):

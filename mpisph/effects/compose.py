@@ -20,14 +20,25 @@ ARITY = {"prepare": 2, "row": 4, "correct": 6, "kinematic_correct": 6, "kinemati
          "kinematic_finish": 5, "finish": 5, "before_pairs": 2}
 
 
+#: cache id -> (module, qualified name, code) of the function it was given to: one id, one function
+_IDS: dict[str, tuple] = {}
+
+
 def stable(dispatcher, key: str):
     """Give `dispatcher` a deterministic id built from `key` (see the module docstring); returns it.
 
-    numba pickles a dispatcher with its Python function by value, including the njit functions that function
-    calls (transitively); those get ids from their module and name here too, before anything could have
-    drawn a random one."""
-    _stable_globals(dispatcher.py_func)
-    dispatcher._set_uuid("mpisph-" + hashlib.sha256(key.encode()).hexdigest()[:32])
+    An id names one function: giving it to a different one raises ValueError (numba would load the first one's
+    machine code for the second). The effects' ids are derived (`Effect.compiled`). numba pickles a dispatcher
+    with its Python function by value, including the njit functions that function calls (transitively); those
+    get ids from their module and name here too, before anything could have drawn a random one."""
+    f = dispatcher.py_func
+    who = (f.__module__, f.__qualname__, f.__code__.co_code)
+    uid = "mpisph-" + hashlib.sha256(key.encode()).hexdigest()[:32]
+    if _IDS.setdefault(uid, who) != who:
+        raise ValueError(f"numba cache id {key!r} given to {f.__module__}.{f.__qualname__} is taken by "
+                         f"{_IDS[uid][0]}.{_IDS[uid][1]}")
+    _stable_globals(f)
+    dispatcher._set_uuid(uid)
     return dispatcher
 
 
@@ -50,7 +61,10 @@ def noop(kind: str):
 
 
 def chain(kind: str, f, g):
-    """A term that runs f then g (both of kind `kind`)."""
+    """A term that runs f then g (both of kind `kind`).
+
+    One copy per arity, spelt out: numba's `inline="always"` rejects `*args`, and the chain must be inlined so
+    that the state tuple is not passed through a call per pair."""
     n = ARITY[kind]
     if n == 2:
         @term

@@ -33,10 +33,11 @@ import warnings
 
 from numba import njit
 
+from ..fieldspec import FieldSpec
 from ..materials import EOS, EOS_KINDS, ConfigError
 from ..scene_checks import SceneWarning
 from .base import MAT, P, PARAMS, TABLE, WALL_OF, WALL_TAB, Build, Effect
-from .compose import stable, term
+from .compose import term
 
 SIRONO = EOS_KINDS["sirono"]
 
@@ -72,7 +73,7 @@ class Contact(Effect):
             pk, pres = st[PK], st[P]
             if pres[i] > pk[i]:
                 pk[i] = pres[i]
-        return stable(prepare, "contact.prepare|" + b.key("contact"))
+        return self.compiled(b, prepare)
 
     def row(self, b: Build):
         CNT = b.at["contact_pairs"]
@@ -80,7 +81,7 @@ class Contact(Effect):
         @term
         def row(i, st, sc, counters):
             st[CNT][i] = 0.0
-        return stable(row, "contact.row|" + b.key("contact"))
+        return self.compiled(b, row)
 
     def pair_gate(self, b: Build):
         DIM = b.dim
@@ -101,7 +102,7 @@ class Contact(Effect):
             @njit(inline="always")
             def deviatoric_normal(i, j, dx, r2, st):
                 return 0.0
-        stable(deviatoric_normal, f"contact.deviatoric_normal{int(solid)}|" + b.key("contact"))
+        self.compiled(b, deviatoric_normal, variant=str(int(solid)))
 
         @njit(inline="always")
         def welded(i, j, st):
@@ -110,7 +111,7 @@ class Contact(Effect):
             p_i = pk[i] if por_i or not por_j else math.inf  # the porous side decides a dust-glass pair
             p_j = pk[j] if por_j or not por_i else math.inf
             return min(p_i, p_j) >= st[PARAMS][PW]
-        stable(welded, "contact.welded|" + b.key("contact"))
+        self.compiled(b, welded)
 
         @term
         def gate(i, j, vr, dx, r2, st):
@@ -129,9 +130,14 @@ class Contact(Effect):
             if tn <= 0.0:
                 return 2
             return 1 if vr < 0.0 else 0
-        return stable(gate, "contact.gate|" + b.key("contact"))
+        return self.compiled(b, gate)
 
 
-EFFECT = Contact("contact", __doc__.splitlines()[0], params={"weld_pressure": 3.0e3},
+#: the fields this effect introduces
+SPECS = (
+    FieldSpec("p_peak", "scalar", "float64", "Pa", "largest pressure the particle has had (the weld record)"),
+)
+
+EFFECT = Contact("contact", __doc__.splitlines()[0], field_specs=SPECS, params={"weld_pressure": 3.0e3},
                  fields=("piece", "p_peak"), stage_arrays={"contact_pairs": "scalar"}, ghost_fields=("p_peak",),
                  reads_walls=True)

@@ -4,12 +4,22 @@
 """
 from __future__ import annotations
 
+import math
 
+
+from ..materials import ConfigError
 from .base import PARAMS, Build, Effect
-from .compose import stable, term
+from .compose import term
 
 
 class Gravity(Effect):
+    def resolve(self, table, dim):
+        g = table["g"] or [0.0] * (dim - 1) + [-9.81]
+        if not isinstance(g, list) or len(g) != dim or not all(
+                isinstance(c, (int, float)) and not isinstance(c, bool) and math.isfinite(c) for c in g):
+            raise ConfigError(f"gravity.g = {g!r}: must be a list of {dim} finite numbers (m/s^2)")
+        return {**table, "g": [float(c) for c in g]}
+
     def options(self, scene):
         return (True,)
 
@@ -24,7 +34,7 @@ class Gravity(Effect):
             g, dvdt = st[PARAMS], out[1]
             for a in range(DIM):
                 dvdt[i, a] += g[P0 + a]
-        return stable(finish, "gravity.finish|" + b.key("gravity"))
+        return self.compiled(b, finish)
 
 
 EFFECT = Gravity("gravity", __doc__.splitlines()[0], params={"g": []})

@@ -1,7 +1,7 @@
 """Plasticity: von Mises limiting of the deviatoric stress by the shear strength Y(phi) (docs/PHYSICS.md: the Sirono model).
 
 In every stage the pair terms read S limited to |S| <= Y (`limit_deviator` on the stage copy `Slim`); after each
-step the integrated S itself is limited (`limit_all`), counted in `n_limited`.
+step the integrated S itself is limited (`limit_all`), counted in summary.json's `von_mises_limited`.
 """
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ from ..physics import plasticity
 from ..physics.plasticity import limit_deviator
 from ..physics.strength import shear_strength
 from .base import MAT, RHO, TABLE, Build, Effect
-from .compose import stable, term
+from .compose import term
 
 
 class Plasticity(Effect):
@@ -39,10 +39,10 @@ class Plasticity(Effect):
             if row[MT.SHEAR_MODEL] >= 0.0:
                 y = shear_strength(rho[i] / row[MT.RHO0], row)
                 limit_deviator(Sl, i, y, int(row[MT.LIMITER]), DIM)
-        return stable(prepare, "plasticity.prepare|" + b.key("plasticity"))
+        return self.compiled(b, prepare)
 
     def commit(self, sim, q, opts):
-        sim.n_limited += plasticity.limit_all(q.n_local, q.mat, q.rho, q.S, sim.pl.table, q.dim)
+        sim.counts[self.name][0] += plasticity.limit_all(q.n_local, q.mat, q.rho, q.S, sim.pl.table, q.dim)
 
 
-EFFECT = Plasticity("plasticity", __doc__.splitlines()[0], reads=("Slim",))
+EFFECT = Plasticity("plasticity", __doc__.splitlines()[0], reads=("Slim",), counters=("von_mises_limited",))

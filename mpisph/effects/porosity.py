@@ -7,10 +7,11 @@ and T(phi) in tensile flow (`mpisph.physics.sirono.commit_all`). rho_c+ / rho_c-
 from __future__ import annotations
 
 
+from ..fieldspec import FieldSpec
 from ..materials import ConfigError
 from ..physics import sirono
 from .base import Build, Effect
-from .compose import stable, term
+from .compose import term
 
 
 class Porosity(Effect):
@@ -37,15 +38,24 @@ class Porosity(Effect):
         def eos_state(i, st):
             rho0p, K = st[R0P], st[KK]
             return rho0p[i], K[i]
-        return stable(eos_state, "porosity.eos_state|" + b.key("porosity"))
+        return self.compiled(b, eos_state)
 
     def initialise(self, p, table):
         p.rho0p[:], p.K[:], p.rho_cp[:], p.rho_cm[:] = sirono.initial_state(len(p), p.mat, p.rho, table)
 
     def commit(self, sim, q, opts):
         n = q.n_local
-        sirono.commit_all(n, q.mat, q.rho, q.rho0p, q.K, q.rho_cp, q.rho_cm, sim.pl.table, sim.safeguards)
+        sirono.commit_all(n, q.mat, q.rho, q.rho0p, q.K, q.rho_cp, q.rho_cm, sim.pl.table, sim.counts[self.name])
 
 
-EFFECT = Porosity("porosity", __doc__.splitlines()[0], fields=("rho0p", "K", "rho_cp", "rho_cm"),
-                  reads=("rho0p", "K"), checked=("rho0p", "K"))
+#: the fields this effect introduces
+SPECS = (
+    FieldSpec("rho0p", "scalar", "float64", "kg/m^3", "Sirono reference density rho0' (stress-free density)"),
+    FieldSpec("K", "scalar", "float64", "Pa", "Sirono stored bulk modulus K(rho0')"),
+    FieldSpec("rho_cp", "scalar", "float64", "kg/m^3", "largest density reached in compressive flow (diagnostic)"),
+    FieldSpec("rho_cm", "scalar", "float64", "kg/m^3", "smallest density reached in tensile flow (diagnostic)"),
+)
+
+EFFECT = Porosity("porosity", __doc__.splitlines()[0], field_specs=SPECS, fields=("rho0p", "K", "rho_cp", "rho_cm"),
+                  reads=("rho0p", "K"), checked=("rho0p", "K"),
+                  counters=("sirono_compressive_flow", "sirono_tensile_flow", "density_floor_clamps", "at_phi2"))

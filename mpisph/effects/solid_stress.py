@@ -11,11 +11,12 @@ from __future__ import annotations
 
 from numba import njit
 
+from ..fieldspec import FieldSpec
 from ..physics.eos import bulk_stiffness, p_wave_speed
 from ..physics.strength import shear_modulus
 from .base import C, MAT, P, RHO, TABLE, Build, Effect
 from .base import M as MASS
-from .compose import stable, term
+from .compose import term
 
 
 @njit(inline="always")  # compiled into the cached terms that call it
@@ -39,8 +40,8 @@ def stress_rate(i, G, mu_i, Slim, dS, dim):
             dS[i, a, b] = 2.0 * mu_i * e + rot
 
 
-def velocity_gradient_term(b: Build, key: str):
-    """The pair term of the raw velocity gradient, G_raw^ac -= V_j v_ij^a (grad W_ij)^c, into sink ck."""
+def velocity_gradient_term(effect: Effect, b: Build):
+    """`effect`'s pair term of the raw velocity gradient, G_raw^ac -= V_j v_ij^a (grad W_ij)^c, into sink ck."""
     DIM = b.dim
 
     @term
@@ -48,7 +49,7 @@ def velocity_gradient_term(b: Build, key: str):
         for a in range(DIM):
             for c in range(DIM):
                 Gs[ck, a, c] -= vol_j * dv[a] * cg[c]
-    return stable(kinematic_pair, key)
+    return effect.compiled(b, kinematic_pair)
 
 
 class SolidStress(Effect):
@@ -69,10 +70,10 @@ class SolidStress(Effect):
                     Sl[i, a, c] = Si[i, a, c]
             k_i = EOS(i, st)[1]
             c_[i] = p_wave_speed(rho[i], k_i, table[mat[i]], DIM, True)
-        return stable(prepare, "solid.prepare|" + b.key("solid_stress"))
+        return self.compiled(b, prepare)
 
     def kinematic_pair(self, b: Build):
-        return velocity_gradient_term(b, "solid.kinematic_pair|" + b.key("solid_stress"))
+        return velocity_gradient_term(self, b)
 
     def pair(self, b: Build):
         DIM, SL = b.dim, b.at["Slim"]
@@ -87,7 +88,7 @@ class SolidStress(Effect):
                 for c in range(DIM):
                     s += (Sl[i, a, c] + Sl[j, a, c]) * gw[c]
                 accs[sk, a] += mj * (s * inv_rr)
-        return stable(pair, "solid.pair|" + b.key("solid_stress"))
+        return self.compiled(b, pair)
 
     def kinematic_finish(self, b: Build):
         DIM, SL, EOS = b.dim, b.at["Slim"], b.eos_state
@@ -99,9 +100,14 @@ class SolidStress(Effect):
             row = table[mat[i]]
             mu_i = shear_modulus(bulk_stiffness(rho[i], k_i, row), row)
             stress_rate(i, G, mu_i, Sl, dS, DIM)
-        return stable(kinematic_finish, "solid.kinematic_finish|" + b.key("solid_stress"))
+        return self.compiled(b, kinematic_finish)
 
 
-EFFECT = SolidStress("solid_stress", __doc__.splitlines()[0], default=True, fields=("S",), integrated=("S",),
+#: the fields this effect introduces
+SPECS = (
+    FieldSpec("S", "tensor", "float64", "Pa", "deviatoric stress tensor (tension positive)"),
+)
+
+EFFECT = SolidStress("solid_stress", __doc__.splitlines()[0], field_specs=SPECS, default=True, fields=("S",), integrated=("S",),
                      stage_arrays={"Slim": "tensor"}, reads=("S", "Slim"), ghost_arrays=("Slim",),
                      absorbs_pressure=True)

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from ..physics.correction import safeguarded_inverse_transpose
 from .base import VOL, Build, Effect
-from .compose import stable, term
+from .compose import term
 from .solid_stress import velocity_gradient_term
 
 
@@ -34,7 +34,7 @@ class TensorialCorrection(Effect):
             for a in range(DIM):
                 for c in range(DIM):
                     Mm[a, c] = 0.0
-        return stable(row, "tcorr.row|" + b.key("tensorial_correction"))
+        return self.compiled(b, row)
 
     def pair(self, b: Build):
         DIM, MM = b.dim, b.at["Mm"]
@@ -47,12 +47,12 @@ class TensorialCorrection(Effect):
                 va = vj * dx[a]  # (grad W_ij = f dx), so the upper triangle is summed and mirrored after the pairs
                 for c in range(a, DIM):
                     Mm[a, c] -= va * gw[c]
-        return stable(pair, "tcorr.pair|" + b.key("tensorial_correction"))
+        return self.compiled(b, pair)
 
     def kinematic_pair(self, b: Build):
         if "solid_stress" in b.options:
             return None  # solid stress sums the raw velocity gradient already
-        return velocity_gradient_term(b, "tcorr.kinematic_pair|" + b.key("tensorial_correction"))
+        return velocity_gradient_term(self, b)
 
     def correct(self, b: Build):
         return self._apply(b, compute=True)
@@ -87,7 +87,7 @@ class TensorialCorrection(Effect):
             for a in range(DIM):
                 for c in range(DIM):
                     G[a, c] = tmp[a, c]
-        return stable(correct, f"tcorr.correct{int(compute)}|" + b.key("tensorial_correction"))
+        return self.compiled(b, correct, variant=str(int(compute)))
 
 
 EFFECT = TensorialCorrection("tensorial_correction", __doc__.splitlines()[0], reads=("Cm", "Mm"),

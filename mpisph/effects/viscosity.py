@@ -10,13 +10,16 @@ mu_max (the largest |mu_ij| of an approaching pair with alpha_ij > 0) feeds the 
 """
 from __future__ import annotations
 
+import numpy as np
+from numba import njit
 
 from .. import materials as MT
+from ..fieldspec import FieldSpec
 from ..kernels import SUPPORT
 from ..materials import ConfigError
 from .base import C, H, MAT, RHO, TABLE, X, Build, Effect
 from .base import M as MASS
-from .compose import stable, term
+from .compose import term
 
 
 class Viscosity(Effect):
@@ -79,7 +82,7 @@ class Viscosity(Effect):
                             if walls and wall_of[j] >= 0:
                                 ai = max(ai, wall_tab[wall_of[j], 3])
                 alpha[i] = ai
-        return stable(contact_alpha, "viscosity.contact_alpha|" + b.key("viscosity"))
+        return self.compiled(b, contact_alpha)
 
     def row(self, b: Build):
         S0 = b.sc["viscosity"]
@@ -87,7 +90,7 @@ class Viscosity(Effect):
         @term
         def row(i, st, sc, counters):
             sc[S0] = 0.0
-        return stable(row, "viscosity.row|" + b.key("viscosity"))
+        return self.compiled(b, row)
 
     def pair(self, b: Build):
         DIM, S0 = b.dim, b.sc["viscosity"]
@@ -116,7 +119,7 @@ class Viscosity(Effect):
                     accs[sk, a] += s * gw[a]
                 if aij > 0.0 and -mu > sc[S0]:
                     sc[S0] = -mu
-        return stable(pair, "viscosity.pair|" + b.key("viscosity"))
+        return self.compiled(b, pair)
 
     def finish(self, b: Build):
         S0 = b.sc["viscosity"]
@@ -125,9 +128,40 @@ class Viscosity(Effect):
         def finish(i, st, sc, acc, out):
             mu_max = out[2]
             mu_max[i] = sc[S0]
-        return stable(finish, "viscosity.finish|" + b.key("viscosity"))
+        return self.compiled(b, finish)
 
 
-EFFECT = Viscosity("viscosity", __doc__.splitlines()[0], default="off", choices=("off", "all", "contact"),
+    def dt_limit(self, p, rates, table, opts):
+        """min_i h_i / (c_i + 1.2 (alpha_i c_i + beta_i max_j |mu_ij|)) over the owned rows and its row: no Courant
+        factor (with alpha = 1 it is 0.45 h/c, and the courant limit 0.3 h/c rules); alpha per particle with the
+        contact rule, else the material's."""
+        alpha = p.alpha[:p.n_local] if self.mode(opts) == "contact" else _NO_ALPHA
+        return _viscosity_limit(p.h, rates.c, alpha, p.mat, table, rates.mu_max)
+
+
+_NO_ALPHA = np.zeros(0)  # `_viscosity_limit`: alpha from the material table
+
+
+@njit(cache=True)
+def _viscosity_limit(h, c, alpha, mat, table, mu_max):
+    """(min dt, first row) of h_i / (c_i + 1.2 (alpha_i c_i + beta_i mu_max_i)) over the rows of mu_max (s)."""
+    own_alpha = alpha.shape[0] > 0
+    dtv, iv = np.inf, 0
+    for i in range(mu_max.shape[0]):
+        a_i = alpha[i] if own_alpha else table[mat[i], MT.ALPHA]
+        sig = c[i] + 1.2 * (a_i * c[i] + table[mat[i], MT.BETA] * mu_max[i])
+        if sig > 0.0:
+            t = h[i] / sig
+            if t < dtv:
+                dtv, iv = t, i
+    return dtv, iv
+
+
+#: the fields this effect introduces
+SPECS = (
+    FieldSpec("alpha", "scalar", "float64", "1", "artificial viscosity alpha from the contact rule (seed 4.1)"),
+)
+
+EFFECT = Viscosity("viscosity", __doc__.splitlines()[0], field_specs=SPECS, default="off", choices=("off", "all", "contact"),
                    scratch=1, ghost_fields=("rho",), ghost_arrays=("c",),
                    bench=("all", {"alpha": 1.0, "beta": 2.0}))

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from .base import PARAMS, RHO, Build, Effect
 from .base import M as MASS
-from .compose import stable, term
+from .compose import term
 
 
 class Xsph(Effect):
@@ -24,7 +24,7 @@ class Xsph(Effect):
         def row(i, st, sc, counters):
             for a in range(DIM):
                 sc[S0 + a] = 0.0
-        return stable(row, "xsph.row|" + b.key("xsph"))
+        return self.compiled(b, row)
 
     def pair(self, b: Build):
         DIM, S0 = b.dim, b.sc["xsph"]
@@ -35,7 +35,7 @@ class Xsph(Effect):
             wij = wr * m[j] / (0.5 * (rho[i] + rho[j]))
             for a in range(DIM):
                 sc[S0 + a] -= wij * dv[a]
-        return stable(pair, "xsph.pair|" + b.key("xsph"))
+        return self.compiled(b, pair)
 
     def finish(self, b: Build):
         DIM, S0, P0 = b.dim, b.sc["xsph"], b.par["xsph"]
@@ -46,7 +46,7 @@ class Xsph(Effect):
             eps = params[P0]
             for a in range(DIM):
                 dxdt[i, a] += eps * sc[S0 + a]
-        return stable(finish, "xsph.finish|" + b.key("xsph"))
+        return self.compiled(b, finish)
 
 
 EFFECT = Xsph("xsph", __doc__.splitlines()[0], params={"epsilon": 0.5}, scratch=3, needs_w=True,

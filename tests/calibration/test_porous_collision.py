@@ -57,7 +57,7 @@ def test_porous_collision_conserves_and_completes():
     # filling factor bounds (measured: 0.1499 .. 0.499 at the first contact particles)
     assert phi_hi <= phi2
     assert phi_lo >= floor * (1.0 - 1e-12)
-    assert sim.safeguards[2] == 0  # the density floor never had to clamp
+    assert sim.count("density_floor_clamps") == 0  # the density floor never had to clamp
     assert phi_hi > 0.2  # the contact compacted (the test ran a real collision)
     for name in ("x", "v", "rho", "S", "rho0p", "K"):
         assert np.isfinite(sim.p.arrays[name]).all(), name

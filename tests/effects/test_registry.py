@@ -2,6 +2,7 @@
 allocates its field, runs its pair and finishing terms inside the compiled pair loop, and is absent when off;
 every registered effect is "off = absent"."""
 import math
+import tomllib
 
 import numpy as np
 import pytest
@@ -136,3 +137,128 @@ def test_schema_comes_from_the_registry():
         if e.choices:
             assert choices[("effects", e.name)] == e.choices
         assert {(e.name, k) for k in e.positive} <= positive
+
+
+class Tracer(Effect):
+    """Toy effect that owns everything about itself: a tracer vector q (m/s) per particle, integrated,
+    dq_i/dt = (sum_j V_j q_j W_ij - q_i) / tau, started at the initial velocity; a time-step limit
+    dt <= [tracer].dt_cap (s); and a counter of the particles with |q| > [tracer].threshold after each step
+    (`tracer_fast`). A wall's mirror rows carry q reflected, because q is declared a vector."""
+
+    def options(self, scene):
+        return (True, float(scene["tracer"]["dt_cap"]), float(scene["tracer"]["threshold"]))
+
+    def values(self, scene):
+        return (float(scene["tracer"]["tau"]),)
+
+    def initialise(self, p, table):
+        p.tracer_q[:] = p.v
+
+    def row(self, b: Build):
+        DIM, S0 = b.dim, b.sc["tracer"]
+
+        @njit(cache=True)
+        def row(i, st, sc, counters):
+            for a in range(DIM):
+                sc[S0 + a] = 0.0
+        return self.compiled(b, row)
+
+    def pair(self, b: Build):
+        DIM, S0, Q, VOL_ = b.dim, b.sc["tracer"], b.at["tracer_q"], effects.VOL
+
+        @njit(cache=True)
+        def pair(i, j, sk, r, r2, hij, wr, inv_rr, dx, dv, gw, st, sc, accs):
+            for a in range(DIM):
+                sc[S0 + a] += st[VOL_][j] * st[Q][j, a] * wr
+        return self.compiled(b, pair)
+
+    def finish(self, b: Build):
+        DIM, S0, P0, Q, DQ = b.dim, b.sc["tracer"], b.par["tracer"], b.at["tracer_q"], b.at["tracer_dq"]
+
+        @njit(cache=True)
+        def finish(i, st, sc, acc, out):
+            tau = st[PARAMS][P0]
+            for a in range(DIM):
+                st[DQ][i, a] = (sc[S0 + a] - st[Q][i, a]) / tau
+        return self.compiled(b, finish)
+
+    def dt_limit(self, p, rates, table, opts):
+        return opts[1], 0
+
+    def commit(self, sim, q, opts):
+        n = q.n_local
+        sim.counts[self.name][0] += int(np.count_nonzero(np.sum(q.tracer_q[:n] ** 2, axis=1) > opts[2] ** 2))
+
+
+TRACER = Tracer("tracer", "toy tracer vector, integrated, with a time-step limit and a counter",
+                params={"tau": 2e-4, "dt_cap": 1.5e-5, "threshold": 0.25}, positive=("tau", "dt_cap"),
+                field_specs=(FieldSpec("tracer_q", "vector", "float64", "m/s", "toy tracer"),),
+                fields=("tracer_q",), integrated=("tracer_q",), rates={"tracer_q": "tracer_dq"},
+                stage_arrays={"tracer_dq": "vector"}, reads=("tracer_q", "tracer_dq"), ghost_fields=("tracer_q",),
+                needs_w=True, scratch=2, counters=("tracer_fast",))
+TRACER_SCENE = """
+[scene]
+dim = 2
+t_end = 1.5e-3
+[effects]
+solid_stress = false
+tracer = true
+[numerics]
+courant = 0.2
+[materials.gas]
+eos = "linear"
+K0 = 1.0e4
+rho0 = 1000.0
+[[bodies]]
+shape = "rectangle"
+material = "gas"
+center = [0.0, 0.0]
+size = [6.0e-3, 4.0e-3]
+spacing = 5.0e-4
+velocity = [0.1, -0.3]
+[[walls]]
+axis = "y"
+position = -2.7e-3
+side = "below"
+"""
+
+
+def test_tracer_owns_its_field_integration_limit_and_counter(tmp_path):
+    """Serial: the declared vector field is allocated, reflected on the wall's mirrors, integrated with the rate
+    its terms fill, limits the step, and its counter reaches summary.json."""
+    from mpisph.app.run import run_scene
+    from mpisph.walls import VECTOR, mirror_kind
+    with effects.registered(TRACER):
+        sc = scene.resolve(tomllib.loads(TRACER_SCENE))
+        assert mirror_kind("tracer_q") == VECTOR
+        s = run_scene(sc, tmp_path, quiet=True, max_steps=60)
+        sim = s.pop("_simulation")
+        assert sim.dt == 1.5e-5  # the toy's limit is below the sound-speed one (4.1e-5 s)
+        q = sim.p.tracer_q
+        assert np.all(np.isfinite(q)) and not np.array_equal(q, sim.p.v)  # integrated, apart from v
+        # a mirror row holds its source's q with the normal (y) component reversed
+        hq = sim.halo()
+        src = sim.walls.stages[0][1]
+        start = sim.walls.stages[0][0]
+        assert len(src) > 0
+        np.testing.assert_array_equal(hq.tracer_q[start:start + len(src), 0], hq.tracer_q[src, 0])
+        np.testing.assert_array_equal(hq.tracer_q[start:start + len(src), 1], -hq.tracer_q[src, 1])
+        fast = s["safeguards"]["tracer_fast"]
+        assert 0 < fast <= 60 * len(sim.p)
+    assert "tracer_q" not in __import__("mpisph.particles", fromlist=["FIELDS"]).FIELDS  # gone with the effect
+
+
+@pytest.mark.slow
+def test_tracer_on_two_ranks_with_a_wall_equals_one_rank(mpi, tmp_path):
+    import json
+    path = tmp_path / "tracer.toml"
+    path.write_text(TRACER_SCENE)
+    effect = f"{__file__}:TRACER"
+    runs = [mpi.dump_run(path, 80, tmp_path / f"r{n}.npz", n, effect=effect) for n in (1, 2)]
+    mpi.scene_dumps([runs], tmp_path, ranks=2, timeout=600)
+    a, b = (np.load(tmp_path / f"r{n}.npz") for n in (1, 2))
+    assert int(a["step"]) == int(b["step"]) == 80
+    for k in ("x", "v", "rho", "tracer_q"):
+        assert np.array_equal(a[k], b[k]), k
+    assert json.loads(str(a["counts"])) == json.loads(str(b["counts"]))
+    assert json.loads(str(a["counts"]))["tracer"][0] > 0

@@ -105,10 +105,11 @@ def test_bad_input_is_a_one_line_value_error(tmp_path):
 
 
 def test_io_layer_leaves_mpi_and_the_solver_out():
-    # of the core, only the particle container and the error formatter (neither imports anything of mpisph)
+    # of the core, only the particle container (with the field declaration) and the error formatter; the effects'
+    # field declarations are looked up when a field is first asked for, not on import
     code = ("import sys, mpisph.io, mpisph.io.vtu, mpisph.io.render; "
             "bad = [m for m in sys.modules if m == 'mpi4py' or m == 'pyvista' or (m.startswith('mpisph.') and not "
-            "m.startswith('mpisph.io') and m not in ('mpisph.particles', 'mpisph.errors'))]; "
+            "m.startswith('mpisph.io') and m not in ('mpisph.particles', 'mpisph.fieldspec', 'mpisph.errors'))]; "
             "print(bad)")
     r = mpi_helpers.run_python("-c", code, timeout=120)
     assert r.returncode == 0 and r.stdout.strip() == "[]", r.stdout + r.stderr

@@ -68,7 +68,7 @@ def assert_kept_evaluation_gives_fresh_rates(sim):
     solver.last = None  # a fresh Evaluation
     fresh = solver.rates(q, sim.domain, sim.walls)
     assert solver.last is not kept
-    for name in ("dxdt", "dvdt", "drho", "dS", "c", "mu_max", "wall_an", "alpha"):
+    for name in ("dxdt", "dvdt", "drho", "dS", "c", "mu_max", "wall_an"):
         a, b = getattr(again, name), getattr(fresh, name)
         assert (a is None and b is None) or np.array_equal(a, b), name
 

@@ -47,7 +47,7 @@ def test_fragmenting_impact_is_finite_and_dissipative(fragmenting):
     assert -0.7 * V0 < v_cm < 0
     # tension is active (tensile flow at the free surfaces and behind the compaction front) and the density
     # floor (1 % of rho_s) never has to act (measured: tensile flow counts > 3e4, floor clamps 0, phi_min 0.06)
-    assert sim.safeguards[1] > 0 and sim.safeguards[2] == 0
+    assert sim.count("sirono_tensile_flow") > 0 and sim.count("density_floor_clamps") == 0
     assert (sim.p.rho / RHO_S).max() > 0.5  # contact layer compacted
 
 

@@ -5,7 +5,8 @@ usage: run_scene_dump.py SCENE STEPS OUT.npz [section.key=value ...]
            one run on all the ranks mpiexec gives;
        run_scene_dump.py --plan PLAN.json
            many runs in one launch. PLAN is a list of phases run one after the other, each a list of runs
-           {"scene", "steps", "out", "sets", "ranks"}. A phase's runs are packed into rounds (largest first); in
+           {"scene", "steps", "out", "sets", "ranks"} and optionally "effect": "FILE.py:NAME", an effect (defined in
+           a test module alone) registered for that run. A phase's runs are packed into rounds (largest first); in
            each round COMM_WORLD is split into one communicator per run (as `mpisph study` splits it into groups)
            and the ranks left over sleep, so 1, 2, ..., N ranks run in one launch, the way PyMPDATA-MPI's
            single-vs-multi-node tests do. Runs share a round only while their ranks fit on the cores: more would
@@ -39,8 +40,9 @@ def dump(path: str, steps: int, out: str, sets: list[str], comm) -> None:
     fewest_all = comm.gather(fewest[0], root=0)
     g = sim.gather()
     tot = sim.totals()
+    counts = json.dumps(sim.counters()["effects"])
     if dom.is_root:
-        np.savez(out, t=sim.t, step=sim.step, momentum=tot["momentum"], kinetic=tot["kinetic_energy"],
+        np.savez(out, t=sim.t, step=sim.step, momentum=tot["momentum"], kinetic=tot["kinetic_energy"], counts=counts,
                  fewest_owned=np.array(fewest_all), **{k: g.arrays[k] for k in g.names})
 
 
@@ -58,6 +60,25 @@ def rounds(sizes: list[int], world: int, cores: int) -> list[list[int]]:
         else:
             packed.append((sizes[i], [i]))
     return [ids for _, ids in packed]
+
+
+def registered_effect(spec: str | None):
+    """`mpisph.effects.registered` of the effect FILE.py:NAME (an effect defined in a test module alone), or a
+    context that does nothing for None."""
+    import contextlib
+    import importlib
+
+    from mpisph import effects
+    if spec is None:
+        return contextlib.nullcontext()
+    path, name = spec.rsplit(":", 1)
+    folder = os.path.dirname(os.path.abspath(path))
+    # imported under its own name (numba's cache of its terms names that module), with tests/ on the path too
+    for d in (os.path.dirname(folder), folder):
+        if d not in sys.path:
+            sys.path.insert(0, d)
+    mod = importlib.import_module(os.path.splitext(os.path.basename(path))[0])
+    return effects.registered(getattr(mod, name))
 
 
 def wait_idle(comm) -> None:
@@ -79,7 +100,8 @@ def run_phase(plan: list[dict], world) -> None:
             r = plan[ids[mine]]
             t0 = time.perf_counter()
             try:
-                dump(r["scene"], r["steps"], r["out"], r["sets"], sub)
+                with registered_effect(r.get("effect")):
+                    dump(r["scene"], r["steps"], r["out"], r["sets"], sub)
             except Exception:  # name the run; run_guarded then prints the error and aborts every rank
                 print(f"run_scene_dump: {r['out']} on {r['ranks']} ranks failed:", file=sys.stderr, flush=True)
                 raise
