@@ -100,16 +100,6 @@ def gatherv_rows(comm, send: np.ndarray, root: int = 0) -> np.ndarray | None:
     return recv
 
 
-def allgatherv(comm, a: np.ndarray) -> np.ndarray:
-    """Concatenation in rank order of every rank's 1-D array `a` (same dtype everywhere), on all ranks."""
-    a = np.ascontiguousarray(a)
-    counts = np.empty(comm.size, dtype=np.int64)
-    comm.Allgather(np.array([len(a)], dtype=np.int64), counts)  # buffer collective: no pickling
-    out = np.empty(int(counts.sum()), dtype=a.dtype)
-    comm.Allgatherv(a, [out, (counts, _displs(counts))])
-    return out
-
-
 @njit(cache=True)
 def pack_f64(views, idx, buf):
     """buf[r] = the rows idx[r] of the (n, w_f) float64 `views`, side by side."""

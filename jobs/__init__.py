@@ -53,7 +53,7 @@ def _not_text(p: Path) -> str | None:
 
 
 def _error(message: str):
-    from ..materials import ConfigError  # imported here: path() works without the rest of the package
+    from ..errors import ConfigError  # imported here: path() works without the rest of the package
     return ConfigError(message)
 
 
@@ -61,7 +61,7 @@ def scene_file(job: str | None) -> Path:
     """The scene file a command names: None is the default scene, an existing file is taken as given (relative to
     the working directory), else a bare name (no folder; `.toml` optional) is a shipped scene from any directory.
 
-    Raises mpisph.materials.ConfigError (one line) when it is neither, or when it is a folder or a binary file (a
+    Raises mpisph.errors.ConfigError (one line) when it is neither, or when it is a folder or a binary file (a
     run's output folder or snapshot: those continue with --resume DIR); a misspelt name gets the closest shipped one.
     """
     if job is None:

@@ -12,8 +12,10 @@ The solver never imports mpi4py. It talks to a `Domain`:
   `arrays`: (name, array) pairs of further C-contiguous float64 arrays with one row per row of `p` (the solver's
   stage arrays), whose ghost rows are overwritten alike, in the same message.
   Rows appended after the halo (wall mirrors, see `mpisph.walls`) are left to their owner, the solver.
-- `min(x)`, `max(x)`: global reductions of a float (exact, hence rank-count independent).
-- `sum(x)`: global float sum, for diagnostics only (order of addition depends on the rank count).
+- `min(x)`, `max(x)`: global reductions of a float (exact, hence rank-count independent); `maxima(xs)`: the
+  element-wise global maxima of a few floats in one reduction.
+- `sum(x)`: global sum of a number or an array, for diagnostics and counts only (a float sum's order of
+  addition depends on the rank count; integers are exact).
 - `exact_sum(values)`: the column sums over all ranks of the rows of `values` (n,) or (n, ...), flat (length
   prod(shape[1:])): the exact sums, each rounded once (`mpisph.exact_sum`), so identical to the last bit on every
   rank and for every rank count.
@@ -21,6 +23,8 @@ The solver never imports mpi4py. It talks to a `Domain`:
   one per step) travel in one reduction: `exact_partial` makes this rank's accumulators without communicating,
   `exact_totals` reduces a list of them at once and returns each one's sums, the bits of `exact_sum`.
 - `gather_owned(p) -> Particles | None`: all owned particles on the root rank (sorted by gid), None elsewhere.
+- `bcast(obj)`: the root rank's `obj` on every rank; `barrier()`; `abort(code)`: end every rank (one failing rank
+  must never leave the others waiting).
 - `rank`, `size`, `is_root`, `name` (decomposition name for logs and snapshots), `timings` (s, keys 'migrate',
   'halo', 'wait'), `last_imbalance`, `n_rebalances`.
 `build_halo` needs a `decompose` first.

@@ -1,9 +1,13 @@
-"""The one way an error becomes one line of text: the command line, the MPI entry guard
+"""Bad input (`ConfigError`), and the one way an error becomes one line of text: the command line, the MPI entry guard
 (`mpisph.decomposition.errors.run_guarded`), the snapshot reader and writers, `convert`, `render` and `study`.
 
 No MPI and no I/O here, so every layer can import it (README, Layout: the layers).
 """
 from __future__ import annotations
+
+class ConfigError(ValueError):
+    """Bad scene input: the message names the key, the value and what is allowed (one line)."""
+
 
 #: longest message printed; the rest is cut (MPISPH_TRACEBACK=1 prints the whole traceback)
 MAX_CHARS = 1000

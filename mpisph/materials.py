@@ -11,6 +11,8 @@ import math
 
 import numpy as np
 
+from .errors import ConfigError
+
 # ---- column layout of the material table ---------------------------------------------------------------
 EOS = 0  # 0 linear elastic, 1 Murnaghan, 2 Sirono
 RHO0 = 1  # kg/m^3: reference density (linear, Murnaghan); solid (matrix) density rho_s for Sirono
@@ -64,10 +66,6 @@ DEFAULTS: dict[str, dict] = {
                "T_a": 2.8, "T_b": 1.48, "shear_model": "sqrt", "shear_C": 1.0, "shear_beta": 0.5,
                "yield_strength": math.inf, "limiter": "benz-asphaug"},
 }
-
-
-class ConfigError(ValueError):
-    """Bad scene input: the message names the key, the value and what is allowed (one line)."""
 
 
 def _check_keys(where: str, given: dict, allowed: dict) -> None:

@@ -31,7 +31,7 @@ import math
 
 import numpy as np
 
-from .materials import ConfigError
+from .errors import ConfigError
 from .particles import FIELDS, shape_of
 
 #: run state per row as a multiple of the bytes of every field (see the module docstring)

@@ -12,7 +12,8 @@ import math
 import tomllib
 from pathlib import Path
 
-from .materials import ConfigError, resolve_material
+from .errors import ConfigError
+from .materials import resolve_material
 from .scene_checks import check_scene
 
 INF = math.inf

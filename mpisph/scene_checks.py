@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .materials import ConfigError
+from .errors import ConfigError
 
 #: relative round-off allowed on every distance comparison
 TOL = 1e-9

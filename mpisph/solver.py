@@ -1,8 +1,10 @@
 """The local solver: from owned + ghost particles to the time derivatives of the owned ones. It knows nothing
 about MPI (the domain object it is handed refreshes ghost fields).
 
-`LocalSolver.rates(p, domain)` runs the pipeline's stages in order, each an object with a `run`: the neighbour
-search (unless the step's lists are in use); `prepare` (the EOS and the effects' stage quantities) on the owned
+`LocalSolver.rates(p, domain)` runs the pipeline's stages in order (`LocalSolver.stages`, listed with what each
+sends to the ghosts by `LocalSolver.schedule`, which summary.json records), each an object with a `name`, a
+`run(solver, step)` and `sends`, timed by the solver (`stage_seconds`): the neighbour search (unless the step's
+lists are in use) with the evaluation's arrays; `prepare` (the EOS and the effects' stage quantities) on the owned
 rows, then one refresh that sends the ghosts what the pair terms read there (`Pipeline.ghost_fields`, e.g. x and
 v, and the prepared `Pipeline.ghost_arrays`, e.g. p, 1/rho, V and the limited deviator) and mirrors them on the
 walls' images; the effects' stages before the pair loop (e.g. `contact_alpha`), each followed by the refresh on
@@ -15,6 +17,7 @@ reflected as the stage array's kind says (`mpisph.walls`). Stage-array rows that
 """
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -94,12 +97,20 @@ def field_shape_of(kind: str, n: int, dim: int) -> tuple[int, ...]:
 
 
 class NeighbourStage:
-    name = "neighbours"
+    """The neighbour lists (unless the step's lists are in use), then the evaluation's arrays: the kept ones while
+    they serve (between Verlet rebuilds), else new ones (`Evaluation`)."""
 
-    def run(self, solver, p):
+    name = "neighbours"
+    sends = ()
+
+    def run(self, solver, step):
         if not solver.step_nb:
             solver.nb = None  # free the old lists before building new ones
-            solver.nb = solver.neighbours(p)
+            solver.nb = solver.neighbours(step.p)
+        ev = solver.last
+        if ev is None or not ev.serves(solver, step.p, step.domain, step.walls):
+            ev = Evaluation(solver, step.p, step.domain, step.walls)
+        step.ev = ev
 
 
 class PrepareStage:
@@ -107,7 +118,11 @@ class PrepareStage:
 
     name = "eos"
 
-    def run(self, solver, ev):
+    def __init__(self, pl):
+        self.sends = tuple(pl.ghost_fields) + tuple(pl.ghost_arrays)
+
+    def run(self, solver, step):
+        ev = step.ev
         p, n = ev.p, ev.p.n_local
         solver.prepare(n, ev.st)
         if solver.pl.rigid_bodies:
@@ -120,25 +135,29 @@ class PrepareStage:
 
 
 class EffectStage:
-    """An effect's stage over the owned rows before the pair loop; then its declared fields go to the ghosts.
+    """An effect's stage over the owned rows before the pair loop (its compiled `before_pairs` function); then
+    the fields it declares go to the ghosts and the wall images."""
 
-    Its compiled function is the solver attribute of the stage's name (e.g. `solver.contact_alpha`)."""
+    def __init__(self, name, fn, refresh):
+        self.name, self.fn, self.sends = name, fn, tuple(refresh)
 
-    def __init__(self, name, refresh):
-        self.name, self.refresh = name, refresh
-
-    def run(self, solver, ev):
-        getattr(solver, self.name)(ev.p.n_local, ev.st)
-        if self.refresh:
-            ev.domain.refresh(ev.p, self.refresh)
+    def run(self, solver, step):
+        ev = step.ev
+        self.fn(ev.p.n_local, ev.st)
+        if self.sends:
+            ev.domain.refresh(ev.p, self.sends)
             if ev.walls:
-                ev.walls.refresh(ev.p, self.refresh)
+                ev.walls.refresh(ev.p, self.sends)
 
 
 class PairStage:
-    name = "pairs"
+    """The pair loop over the owned rows: the rates."""
 
-    def run(self, solver, ev):
+    name = "pairs"
+    sends = ()
+
+    def run(self, solver, step):
+        ev = step.ev
         p, n, dim = ev.p, ev.p.n_local, ev.p.dim
         opts = solver.opts
         ev.dxdt = np.empty((n, dim))
@@ -153,11 +172,25 @@ class PairStage:
 
 
 class RigidStage:
-    name = "rigid"
+    """Each rigid body's particles move as one: its accelerations projected, density and stress frozen."""
 
-    def run(self, solver, ev):
+    name = "rigid"
+    sends = ()
+
+    def run(self, solver, step):
+        ev = step.ev
         rigid_accelerations(ev.p, ev.dvdt, ev.domain, solver.pl.rigid_bodies)
         solver._freeze_rigid(ev.p, ev.drho, ev.dS)
+
+
+@dataclass
+class Step:
+    """What one evaluation's stages are handed: the rows, the domain, the walls; `ev` once the lists exist."""
+
+    p: object
+    domain: object
+    walls: object
+    ev: Evaluation | None = None
 
 
 class LocalSolver:
@@ -169,17 +202,19 @@ class LocalSolver:
         self.solid = "S" in pipeline.integrated  # the loops' dS output is integrated
         self.table = table
         self.loops = make_loops(self.opts)
-        # the compiled loops, as attributes the benchmarks' stage clock can wrap
-        self.prepare = self.loops.prepare
+        self.prepare = self.loops.prepare  # the compiled loops (the pair loop's arguments are replayed by bench)
         self.pair_loop = self.loops.rates
         self.strain_loop = self.loops.strain_rates
-        self.stages = [NeighbourStage(), PrepareStage()]
-        for name, fn, refresh in self.loops.before:
-            setattr(self, name, fn)
-            self.stages.append(EffectStage(name, refresh))
+        #: one evaluation, in order: each stage runs, then sends the ghosts (and wall images) what it lists
+        self.stages = [NeighbourStage(), PrepareStage(pipeline)]
+        self.stages += [EffectStage(name, fn, refresh) for name, fn, refresh in self.loops.before]
         self.stages.append(PairStage())
         if pipeline.rigid_bodies:
             self.stages.append(RigidStage())
+        #: seconds spent in each stage (wall clock; CPU (thread) time too when `clock_cpu`), summed over calls
+        self.stage_seconds = dict.fromkeys((st.name for st in self.stages), 0.0)
+        self.stage_cpu_seconds = dict.fromkeys(self.stage_seconds, 0.0)
+        self.clock_cpu = False
         self.counters = np.zeros(1, dtype=np.int64)  # [correction-matrix resets]
         self.cell_size = None  # set by the driver from the global largest h
         self.nb = None
@@ -196,14 +231,21 @@ class LocalSolver:
         self.nb = self.neighbours(p, pad)
         self.step_nb = True
 
+    def schedule(self) -> list[dict]:
+        """The stages of one evaluation in order, each with what it sends to the ghosts after it (summary.json)."""
+        return [{"stage": st.name, "sends": list(st.sends)} for st in self.stages]
+
     def rates(self, p, domain, walls=None) -> Derivatives:
-        self.stages[0].run(self, p)
-        ev = self.last
-        if ev is None or not ev.serves(self, p, domain, walls):
-            ev = Evaluation(self, p, domain, walls)
-        for stage in self.stages[1:]:
-            stage.run(self, ev)
-        self.last = ev
+        step = Step(p, domain, walls)
+        clock, cpu = time.perf_counter, time.thread_time
+        for stage in self.stages:
+            t0 = clock()
+            c0 = cpu() if self.clock_cpu else 0.0
+            stage.run(self, step)
+            self.stage_seconds[stage.name] += clock() - t0
+            if self.clock_cpu:
+                self.stage_cpu_seconds[stage.name] += cpu() - c0
+        ev = self.last = step.ev
         n = p.n_local
         return Derivatives(ev.dxdt, ev.dvdt, ev.drho, ev.dS if self.solid else None,
                            ev.arrays["c"][:n], ev.mu_max, ev.wall_an if self.opts.n_walls else None,

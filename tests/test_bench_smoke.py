@@ -80,8 +80,15 @@ def test_bench_scaling_runs_from_another_directory(tmp_path, mpi):
         assert math.isfinite(res[key]) and res[key] > 0, (key, res[key])
     assert all(c["s_per_step"] > 0 for c in res["cases"].values())
     assert 0 < res["weak_scaling_model"]["ranks_64"]["halo_fraction_of_step"] < 1
+    # the figures are the ratios they are documented as, round by round (one round here)
+    r = res["rounds"][0]
+    assert r["ceiling_speedup"] == 2 * r["one_rank_s_per_step"] / r["two_copies_s_per_step"]
+    for c in r["cases"].values():
+        assert c["speedup"] == r["one_rank_s_per_step"] / c["s_per_step"]
+        assert c["fraction_of_ceiling"] == c["speedup"] / r["ceiling_speedup"]
 
 
+@pytest.mark.slow
 def test_bench_scaling_interleaved_steps_every_run_alike(tmp_path, mpi):
     """`bench scaling --interleaved`: one 2-rank job steps the one-rank run, the two copies and the 2-rank run in
     turn, block by block; each ends at the same step, and the JSON holds one time per block of each."""

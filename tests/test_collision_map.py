@@ -8,7 +8,7 @@ import pytest
 
 from mpisph import jobs, scene
 from mpisph.app.collision_map import compare_statements, expand, main, parse_grid
-from mpisph.materials import ConfigError
+from mpisph.errors import ConfigError
 
 # 3 particles per radius (123 particles), caps small enough for seconds per case
 TINY = ["--set", "bodies.aggregate.spacing=1.6666666666666666e-4", "--check", "0.05", "--persist", "2"]

@@ -10,7 +10,7 @@ from mpisph.app import cli
 from mpisph.decomposition.errors import run_guarded
 from mpisph.errors import MAX_CHARS, error_line, one_line
 from mpisph.io.snapshot import SnapshotError
-from mpisph.materials import ConfigError
+from mpisph.errors import ConfigError
 from mpisph.timestep import StepCollapse
 
 

@@ -4,7 +4,7 @@ import pytest
 
 from mpisph import jobs, scene
 from mpisph.geometry import build_bodies
-from mpisph.materials import ConfigError
+from mpisph.errors import ConfigError
 from mpisph.memory_estimate import GIB, check_memory, estimate, estimate_particles
 
 

@@ -4,7 +4,7 @@ import tomllib
 import pytest
 
 from mpisph import jobs, scene
-from mpisph.materials import ConfigError
+from mpisph.errors import ConfigError
 
 
 def raw():

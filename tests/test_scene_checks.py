@@ -9,7 +9,7 @@ import pytest
 
 from mpisph import diagnostics, jobs, scene
 from mpisph.app import cli
-from mpisph.materials import ConfigError
+from mpisph.errors import ConfigError
 from mpisph.scene_checks import SceneWarning, Shape, gap
 
 ROOT = Path(__file__).resolve().parents[1]

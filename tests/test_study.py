@@ -1,7 +1,7 @@
 """Keys varied together in `python -m mpisph study` (mpisph/app/study.py parse_vary/cases/vary_keys)."""
 import pytest
 
-from mpisph.materials import ConfigError
+from mpisph.errors import ConfigError
 from mpisph.app.study import cases, parse_vary, vary_keys
 
 
@@ -72,3 +72,47 @@ def test_study_on_two_ranks_splits_the_cases(mpi, tmp_path):
         assert rb["rebound_velocity_m_s"] == ra["rebound_velocity_m_s"]
     for k in (0, 1):
         assert json.loads((tmp_path / "b" / f"case_{k:03d}" / "summary.json").read_text())["ranks"] == 1
+
+
+def test_observed_order_and_richardson_of_a_known_sequence():
+    """M(h) = 1 + 3 h^2 at h = 0.4, 0.2, 0.1: order 2 and the Richardson estimate 1, to rounding."""
+    from mpisph.app.converge import converged, observed_order
+    keys = [0.4, 0.2, 0.1]
+    vals = [1 + 3 * k * k for k in keys]
+    o = observed_order(keys, vals)
+    assert o["order"] == pytest.approx(2.0, rel=1e-12) and o["richardson"] == pytest.approx(1.0, rel=1e-12)
+    assert observed_order(keys, [1.0, 2.0, 1.5])["order"] is None  # not monotone: no order
+    assert observed_order([0.4, 0.2, 0.15], vals) is None  # ratios 2 and 1.33: no single ratio
+    assert converged(1.0, 1.01, 0.02) and not converged(1.0, 1.05, 0.02) and not converged(None, 1.0, 0.5)
+
+
+def test_converge_stops_when_the_observable_settles(tmp_path):
+    """A ladder of one scene key whose observable does not depend on it (the time step's Courant factor for the
+    first 5 steps' max filling factor is far below the tolerance): it stops after the second case and writes
+    the table and plot."""
+    import csv
+    import json
+
+    from mpisph.app.study import main
+    out = tmp_path / "c"
+    rc = main(["default", "--converge", "numerics.courant=0.3,0.29,0.28,0.27", "--metric", "max_filling_factor",
+               "--tol", "0.05", "--max-steps", "5", "--out", str(out), "--set", "bodies.aggregate.radius=0.25e-3",
+               "--set", "output.every_time=0"])
+    assert rc == 0
+    rows = list(csv.DictReader(open(out / "converge.csv")))
+    assert len(rows) == 2  # converged at the second rung, the other two never ran
+    res = json.loads((out / "converge.json").read_text())
+    assert res["status"].startswith("converged") and (out / "converge.png").stat().st_size > 0
+    assert not (out / "case_002").exists()
+
+
+def test_converge_stops_at_the_budget(tmp_path):
+    import json
+
+    from mpisph.app.study import main
+    out = tmp_path / "b"
+    assert main(["default", "--converge", "numerics.courant=0.3,0.2", "--metric", "max_filling_factor",
+                 "--tol", "1e-30", "--budget-cpu", "1e-9", "--max-steps", "3", "--out", str(out),
+                 "--set", "bodies.aggregate.radius=0.25e-3", "--set", "output.every_time=0"]) == 0
+    res = json.loads((out / "converge.json").read_text())
+    assert res["status"].startswith("budget") and len(res["rows"]) == 1

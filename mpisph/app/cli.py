@@ -76,7 +76,7 @@ def cmd_run(argv: list[str], comm) -> int:
     from .. import scene as scene_mod
     from .run import default_out_dir, run_scene
     args = _run_parser().parse_args(argv)
-    from ..materials import ConfigError
+    from ..errors import ConfigError
     if args.list:
         _print_scenes()
         return 0
@@ -189,7 +189,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def _is_collective(e: BaseException) -> bool:
     """Errors that every rank raises together (bad input, global checks): printed by rank 0 only."""
-    from ..materials import ConfigError
+    from ..errors import ConfigError
     from ..simulation import NonFiniteError
     from ..timestep import StepCollapse
     return isinstance(e, (ConfigError, NonFiniteError, StepCollapse, FileNotFoundError))

@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..materials import ConfigError
+from ..errors import ConfigError
 from .study import cases, parse_vary
 
 DERIVED = ("impact_speed", "projectile_radius")

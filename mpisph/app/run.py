@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import __version__
-from ..materials import ConfigError
+from ..errors import ConfigError
 from ..scene import to_toml
 from ..neighbours import NeighbourError
 from ..simulation import NonFiniteError, Simulation
@@ -269,6 +269,8 @@ def run_scene(scene: dict | None, out_dir: str | Path, comm=None, max_steps: int
         "resumed_from": None if meta is None else {"snapshot": Path(meta["path"]).name, "step": int(meta["step"]),
                                                    "time_s": float(meta["time"])},
         "effects": list(sim.pl.stages),
+        "schedule": sim.solver.schedule(),  # one evaluation's stages, each with what it sends to the ghosts
+        "stage_seconds": {k: domain.max(v) for k, v in sim.solver.stage_seconds.items()},
         "safeguards": _safeguards(sim, sim.counters()),
         "timings_s": {k: domain.max(v) for k, v in sim.timings.items()},
         "domain_timings_s": {k: domain.max(v) for k, v in sorted(getattr(domain, "timings", {}).items())},
@@ -370,10 +372,7 @@ def _snapshot_writer(scene: dict, out: Path, domain, resumed: dict | None = None
     cfg = scene["output"]
     if cfg["every_time"] <= 0 and cfg["every_steps"] <= 0:
         return None
-    try:
-        from ..io.snapshot import snapshot_name, write_run_state, write_snapshot
-    except ImportError:  # the io layer is optional for a bare solver install
-        return None
+    from ..io.snapshot import snapshot_name, write_run_state, write_snapshot  # h5py is a requirement
     sched = OutputSchedule(cfg["every_time"] or None, cfg["every_steps"] or None)
     toml_text = to_toml(scene)
     state = {"index": 0, "last_step": -1}

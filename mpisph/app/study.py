@@ -1,4 +1,5 @@
 """`python -m mpisph study JOB.toml --vary key=v1,v2,... [--vary ...]`: what accuracy costs in time.
+(`--converge KEY=V1,V2,...` runs a resolution ladder instead: `mpisph.app.converge`.)
 
 Runs the scene over the grid (outer product) of the numerical choices given, and reports for each case the
 scene's diagnostics, their deviation from the reference case (by default the last value of every --vary
@@ -15,75 +16,12 @@ from __future__ import annotations
 
 import argparse
 import csv
-import itertools
 import json
 import math
 from pathlib import Path
 
-from ..errors import one_line
-from ..materials import ConfigError
-
-
-def parse_vary(items: list[str]) -> list[tuple[str, list[str]]]:
-    """`key=v1,v2,...`, or keys varied together: `k1,k2=[a1,a2],[b1,b2]` (one bracketed tuple per case)."""
-    out = []
-    for it in items:
-        if "=" not in it:
-            raise ConfigError(f"--vary {it!r}: expected section.key=v1,v2,...")
-        key, vals = it.split("=", 1)
-        values = [v.strip() for v in _split_values(vals)]
-        if not values or any(v == "" for v in values):
-            raise ConfigError(f"--vary {it!r}: give at least one value (comma separated)")
-        n_keys = len(key.split(","))
-        if n_keys > 1 and any(not (v.startswith("[") and v.endswith("]"))
-                              or len(_split_values(v[1:-1])) != n_keys for v in values):
-            raise ConfigError(f"--vary {it!r}: {n_keys} keys varied together take one [v1,...,v{n_keys}] "
-                              f"per case, e.g. k1,k2=[1,2],[3,4]")
-        out.append((key.strip(), values))
-    return out
-
-
-def _split_values(text: str) -> list[str]:
-    """Split on commas outside brackets, so list values like [0,0,-0.2] stay whole."""
-    parts, depth, cur = [], 0, ""
-    for ch in text:
-        depth += ch == "["
-        depth -= ch == "]"
-        if ch == "," and depth == 0:
-            parts.append(cur)
-            cur = ""
-        else:
-            cur += ch
-    parts.append(cur)
-    return parts
-
-
-def vary_keys(vary: list[tuple[str, list[str]]]) -> list[str]:
-    """The scene keys a study varies, keys varied together listed one by one."""
-    return [k.strip() for key, _ in vary for k in key.split(",")]
-
-
-def cases(vary: list[tuple[str, list[str]]]) -> list[list[str]]:
-    """Every combination as a list of --set overrides."""
-    def settings(key: str, value: str) -> list[str]:
-        keys = [k.strip() for k in key.split(",")]
-        vals = [value] if len(keys) == 1 else [v.strip() for v in _split_values(value[1:-1])]
-        return [f"{k}={v}" for k, v in zip(keys, vals)]
-    keys = [k for k, _ in vary]
-    return [[kv for k, v in zip(keys, combo) for kv in settings(k, v)]
-            for combo in itertools.product(*[vs for _, vs in vary])]
-
-
-def numeric_leaves(d: dict, prefix: str = "") -> dict[str, float]:
-    out = {}
-    for k, v in (d or {}).items():
-        if isinstance(v, bool) or v is None:
-            continue
-        if isinstance(v, (int, float)) and math.isfinite(v):
-            out[prefix + k] = float(v)
-        elif isinstance(v, dict):
-            out.update(numeric_leaves(v, prefix + k + "."))
-    return out
+from ..errors import ConfigError, one_line
+from .cases import cases, numeric_leaves, parse_vary, vary_keys  # noqa: F401  (study's own names)
 
 
 def pareto(points: list[tuple[float, float]]) -> list[int]:
@@ -98,7 +36,7 @@ def pareto(points: list[tuple[float, float]]) -> list[int]:
 def main(argv: list[str], comm=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m mpisph study")
     ap.add_argument("job")
-    ap.add_argument("--vary", action="append", default=[], required=True, metavar="KEY=V1,V2,...",
+    ap.add_argument("--vary", action="append", default=[], metavar="KEY=V1,V2,...",
                     help="a scene key and its values; keys varied together: K1,K2=[a1,a2],[b1,b2]")
     ap.add_argument("--set", dest="overrides", action="append", default=[])
     ap.add_argument("--out", default=None)
@@ -106,8 +44,18 @@ def main(argv: list[str], comm=None) -> int:
     ap.add_argument("--reference", type=int, default=None, help="index of the reference case (default: the last)")
     ap.add_argument("--lab", action="append", default=[], metavar="DIAGNOSTIC=VALUE",
                     help="a lab figure to compare a diagnostic with, e.g. coefficient_of_restitution=0.2")
-    ap.add_argument("--metric", default=None, help="diagnostic plotted as error (default: the first one)")
+    ap.add_argument("--metric", default=None,
+                    help="diagnostic plotted (default: the first --lab one, else the scene diagnostic's primary one)")
+    from . import converge
+    converge.add_arguments(ap)
     args = ap.parse_args(argv)
+    if args.converge is not None:
+        if args.vary:
+            raise ConfigError("--converge runs one ladder: give it without --vary")
+        return converge.main(args, comm)
+    if not args.vary:
+        raise ConfigError("study: give --vary KEY=V1,V2,... (a grid of cases) or --converge KEY=V1,V2,... (a "
+                          "resolution ladder)")
     from .. import scene as scene_mod
     from ..jobs import scene_file
     from .run import default_out_dir, run_scene

@@ -52,7 +52,8 @@ def parser() -> argparse.ArgumentParser:
 
 def _compression(args, scene, out: Path) -> dict:
     from .compression import REFERENCE_CURVES, max_phi_deviation, read_table1, run_compression
-    from .plots import plot_compression, write_csv
+    from ..csv_table import write_csv
+    from .plots import plot_compression
     curves = read_table1(args.reference or REFERENCE_CURVES)
     mat = next(iter(m for m in scene["materials"].values() if m["eos"] == "sirono"))
     curve = args.curve or mat["sigma_curve"]
@@ -96,7 +97,8 @@ def _compression(args, scene, out: Path) -> dict:
 
 
 def _tension(args, scene, out: Path) -> dict:
-    from .plots import plot_tension, write_csv
+    from ..csv_table import write_csv
+    from .plots import plot_tension
     from .tension import run_tension
     res = run_tension(scene, strain_rate=args.strain_rate or 300.0, grip_layers=args.grip_layers,
                       strain_end=args.strain_end, stop_drop=args.stop_drop,
@@ -120,7 +122,7 @@ def _tension(args, scene, out: Path) -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
-    from ..materials import ConfigError
+    from ..errors import ConfigError
     from ..scene import load, to_toml
     try:
         from ..jobs import scene_file  # a file, or the name of a shipped scene, as for `mpisph run`

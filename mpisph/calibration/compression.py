@@ -25,7 +25,8 @@ import numpy as np
 from numba import njit
 
 from .. import REFERENCE_DATA, kernels
-from ..materials import ConfigError, RHO0
+from ..errors import ConfigError
+from ..materials import RHO0
 from ..physics.eos import p_wave_speed, pressure
 from ..physics.strength import compressive_strength, shear_strength
 from ..simulation import Simulation

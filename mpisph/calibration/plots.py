@@ -1,4 +1,4 @@
-"""CSV and PNG output of the calibration runs (matplotlib with the Agg backend; no display needed).
+"""CSV (`mpisph.csv_table`) and PNG output of the calibration runs (matplotlib with the Agg backend; no display needed).
 
 Compression plots show the simulated interior p(phi) (Pa, log scale) over the three Table 1 fits of the seed
 (eq. 9, drawn from the parameters read at run time); the tension plot shows engineering stress (Pa) against
@@ -13,21 +13,6 @@ import numpy as np
 
 from ..plotting import pyplot
 from .compression import fermi_phi
-
-
-def write_csv(path: str | Path, columns: Mapping[str, Sequence], comments: Sequence[str] = ()) -> Path:
-    """Write `columns` (equal lengths) as CSV with '# ' comment lines first; floats with 10 significant digits."""
-    path = Path(path)
-    names = list(columns)
-    data = [np.asarray(columns[k]) for k in names]
-    n = {len(d) for d in data}
-    if len(n) > 1:
-        raise ValueError(f"columns of unequal length: {dict(zip(names, map(len, data)))}")
-    lines = [f"# {c}" for c in comments] + [",".join(names)]
-    for i in range(n.pop() if n else 0):
-        lines.append(",".join(f"{d[i]:.10g}" if np.issubdtype(d.dtype, np.floating) else str(d[i]) for d in data))
-    path.write_text("\n".join(lines) + "\n")
-    return path
 
 
 def _table1_lines(ax, curves: Mapping[str, tuple], p_lo: float, p_hi: float) -> None:

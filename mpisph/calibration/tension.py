@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import kernels
-from ..materials import ConfigError
+from ..errors import ConfigError
 from ..physics.strength import shear_strength, tensile_strength
 from ..simulation import Simulation
 from .compression import check_box_scene, particle_state, sirono_counts

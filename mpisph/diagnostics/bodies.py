@@ -11,7 +11,7 @@ class Body:
     def __init__(self, sim, name: str):
         names = [b["name"] for b in sim.scene["bodies"]]
         if name and name not in names:
-            from ..materials import ConfigError
+            from ..errors import ConfigError
             raise ConfigError(f"diagnostics: body {name!r} not in the scene (have {', '.join(names)})")
         self.index = names.index(name) if name else 0
         self.name = names[self.index]

@@ -38,7 +38,7 @@ class Bounce(Resumable):
 
     def __init__(self, sim):
         cfg = sim.scene["diagnostics"]
-        from ..materials import ConfigError
+        from ..errors import ConfigError
         self.body = Body(sim, cfg["projectile"])
         self.partner = None
         self.plane = 0.0
@@ -209,7 +209,7 @@ class Bounce(Resumable):
         """bounce.csv (t, normal velocity of the centre of mass) and two PNGs: v_n(t)/v0 against the lab
         restitution ~0.2 (Blum & Muench 1993, seed 5.1.1), and the compaction map (filling factor on a cut
         through the centre, normal to the first horizontal axis)."""
-        from ..calibration.plots import write_csv
+        from ..csv_table import write_csv
         from ..plotting import pyplot
         write_csv(out / "bounce.csv", {"t_s": np.array(self.t), "v_normal_m_s": np.array(self.vn)},
                   [f"scene {sim.scene['scene']['name']}: " + (

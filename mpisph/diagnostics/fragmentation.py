@@ -107,7 +107,7 @@ class Fragmentation(Resumable):
         """fragments.csv (ejected fragment mass fractions) and fragmentation.png: cumulative number of ejected
         fragments above a mass against the mass (the lab reports a power law, Blum & Muench 1993) and the
         histogram of ejection angles, with the stuck fraction against the lab ~10 % (seed 5.1.2)."""
-        from ..calibration.plots import write_csv
+        from ..csv_table import write_csv
         from ..plotting import pyplot
         write_csv(out / "fragments.csv", {"ejected_mass_fraction": self.fragments},
                   [f"scene {sim.scene['scene']['name']}: ejected fragments, largest first, in units of the "

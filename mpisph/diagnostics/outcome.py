@@ -48,7 +48,6 @@ import numpy as np
 from .. import kernels, neighbours
 from .fragmentation import Fragmentation
 
-OUTCOMES = ("undecided", "sticking", "bouncing", "mass_transfer", "fragmentation")
 STUCK_SPEED = Fragmentation.RECEDE_FRACTION  # stuck / sliding threshold, in units of v0
 COLLIDED = 0.1
 UNSETTLED_TOLERANCE = 0.02
@@ -278,13 +277,13 @@ class Monitor:
             others = [i for i in range(len(names)) if i != self.body.index]
             if target is not None:
                 if target not in names or names.index(target) == self.body.index:
-                    from ..materials import ConfigError
+                    from ..errors import ConfigError
                     raise ConfigError(f"--target {target!r}: allowed {', '.join(names[i] for i in others)}")
                 ti = names.index(target)
             elif others:
                 ti = max(others, key=lambda i: np.subtract(*gid_range(sc, i)[::-1]))
             else:
-                from ..materials import ConfigError
+                from ..errors import ConfigError
                 raise ConfigError("outcome: the scene has no target (no [[walls]] and no second body)")
             self.target_range = gid_range(sc, ti)
         g = sim.gather()
@@ -304,7 +303,7 @@ class Monitor:
             info = (normal / nn if nn > 0 else normal, v0)
         self.normal, self.v0 = sim.domain.bcast(info)
         if not self.v0 > 0:
-            from ..materials import ConfigError
+            from ..errors import ConfigError
             raise ConfigError(f"outcome: the projectile does not move toward the target (normal speed {self.v0!r} m/s)")
         self.collided = False
         self.first_contact = None  # time of the first check that found the projectile touching the target (s)

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 
 from ..kernels import w
-from ..materials import ConfigError
+from ..errors import ConfigError
 from ..physics.artificial_stress import artificial_stress_tensor_into
 from .base import H, P, PARAMS, Build, Effect
 from .base import M as MASS

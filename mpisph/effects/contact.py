@@ -34,7 +34,8 @@ import warnings
 from numba import njit
 
 from ..fieldspec import FieldSpec
-from ..materials import EOS, EOS_KINDS, ConfigError
+from ..errors import ConfigError
+from ..materials import EOS, EOS_KINDS
 from ..scene_checks import SceneWarning
 from .base import MAT, P, PARAMS, TABLE, WALL_OF, WALL_TAB, Build, Effect
 from .compose import term

@@ -7,7 +7,7 @@ from __future__ import annotations
 import math
 
 
-from ..materials import ConfigError
+from ..errors import ConfigError
 from .base import PARAMS, Build, Effect
 from .compose import term
 

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 
 from .. import materials as MT
-from ..materials import ConfigError
+from ..errors import ConfigError
 from ..physics import plasticity
 from ..physics.plasticity import limit_deviator
 from ..physics.strength import shear_strength

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 
 from ..fieldspec import FieldSpec
-from ..materials import ConfigError
+from ..errors import ConfigError
 from ..physics import sirono
 from .base import Build, Effect
 from .compose import term

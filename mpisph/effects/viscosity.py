@@ -16,7 +16,7 @@ from numba import njit
 from .. import materials as MT
 from ..fieldspec import FieldSpec
 from ..kernels import SUPPORT
-from ..materials import ConfigError
+from ..errors import ConfigError
 from .base import C, H, MAT, RHO, TABLE, X, Build, Effect
 from .base import M as MASS
 from .compose import term

@@ -14,7 +14,7 @@ from mpi_helpers import checked, run_mpisph
 from mpisph.jobs import path as job_path
 from mpisph.app.run import resume_state, run_scene
 from mpisph.io.snapshot import list_snapshots, read_snapshot
-from mpisph.materials import ConfigError
+from mpisph.errors import ConfigError
 from mpisph.scene import load
 
 
@@ -35,6 +35,7 @@ def straight(tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 def test_resume_reports_the_whole_run(straight, tmp_path):
     out = tmp_path / "cut"
     cut = run_scene(_default(), out, quiet=True, max_steps=1000)["diagnostics"]
@@ -51,6 +52,7 @@ def test_resume_reports_the_whole_run(straight, tmp_path):
     assert csv_a == csv_b  # the whole history, from t = 0
 
 
+@pytest.mark.slow
 def test_finished_run_refuses_resume_and_keeps_its_summary(straight):
     before = (straight / "summary.json").read_bytes()
     with pytest.raises(ConfigError, match="has ended"):
@@ -58,6 +60,7 @@ def test_finished_run_refuses_resume_and_keeps_its_summary(straight):
     assert (straight / "summary.json").read_bytes() == before
 
 
+@pytest.mark.slow
 def test_reused_out_is_refused_and_overwrite_leaves_one_run(tmp_path):
     sc = _default()
     run_scene(sc, tmp_path, quiet=True, max_steps=40)
@@ -104,3 +107,15 @@ def test_cli_refuses_reused_out_in_one_line(tmp_path):
     r = run_mpisph("run", "default", "--max-steps", "5", "--quiet", "--out", tmp_path, timeout=300)
     lines = r.stderr.strip().splitlines()
     assert r.returncode != 0 and len(lines) == 1 and "--overwrite" in lines[0], r.stderr
+
+
+@pytest.mark.slow
+def test_summary_records_the_schedule(straight):
+    """summary.json lists one evaluation's stages in order, each with what it sends to the ghosts, and their
+    time (the solver's own stage clock)."""
+    s = json.loads((straight / "summary.json").read_text())
+    stages = [st["stage"] for st in s["schedule"]]
+    assert stages == ["neighbours", "eos", "contact_alpha", "pairs"]
+    sends = {st["stage"]: st["sends"] for st in s["schedule"]}
+    assert {"x", "v", "pressure", "irho", "vol"} <= set(sends["eos"]) and sends["contact_alpha"] == ["alpha"]
+    assert set(s["stage_seconds"]) == set(stages) and s["stage_seconds"]["pairs"] > 0

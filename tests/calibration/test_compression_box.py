@@ -23,6 +23,7 @@ def material_curve(sc):
     return m["phi1"], m["phi2"], m["pm"], m["Delta"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("curve", [pytest.param("dynamic_calibrated", marks=pytest.mark.slow), "omnidirectional"])
 def test_isotropic_box_follows_sigma(curve):
     # 11^3 particles: at phi = 0.5 the support 2h spans 3.9 compressed spacings and 27 particles remain interior
@@ -49,6 +50,7 @@ def test_isotropic_box_follows_sigma(curve):
     assert dev < 1e-3
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("limiter", ["benz-asphaug", "radial"])
 def test_uniaxial_strain_axial_stress_and_yield_bound(limiter):
     # 9 x 9 x 17 column compressed along z to half its height (phi 0.30)

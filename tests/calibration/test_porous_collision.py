@@ -6,6 +6,7 @@ reversed (rebound) or fallen below 2 % of the impact speed (the aggregates stick
 Checks at every step: total mass exact, linear momentum to round-off, filling factor within
 [density floor, phi2], all fields finite (the simulation itself raises on non-finite values).
 """
+import pytest
 import numpy as np
 
 from mpisph import jobs, scene
@@ -18,6 +19,7 @@ OVERRIDES = [f"bodies.left.spacing={DX}", f"bodies.right.spacing={DX}",
 REST = 0.02  # |v_rel| / impact speed below which the bodies are at rest relative to each other
 
 
+@pytest.mark.slow
 def test_porous_collision_conserves_and_completes():
     sc = scene.load(jobs.path("porous_collision"), OVERRIDES)
     sim = Simulation(sc)

@@ -32,6 +32,7 @@ def pull(shear_model: str, strain_end: float):
     return run_tension(sc, strain_rate=EDOT, stop_drop=0.5, strain_end=strain_end)
 
 
+@pytest.mark.slow
 def test_bar_fails_at_tensile_strength():
     res = pull("tensile", 0.2)
     assert res.n_particles == N_ACROSS ** 2 * 21

@@ -15,7 +15,7 @@ from mpi_helpers import run_python
 
 from mpisph.decomposition.errors import run_guarded
 from mpisph.errors import error_line
-from mpisph.materials import ConfigError
+from mpisph.errors import ConfigError
 
 SCRIPTS = Path(__file__).parent / "mpi_scripts"
 TIMEOUT = 180.0  # s: a few seconds on a quiet machine, much more while numba compiles on a loaded one
@@ -44,6 +44,7 @@ def test_halo_equals_brute_force(mpi, n, dim, method):
     assert int(line.split()[-1]) > 0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("n", [2, 3])
 @pytest.mark.parametrize("dim, method, seed", [(3, "orb", 1), (2, "slab", 2)])
 def test_migration_conserves_and_refresh_is_selective(mpi, n, dim, method, seed):
@@ -57,6 +58,7 @@ def load_script(name: str):
     return mod
 
 
+@pytest.mark.slow
 def test_exact_sum_is_the_correctly_rounded_sum_on_any_rank_count(mpi):
     """On 1-3 ranks, each with a shuffled uneven share, exact_sum gives math.fsum's bits (the exact sum rounded
     once, an independent implementation)."""
@@ -111,6 +113,7 @@ def test_box_logic_does_not_import_mpi():
     assert r.returncode == 0, r.stderr
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("n", [1, 2])
 @pytest.mark.parametrize("last", [0, 1])
 def test_non_finite_value_stops_every_rank_naming_step_field_and_particle(mpi, n, last):

@@ -101,6 +101,7 @@ def drop_3x():
 @pytest.mark.xfail(strict=True, reason="measured rms 0.040 of D at 3x spacing (0.028 at 4x, 0.024 at 6x, all at "
                    "0.65-0.8 m/s without viscosity): the finer the run, the further from the sine law; the lab curves "
                    "follow it to <= 0.026 D. See docs/VALIDATION.md")
+@pytest.mark.slow
 def test_deceleration_curve_within_lab_scatter(drop_3x):
     # the seed's scatter: the largest rms deviation of a lab curve from the sine law, in units of its depth
     # (Table 2: sigma_sine / D, largest 0.026 for experiment 10, a 1 mm bead at 0.67 m/s)

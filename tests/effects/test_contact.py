@@ -19,7 +19,7 @@ from solver.solver_helpers import elastic, make_sim, rates_now
 
 from mpisph import jobs, scene
 from mpisph.app.run import run_scene
-from mpisph.materials import ConfigError
+from mpisph.errors import ConfigError
 from mpisph.scene_checks import SceneWarning
 
 DX = 1.0e-3  # m
@@ -57,6 +57,7 @@ def same_to_round_off(a, b):
     return np.abs(a - b).max() <= 1e-12 * np.abs(b).max()
 
 
+@pytest.mark.slow
 def test_open_interface_transmits_no_tension():
     with pytest.warns(Warning):
         alone_sim, _, alone = blocks(ON, 990.0, only_a=True)
@@ -71,6 +72,7 @@ def test_open_interface_transmits_no_tension():
     assert body_a_force(sim_off, k_off)[0] > 0.0
 
 
+@pytest.mark.slow
 def test_interface_in_compression_pushes_apart():
     sim, _, k = blocks(ON, 1010.0)
     f = body_a_force(sim, k)
@@ -92,6 +94,7 @@ def test_welded_interface_holds_in_tension():
     assert np.array_equal(k.dvdt[:alone_sim.p.n_local], alone.dvdt)
 
 
+@pytest.mark.slow
 def test_pair_decisions_keep_momentum_exact():
     """A random two-body cloud (jittered, mixed tension and compression, random stresses and velocities): the
     gate takes each pair's decision once for both sides, so the total force still vanishes to round-off."""
@@ -117,6 +120,7 @@ def test_pair_decisions_keep_momentum_exact():
     assert (np.abs(f.sum(axis=0)) < 1e-13 * np.abs(f).sum(axis=0)).all()
 
 
+@pytest.mark.slow
 def test_one_body_is_left_alone():
     box = {"shape": "box", "material": "el", "spacing": DX, "size": [4 * DX * 0.999] * 3, "name": "a"}
     wall = [{"axis": "x", "position": -3.0 * DX, "side": "below", "adhesion": True}]

@@ -11,7 +11,7 @@ from numba import njit
 from mpisph import effects, kernels, pipeline, scene
 from mpisph.effects import PARAMS, Build, Effect
 from mpisph.effects.compose import stable
-from mpisph.materials import ConfigError
+from mpisph.errors import ConfigError
 from mpisph.particles import FieldSpec
 from mpisph.simulation import Simulation
 
@@ -72,6 +72,7 @@ def block(toy: bool | None):
     return scene.resolve(raw)
 
 
+@pytest.mark.slow
 def test_toy_effect_runs_from_its_module_alone():
     with effects.registered(TOY):
         sc = block(True)
@@ -223,6 +224,7 @@ side = "below"
 """
 
 
+@pytest.mark.slow
 def test_tracer_owns_its_field_integration_limit_and_counter(tmp_path):
     """Serial: the declared vector field is allocated, reflected on the wall's mirrors, integrated with the rate
     its terms fill, limits the step, and its counter reaches summary.json."""

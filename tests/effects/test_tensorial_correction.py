@@ -27,6 +27,7 @@ def rates(sim):
     return q, sim.evaluate(q)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("solid", [True, False])
 def test_linear_field_divergence_is_exact_with_correction(solid):
     sim = disc(solid, True)
@@ -41,6 +42,7 @@ def test_linear_field_divergence_is_exact_with_correction(solid):
         assert np.allclose(k.dS[ok], 2 * MU * e, rtol=1e-9, atol=1e-9 * MU)
 
 
+@pytest.mark.slow
 def test_linear_field_divergence_is_wrong_at_the_surface_without_correction():
     sim = disc(True, False)
     q, k = rates(sim)
@@ -48,6 +50,7 @@ def test_linear_field_divergence_is_wrong_at_the_surface_without_correction():
     assert np.max(np.abs(div - np.trace(A))) > 0.05 * abs(np.trace(A)) + 0.1  # the failing case the fix is for
 
 
+@pytest.mark.slow
 def test_strain_pass_uses_the_same_correction():
     sim = disc(True, True, integrator="leapfrog")
     q, k = rates(sim)

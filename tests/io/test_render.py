@@ -94,6 +94,7 @@ def test_colour_range_spans_every_snapshot(tmp_path):
     assert yellow(first) == 0 < yellow(last)
 
 
+@pytest.mark.slow
 def test_frames_in_parallel_under_mpirun(mpi, tmp_path):
     pytest.importorskip("pyvista")
     for k in range(5):

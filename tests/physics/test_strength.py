@@ -43,6 +43,19 @@ def test_sigma_other_curves(curve, params):
         assert compressive_strength(phi, row) == pytest.approx(sigma_hand(phi, *params), rel=1e-12)
 
 
+@pytest.mark.parametrize("curve,params", [("calibrated", (0.12, 0.58, 1.3e3, 0.58)),
+                                          ("omnidirectional", (0.12, 0.58, 13.0e3, 0.58)),
+                                          ("unidirectional", (0.15, 0.33, 5.6e3, 0.33))])
+def test_sigma_inverts_the_seed_fit_eq9(curve, params):
+    """The seed fits its compression measurements as phi(p) (eq. 9, Table 1's parameters); Sigma(phi) of eq. 10
+    is that fit solved for p. The code's Sigma, put into the fit, gives back phi, along the whole curve."""
+    from mpisph.calibration.compression import fermi_phi
+    row = dust_row(**({} if curve == "calibrated" else {"sigma_curve": curve}))
+    phi1, phi2 = params[:2]
+    for phi in [phi1 + (phi2 - phi1) * f for f in (0.05, 0.2, 0.5, 0.8, 0.95, 0.999)]:
+        assert float(fermi_phi(compressive_strength(phi, row), *params)) == pytest.approx(phi, rel=1e-12)
+
+
 # docs/PHYSICS.md: the Sirono model reference values: phi, Sigma (Pa), |T| (Pa), Y (Pa), K (MPa, digits quoted)
 REFERENCE = [(0.15, 37, 1052, 198, "0.30"), (0.23, 277, 1382, 619, "1.66"), (0.35, 1300, 2080, 1644, "8.9")]
 

@@ -48,6 +48,7 @@ def min_distance(x, in_a):
 
 @pytest.mark.parametrize("dim, integrator", [(2, "predictor_corrector"), (2, "leapfrog"), (3, "predictor_corrector"),
                                              (3, "leapfrog")])
+@pytest.mark.slow
 def test_collision_conserves_momentum_and_energy(dim, integrator):
     sim, in_a = colliding_pair(dim, integrator)
     p0 = momentum(sim.p)

@@ -41,6 +41,7 @@ def random_cloud(dim, seed):
     return sim
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("dim", [2, 3])
 def test_total_force_vanishes(dim):
     sim = random_cloud(dim, seed=dim)
@@ -55,6 +56,7 @@ def test_total_force_vanishes(dim):
     assert (np.abs(f.sum(axis=0)) < 1e-13 * scale).all()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("dim", [2, 3])
 def test_two_particle_forces_are_opposite(dim):
     zero = [0.0] * (dim - 2)

@@ -25,6 +25,7 @@ def in_contact():
     return sim, q
 
 
+@pytest.mark.slow
 def test_images_get_the_stage_values_they_would_compute(in_contact):
     sim, q = in_contact
     ev = sim.solver.last

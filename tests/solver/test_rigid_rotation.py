@@ -30,6 +30,7 @@ def rotating_body(dim, tc, mu=MU, lattice="cubic"):
     return make_sim(dim, [body], materials={"el": elastic(mu=mu)}, effects={"tensorial_correction": tc})
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("dim", [2, 3])
 def test_rotation_rates_vanish_with_correction(dim):
     sim = rotating_body(dim, tc=True)

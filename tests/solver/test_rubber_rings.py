@@ -6,6 +6,7 @@ the other, Monaghan-Gingold viscosity alpha = beta = 1 as in the paper. Spacing 
 (Gray et al. used 1 mm). With artificial stress (epsilon 0.3, n 4) the rings bounce apart and stay whole with a
 regular particle spacing; without it the tensile regions of the rings clump (pairs collapse far below the spacing).
 """
+import pytest
 import numpy as np
 from solver_helpers import elastic, make_sim, min_pair_distance
 
@@ -51,6 +52,7 @@ def connected_parts(x, link):
     return parts
 
 
+@pytest.mark.slow
 def test_rings_bounce_with_artificial_stress():
     sim = rings(True)
     left = sim.p.x[:, 0] < 0
@@ -71,6 +73,7 @@ def test_rings_bounce_with_artificial_stress():
         assert connected_parts(sim.p.x[ring], 1.6 * DX) == 1
 
 
+@pytest.mark.slow
 def test_rings_clump_without_artificial_stress():
     sim = rings(False)
     worst = np.inf

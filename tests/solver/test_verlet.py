@@ -16,6 +16,7 @@ def pairs_within(x, h, i):
     return np.flatnonzero(d < SUPPORT * 0.5 * (h + h[i]))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("integrator", ["predictor_corrector", "leapfrog"])
 def test_lists_hold_every_pair_and_live_for_many_steps(integrator):
     sc = scene.load(jobs.path("bouncing_aggregate"), ["bodies.aggregate.spacing=1.25e-4",

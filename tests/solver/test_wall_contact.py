@@ -38,6 +38,7 @@ def test_wall_never_pulls_a_block_in_tension(adhesion):
         assert py[-1] >= 0.0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("friction", [0.0, 0.4])
 def test_coulomb_friction_takes_mu_times_the_normal_impulse(friction):
     vx = 0.05  # m/s: still sliding at the end (mu_f g t = 8e-3 m/s after 2 ms)

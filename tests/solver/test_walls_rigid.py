@@ -8,6 +8,7 @@ DX = 1.0e-3  # m
 SUPPORT = 2.6 * DX  # 2 h at h = 1.3 DX
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("integrator", ["predictor_corrector", "leapfrog"])
 def test_elastic_ball_bounces_on_mirror_wall(integrator):
     # Radius 3.9 DX (251 particles): the lowest lattice layer is a flat disc of 21 particles. (At an integer radius

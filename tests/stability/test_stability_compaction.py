@@ -63,6 +63,7 @@ def impact():
     return rec
 
 
+@pytest.mark.slow
 def test_compaction_stays_finite_dissipative_and_compacts(impact):
     assert impact["finite"]
     # no external work (static frictionless wall, no gravity) and every non-elastic term dissipates (viscosity,

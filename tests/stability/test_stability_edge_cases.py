@@ -33,6 +33,7 @@ def test_clusters_fly_away_and_a_rank_empties(mpi, tmp_path):
     assert one["rho"].min() == one["rho"].max() == 0.15 * RHO_S  # no compression, no expansion
 
 
+@pytest.mark.slow
 def test_very_slow_impact_is_gentle():
     # 0.01 m/s onto a wall, disc R = 0.3 mm (109 particles), bottom row DX/2 above the wall (in contact): 1000 steps
     v0 = 0.01
@@ -58,6 +59,7 @@ def test_very_slow_impact_is_gentle():
     assert (sim.p.rho / RHO_S).max() < 0.16
 
 
+@pytest.mark.slow
 def test_grazing_impact_conserves_momentum():
     # two discs (R = 0.3 mm, 109 particles each), 1 m/s each, overlapping by 0.2 R across the direction of motion
     v0, r = 1.0, 0.3e-3
@@ -82,6 +84,7 @@ def test_grazing_impact_conserves_momentum():
     assert np.average(sim.p.v[a, 0], weights=sim.p.m[a]) < v0
 
 
+@pytest.mark.slow
 def test_spinning_aggregates_keep_angular_momentum():
     # two discs (R = 0.3 mm) spinning at 1667 rad/s (rim speed 0.5 m/s; centrifugal stress rho omega^2 R^2 / 2
     # = 38 Pa < |T| = 1052 Pa: they stay whole), colliding off-centre at 0.5 m/s each, 900 steps

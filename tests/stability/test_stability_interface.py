@@ -6,6 +6,7 @@ eq. 15): K ratio 1e4, sound speeds 1331 vs 38.7 m/s (ratio 34, the time step is 
 contact from the first step; the seed's viscosity rule (alpha = 1 on the glass and its dust neighbours).
 600 steps = 8.8 us: the contact transient, in which a stiff/soft interface would blow up if it were unstable.
 """
+import pytest
 import numpy as np
 from stability_helpers import DX, RHO_S, all_finite, dust_sim, kinetic, momentum
 
@@ -13,6 +14,7 @@ V0 = 0.5  # m/s
 STEPS = 600
 
 
+@pytest.mark.slow
 def test_stiff_glass_on_soft_dust_stays_finite_and_conserves_momentum():
     glass = {"eos": "murnaghan", "K0": 3.0e9, "mu": 1.5e9, "alpha": 1.0}
     sim = dust_sim([{"name": "dust", "shape": "rectangle", "size": [1.5e-3, 0.6e-3], "center": [0.0, -0.3e-3]},

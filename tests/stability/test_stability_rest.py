@@ -10,6 +10,7 @@ rho g (H - y) / K: its centre of mass drops by rho g H^2 / (3 K) = 0.82 nm, its 
 undamped elastic system overshoots to at most twice its static deflection, and K is a lower bound of the
 column's stiffness (the 2D Young modulus with mu = K/2 is 4/3 K): drift <= 2 x static settling.
 """
+import pytest
 import numpy as np
 from stability_helpers import DX, all_finite, dust_sim
 
@@ -20,6 +21,7 @@ G = 9.81  # m/s^2
 STEPS = 1000
 
 
+@pytest.mark.slow
 def test_block_on_wall_stays_at_rest():
     sim = dust_sim([{"name": "block", "shape": "rectangle", "size": [1.0e-3, H], "center": [0.0, H / 2 + DX / 2]}],
                    effects={"gravity": True}, walls=[{"axis": "y", "position": 0.0}])

@@ -1,6 +1,7 @@
-"""The stage clock of the benchmarks: timing wrappers on one LocalSolver's pieces (the solver files stay untouched).
+"""The stage clock of the benchmarks: timing wrappers on one LocalSolver's pieces.
 
-`StageClock` wraps the solver's neighbour search and compiled loops (instance attributes, found by name) with timers;
+`StageClock` wraps the solver's neighbour search and compiled loops (its attributes `neighbours`, `prepare`,
+`pair_loop`, `strain_loop`, `rates`) with timers, and reads the effects' stages from the solver's own stage clock;
 `timed_steps` advances a Simulation and splits its wall and CPU time into the stages of `STAGES`.
 """
 from __future__ import annotations
@@ -21,12 +22,14 @@ class StageClock:
     visited, `last_loop_args` the arguments of its last call (to replay the loop alone).
     """
 
-    PIECES = {"neighbours": "neighbours", "prepare": "prepare", "contact_alpha": "contact_alpha",
-              "pair_loop": "fused_rates", "strain_loop": "strain_rates", "rates": "rates_call"}
+    PIECES = {"neighbours": "neighbours", "prepare": "prepare", "pair_loop": "fused_rates",
+              "strain_loop": "strain_rates", "rates": "rates_call"}
+    #: the effects' own stages before the pairs, timed by the solver itself (`LocalSolver.stage_seconds`)
+    EFFECT_STAGES = "contact_alpha"
 
     def __init__(self, solver):
         self.solver = solver
-        self.t = dict.fromkeys(list(self.PIECES.values()), 0.0)
+        self.t = dict.fromkeys(list(self.PIECES.values()) + [self.EFFECT_STAGES], 0.0)
         self.cpu = dict.fromkeys(self.t, 0.0)
         self.calls = dict.fromkeys(self.t, 0)
         self.pairs = 0
@@ -36,6 +39,8 @@ class StageClock:
         for attr, name in self.PIECES.items():
             if hasattr(solver, attr):
                 setattr(solver, attr, self._timed(getattr(solver, attr), name, attr == "pair_loop"))
+        solver.clock_cpu = True
+        self._effect_stages = [st.name for st in solver.stages if type(st).__name__ == "EffectStage"]
 
     def _timed(self, fn, name: str, is_loop: bool):
         def timed(*args, **kwargs):
@@ -59,6 +64,8 @@ class StageClock:
         return int(offs[-1])
 
     def snapshot(self) -> dict:
+        self.t[self.EFFECT_STAGES] = sum(self.solver.stage_seconds[k] for k in self._effect_stages)
+        self.cpu[self.EFFECT_STAGES] = sum(self.solver.stage_cpu_seconds[k] for k in self._effect_stages)
         return {"t": dict(self.t), "cpu": dict(self.cpu), "calls": dict(self.calls), "pairs": self.pairs}
 
 
@@ -76,8 +83,9 @@ def timed_steps(sim, clock: StageClock, steps: int) -> dict:
         walls.append(time.perf_counter() - w0)
         cpus.append(time.process_time() - c0)
     wall, cpu = sum(walls), sum(cpus)
-    d = {k: clock.t[k] - before["t"][k] for k in clock.t}
-    dc = {k: clock.cpu[k] - before["cpu"][k] for k in clock.cpu}
+    after = clock.snapshot()
+    d = {k: after["t"][k] - before["t"][k] for k in after["t"]}
+    dc = {k: after["cpu"][k] - before["cpu"][k] for k in after["cpu"]}
     st = _split(d, wall, sim.timings["halo"] - sim_t0["halo"], sim.timings["commit"] - sim_t0["commit"])
     # CPU split: halo and commit are cheap Python/numpy on one rank, their wall time stands in for CPU time
     st_cpu = _split(dc, cpu, st["halo"], st["commit"])

@@ -35,11 +35,6 @@ def elastic_energy(sim) -> float:
     return e
 
 
-def total_energy(sim) -> float:
-    """Kinetic + elastic energy (J), every field taken as stored (no time centring)."""
-    return kinetic_energy(sim) + elastic_energy(sim)
-
-
 class EnergyLog:
     """Per-step energies; `centred` also gives leapfrog's time-centred total (its rho and S lead by dt/2):
     E_n = KE_n + (E_el after step n-1 + E_el after step n) / 2, from the second step on."""
