@@ -62,9 +62,10 @@ from .base import (C, CORE, H, INDEX, IRHO, M, MAT, OFFSETS, P, PARAMS, RHO, TAB
 
 def _registry():
     from . import (artificial_stress, contact, gravity, plasticity, porosity, solid_stress, tensorial_correction,
-                   viscosity, xsph)
+                   variable_h, viscosity, xsph)
     return [porosity.EFFECT, solid_stress.EFFECT, plasticity.EFFECT, tensorial_correction.EFFECT,
-            viscosity.EFFECT, artificial_stress.EFFECT, xsph.EFFECT, gravity.EFFECT, contact.EFFECT]
+            viscosity.EFFECT, artificial_stress.EFFECT, xsph.EFFECT, gravity.EFFECT, contact.EFFECT,
+            variable_h.EFFECT]  # variable_h last: its commit reads the density the others committed
 
 
 #: the effects, in the order their terms run (one line per effect)
