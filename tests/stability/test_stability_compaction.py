@@ -44,7 +44,7 @@ def impact():
     sim = Simulation(scene_mod.resolve(raw_scene()))
     h = sim.p.h[0]
     e0 = kinetic(sim.p)
-    rec = {"ek": [], "phi_all": [], "phi_bulk": [], "phi_perm": [], "dt": [], "limit": [courant_limit(sim.p)],
+    rec = {"ek": [], "phi_all": [], "phi_bulk": [], "phi_perm": [], "strain": [], "dt": [], "limit": [courant_limit(sim.p)],
            "finite": True, "h": h, "e0": e0}
     while sim.step < STEPS:
         sim.advance()
@@ -54,6 +54,7 @@ def impact():
         rec["phi_all"].append(phi.max())
         rec["phi_bulk"].append(phi[q.x[:, 1] > 2.0 * h].max())  # beyond the kernel support of the wall
         rec["phi_perm"].append(q.rho0p.max() / RHO_S)
+        rec["strain"].append(float(np.max(q.rho / q.rho0p - 1.0)))  # elastic volumetric strain, largest
         rec["dt"].append(sim.dt)
         rec["limit"].append(courant_limit(q))
         rec["finite"] &= all_finite(q)
@@ -85,13 +86,17 @@ def test_plastic_compaction_stops_at_phi2(impact):
     assert impact["phi_bulk"].max() < PHI2
 
 
-@pytest.mark.xfail(strict=True, reason="finding: the contact layer is compressed elastically beyond phi2 (measured "
-                   "phi 0.606 = phi2 + 4.5 % at rho0'/rho_s = 0.570, K frozen at 6.4e7 Pa, p ~ 4 MPa ~ rho c v of the "
-                   "compacted layer): the same in a symmetric two-disc collision (0.606) and at courant 0.1 (0.606), "
-                   "so neither the mirror wall nor dt; the Sirono elastic branch (Sigma = inf at phi2) allows it; "
-                   "lead to decide")
-def test_contact_layer_stays_below_phi2(impact):
-    assert impact["phi_all"].max() < PHI2
+def test_beyond_phi2_the_contact_layer_is_only_elastically_compressed(impact):
+    """Decided (docs/stability.md, case 1 at the wall): the model lets the contact layer pass phi2 elastically and
+    only elastically. Sigma = +inf from phi2 on (eq. 10) stops the permanent compaction there (rho0'/rho_s <
+    phi2, test above), and what the contact pressure adds is the elastic strain of compacted dust, rho/rho0' - 1
+    = p/K(rho0') (eq. 7): a compacted aggregate's grains still deform. Measured: phi 0.606 at rho0'/rho_s 0.570,
+    an elastic strain of 6.3 % (p ~ 4 MPa ~ rho c v of the compacted layer on K = 6.4e7 Pa). The bound: phi <=
+    phi2 (1 + the largest elastic strain), and that strain below 10 %, where the elastic (small-strain) branch of
+    eq. 7 still holds; a run whose layer passed phi2 by plastic flow, or by a strain of order one, fails."""
+    assert impact["phi_all"].max() > PHI2  # the layer does pass phi2 (else this test says nothing)
+    assert impact["phi_all"].max() <= PHI2 * (1.0 + impact["strain"].max()) + 1e-12
+    assert impact["strain"].max() < 0.10
 
 
 def test_time_step_follows_the_stiffening_dust(impact):
