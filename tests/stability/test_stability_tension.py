@@ -54,7 +54,9 @@ def test_fragmenting_impact_is_finite_and_dissipative(fragmenting):
 @pytest.mark.xfail(strict=True, reason="finding: particles approach to 0.005-0.05 DX (0.1-1.4 % of the spacing "
                    "compaction explains), on the symmetry axis and in the contact layer; artificial stress "
                    "(eps 0.3, n 4) does not prevent it (worst 0.0005) and adds 5 % kinetic energy; also with Y = sqrt(Sigma |T|) "
-                   "(0.014) and the Wendland C2 kernel (0.0019); lead to decide")
+                   "(0.014), the Wendland C2 kernel (0.0019) or h following the density (0.023 against 0.015 with fixed h). "
+                   "Decided: a known limit of the model at 8.4 m/s compaction, kept strict so a cure shows; the "
+                   "energy bound and the outcome above hold (docs/stability.md)")
 def test_no_clumping_beyond_compaction(fragmenting):
     # a factor 0.5 below the compaction spacing allows for lattice shear and the rest of the kernel support
     assert min(fragmenting["ratio"]) > 0.5
