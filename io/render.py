@@ -178,15 +178,16 @@ def _agree(comm, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray
 def render(snapshot_dir: str | os.PathLike, out_dir: str | os.PathLike | None = None,
            field: str = "filling_factor", *, clim: tuple[float, float] | None = None, plane: str = "auto",
            at: float | None = None, window_size: tuple[int, int] = (1024, 768), movie: bool = True,
-           comm=None) -> list[Path]:
-    """One PNG per complete snapshot in `snapshot_dir`, written to `out_dir` (default `snapshot_dir`/png).
+           comm=None, snaps: list[Path] | None = None) -> list[Path]:
+    """One PNG per complete snapshot in `snapshot_dir` (or of `snaps`, the complete ones a caller has already
+    scanned for), written to `out_dir` (default `snapshot_dir`/png).
 
     Returns the PNG paths of all frames in snapshot order (on every rank). With `movie`, rank 0 also writes
     `out_dir`/FIELD.mp4 when imageio-ffmpeg is importable (see `make_movie`). Raises RenderUnavailable when
     pyvista is missing, ValueError for an unknown field or plane.
     """
     pv = _pyvista()
-    snaps = list_snapshots(snapshot_dir)
+    snaps = list_snapshots(snapshot_dir) if snaps is None else snaps
     if not snaps:
         return []
     out = Path(out_dir) if out_dir is not None else Path(snapshot_dir) / "png"
@@ -199,7 +200,7 @@ def render(snapshot_dir: str | os.PathLike, out_dir: str | os.PathLike | None = 
     if at is None and dim == 3 and len(arrays0["x"]):
         c = arrays0["x"][:, axes[2]]
         at = 0.5 * float(c.min() + c.max())
-    _frame(snaps[0], field, axes, at)  # every rank checks the field before any collective
+    first = _frame(snaps[0], field, axes, at)  # every rank checks the field before any collective
     mine = snaps[rank * len(snaps) // size:(rank + 1) * len(snaps) // size]
     frames = {s: _frame(s, field, axes, at) for s in mine}
     # one camera and one colour range for all frames: the extent and field range over every rank's frames
@@ -225,7 +226,7 @@ def render(snapshot_dir: str | os.PathLike, out_dir: str | os.PathLike | None = 
     names = "xyz"
     cut = "" if dim == 2 else f", cut {names[axes[2]]} = {1e3 * at:.3f} mm"
     caption = f"{names[axes[0]]} right, {names[axes[1]]} up{cut}"
-    title = colour_title(field, _frame(snaps[0], field, axes, at)[4])
+    title = colour_title(field, first[4])
     bar = scale_length(float(extent[0]))
     for s, (points, values, mean_h, meta, _) in frames.items():
         cloud = pv.PolyData(points)
@@ -304,11 +305,12 @@ def main_render(argv: list[str], comm=None) -> int:
         ap.error(f"--clim {args.clim[0]} {args.clim[1]}: LOW must be below HIGH")
     kw = dict(clim=tuple(args.clim) if args.clim else None, plane=args.plane, at=args.at, comm=comm)
     root = comm is None or comm.rank == 0
+    snaps, skipped = scan_snapshots(args.snapshot_dir)
     if root:
-        for path, why in scan_snapshots(args.snapshot_dir)[1]:  # named, never passed over in silence
+        for path, why in skipped:  # named, never passed over in silence
             print(f"mpisph render: warning: skipped {path.name}: {' '.join(why.split())}", file=sys.stderr)
     try:
-        pngs = render(args.snapshot_dir, args.out, args.field, movie=False, **kw)
+        pngs = render(args.snapshot_dir, args.out, args.field, movie=False, snaps=snaps, **kw)
         movie = None if args.no_movie or not pngs or not root else make_movie(pngs, pngs[0].parent / f"{args.field}.mp4")
     except (RenderUnavailable, SnapshotError, ValueError, OSError) as e:
         if comm is not None:

@@ -168,13 +168,14 @@ def write_pvd(path: Path, entries: list[tuple[float, str]]) -> Path:
     return path
 
 
-def convert(snapshot_dir: str | os.PathLike, out_dir: str | os.PathLike | None = None) -> list[Path]:
+def convert(snapshot_dir: str | os.PathLike, out_dir: str | os.PathLike | None = None,
+            snaps: list[Path] | None = None) -> list[Path]:
     """Write snap_NNNNNN.vtu for every complete snapshot in `snapshot_dir` and snapshots.pvd listing them.
 
     Output goes to `out_dir` (default `snapshot_dir`/vtu). Returns the written paths, the .pvd last;
     an empty list when there is no complete snapshot.
     """
-    snaps = list_snapshots(snapshot_dir)
+    snaps = list_snapshots(snapshot_dir) if snaps is None else snaps  # `snaps`: the caller's scan
     if not snaps:
         return []
     out = Path(out_dir) if out_dir is not None else Path(snapshot_dir) / "vtu"
@@ -196,10 +197,11 @@ def main_convert(argv: list[str]) -> int:
     ap.add_argument("snapshot_dir", help="folder holding snap_NNNNNN.h5 files")
     ap.add_argument("--out", default=None, help="output folder (default SNAPSHOT_DIR/vtu)")
     args = ap.parse_args(argv)
-    for path, why in scan_snapshots(args.snapshot_dir)[1]:  # named, never passed over in silence
+    snaps, skipped = scan_snapshots(args.snapshot_dir)
+    for path, why in skipped:  # named, never passed over in silence
         print(f"mpisph convert: warning: skipped {path.name}: {' '.join(why.split())}", file=sys.stderr)
     try:
-        written = convert(args.snapshot_dir, args.out)
+        written = convert(args.snapshot_dir, args.out, snaps=snaps)
     except (SnapshotError, ValueError, OSError) as e:
         print(f"mpisph convert: error: {one_line(e)}", file=sys.stderr)
         return 2

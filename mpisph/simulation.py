@@ -38,12 +38,12 @@ from .domain import SerialDomain
 from .integrators import INTEGRATORS
 from .neighbours import NeighbourError
 from .particles import Particles
-
-#: fields a snapshot holds that are not state: recomputed, never read back
-OUTPUT_ONLY = ("p",)
 from .solver import LocalSolver
 from .timestep import global_step
 from .walls import Walls
+
+#: fields a snapshot holds that are not state: recomputed, never read back
+OUTPUT_ONLY = ("p",)
 
 
 @njit(cache=True)

@@ -68,3 +68,15 @@ def numeric_leaves(d: dict, prefix: str = "") -> dict[str, float]:
         elif isinstance(v, dict):
             out.update(numeric_leaves(v, prefix + k + "."))
     return out
+
+
+def parse_lab(items: list[str]) -> dict[str, float]:
+    """`--lab DIAGNOSTIC=VALUE` items as {diagnostic: lab figure}."""
+    lab = {}
+    for item in items:
+        k, _, v = item.partition("=")
+        try:
+            lab[k] = float(v)
+        except ValueError:
+            raise ConfigError(f"--lab {item!r}: expected DIAGNOSTIC=number") from None
+    return lab

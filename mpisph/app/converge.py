@@ -51,7 +51,7 @@ def main(args, comm=None) -> int:
     from ..diagnostics import for_scene
     from ..jobs import scene_file
     from .run import default_out_dir, run_scene
-    from .cases import numeric_leaves, parse_vary
+    from .cases import numeric_leaves, parse_lab, parse_vary
     if args.tol is not None and not args.tol > 0:
         raise ConfigError(f"--tol {args.tol}: must be > 0 (a relative change)")
     vary = parse_vary([args.converge])
@@ -66,14 +66,7 @@ def main(args, comm=None) -> int:
     metric = args.metric or getattr(for_scene(base), "PRIMARY", None)
     if metric is None:
         raise ConfigError("--converge: give --metric DIAGNOSTIC (this scene has no [diagnostics] kind)")
-    lab = None
-    for item in args.lab:
-        k, _, v = item.partition("=")
-        if k == metric:
-            try:
-                lab = float(v)
-            except ValueError:
-                raise ConfigError(f"--lab {item!r}: expected DIAGNOSTIC=number") from None
+    lab = parse_lab(args.lab).get(metric)
     tol = 0.02 if args.tol is None else args.tol
     out = Path(args.out or default_out_dir(base).with_name(base["scene"]["name"] + "_converge"))
     root = comm is None or comm.rank == 0

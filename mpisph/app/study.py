@@ -21,7 +21,7 @@ import math
 from pathlib import Path
 
 from ..errors import ConfigError, one_line
-from .cases import cases, numeric_leaves, parse_vary, vary_keys  # noqa: F401  (study's own names)
+from .cases import cases, numeric_leaves, parse_lab, parse_vary, vary_keys  # noqa: F401  (study's own names)
 
 
 def pareto(points: list[tuple[float, float]]) -> list[int]:
@@ -68,13 +68,7 @@ def main(argv: list[str], comm=None) -> int:
     for c in grid:  # validate every case before running any
         scene_mod.load(path, args.overrides + c)
     out = Path(args.out or default_out_dir(base).with_name(base["scene"]["name"] + "_study"))
-    lab = {}
-    for item in args.lab:
-        k, _, v = item.partition("=")
-        try:
-            lab[k] = float(v)
-        except ValueError:
-            raise ConfigError(f"--lab {item!r}: expected DIAGNOSTIC=number") from None
+    lab = parse_lab(args.lab)
     size = comm.size if comm is not None else 1
     rank = comm.rank if comm is not None else 0
     n_groups = max(1, min(size, len(grid)))
