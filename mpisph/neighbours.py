@@ -51,7 +51,7 @@ def _make_query(dim: int):
             offs[c] = k
         offsets = np.zeros(n_query + 1, dtype=np.int64)
         cap = max(16, n_query * 32)
-        index = np.empty(cap, dtype=np.int64)
+        index = np.empty(cap, dtype=np.int32)  # rows per rank < 2^31 (checked by `build`)
         count = 0
         n_sorted = sorted_keys.shape[0]
         xs = np.empty((n_sorted, DIM))
@@ -63,7 +63,7 @@ def _make_query(dim: int):
         for i in range(n_query):
             if count + max_nb + 1 > cap:  # grow outside the hot loop
                 cap = 2 * cap + max_nb + 1
-                grown = np.empty(cap, dtype=np.int64)
+                grown = np.empty(cap, dtype=np.int32)
                 grown[:count] = index[:count]
                 index = grown
             start_i = count
@@ -113,7 +113,7 @@ def cell_keys(x: np.ndarray, cell_size: float):
 
 def build(x: np.ndarray, h: np.ndarray, gid: np.ndarray, n_query: int, max_neighbours: int = 1000,
           cell_size: float | None = None, pad: float = 0.0):
-    """Neighbour lists of rows 0..n_query-1 among all rows of `x` (m); returns (offsets, index).
+    """Neighbour lists of rows 0..n_query-1 among all rows of `x` (m); returns (offsets int64, index int32).
 
     `cell_size` must be at least 2 max(h); pass the same global value on every rank for rank-independent order
     (it does not change the result, only the cost). `pad` (m) widens the search to |x_i - x_j| < 2 h_ij + pad,
@@ -123,7 +123,9 @@ def build(x: np.ndarray, h: np.ndarray, gid: np.ndarray, n_query: int, max_neigh
     """
     n = len(x)
     if n == 0:
-        return np.zeros(n_query + 1, dtype=np.int64), np.zeros(0, dtype=np.int64)
+        return np.zeros(n_query + 1, dtype=np.int64), np.zeros(0, dtype=np.int32)
+    if n > np.iinfo(np.int32).max:
+        raise NeighbourError(f"{n} rows on one rank: more than the int32 neighbour lists can index; use more ranks")
     if cell_size is None:
         cell_size = SUPPORT * float(h.max()) + pad
     key, strides = cell_keys(x, cell_size)
@@ -135,3 +137,76 @@ def build(x: np.ndarray, h: np.ndarray, gid: np.ndarray, n_query: int, max_neigh
         raise NeighbourError(f"particle gid {int(gid[bad])} has more than {max_neighbours} neighbours "
                              f"(numerics.max_neighbours = {max_neighbours}): particles are clumping or h is too large")
     return offsets, index
+
+
+@njit(cache=True)
+def _half_lists(offsets, index, seq, n_own):
+    """See `half_lists`."""
+    n_real = seq.shape[0]
+    n_all = max(n_real, int(index.max()) + 1 if index.shape[0] else 0)
+    turn = np.empty(n_all, dtype=np.int64)  # each row's turn; a wall image's comes after every particle's
+    for t in range(n_real):
+        turn[seq[t]] = t
+    for r in range(n_real, n_all):
+        turn[r] = r
+    count = np.zeros(n_real, dtype=np.int64)
+    for i in range(n_own):
+        ti = turn[i]
+        for k in range(offsets[i], offsets[i + 1]):
+            j = index[k]
+            if turn[j] > ti:
+                count[i] += 1
+            elif j >= n_own:  # a ghost of an earlier turn: the pair is computed at the ghost's turn
+                count[j] += 1
+    pos = np.empty(n_real, dtype=np.int64)  # where each row's half list starts
+    up_off = np.zeros(n_real + 1, dtype=np.int64)
+    for t in range(n_real):
+        pos[seq[t]] = up_off[t]
+        up_off[t + 1] = up_off[t] + count[seq[t]]
+    up_idx = np.empty(up_off[n_real], dtype=np.int32)
+    for i in range(n_own):
+        ti = turn[i]
+        for k in range(offsets[i], offsets[i + 1]):
+            j = index[k]
+            if turn[j] > ti:
+                up_idx[pos[i]] = j
+                pos[i] += 1
+            elif j >= n_own:
+                up_idx[pos[j]] = i
+                pos[j] += 1
+    return up_off, up_idx
+
+
+def half_lists(offsets: np.ndarray, index: np.ndarray, gid: np.ndarray, n_own: int, n_real: int):
+    """Each pair once: (seq, up_off, up_idx) from the owned rows' full lists (`build`).
+
+    The pair loops take the rows 0..n_real-1 (owned and halo ghosts; the wall images after them are partners
+    only) in turns, `seq`, in ascending gid (the storage order of the owned rows and of the ghosts, so a turn's
+    partners sit near it in memory; turns in Morton order of the cells, with the rows still in gid order, cost
+    1.1-1.2x more: benchmarks/README.md). At its turn t,
+    row seq[t] meets its partners of later turns, up_idx[up_off[t]:up_off[t+1]], and computes each pair's terms
+    for both of its particles (`mpisph.pair_loop`). An owned row's partners are its full list's of later turns,
+    in that list's order (the wall images, which come after every particle, among them); a ghost's are the owned
+    rows whose lists hold it; ghost-ghost pairs are not met. The lists are symmetric (the search radius 2 h_ij +
+    pad is), so every pair with an owned particle is met exactly once, at the earlier turn. The order of the
+    turns is a property of the particles (their ids), the same on every rank: an owned particle's sums
+    receive their terms in one order, its partners' turns, on any decomposition, and so the same bits on any rank
+    count. Indices are int32 (4 bytes a pair; `up_idx` holds half the pairs)."""
+    seq = np.argsort(gid[:n_real], kind="stable").astype(np.int64)
+    up_off, up_idx = _half_lists(offsets, index, seq, n_own)
+    return seq, up_off, up_idx
+
+
+@njit(cache=True)
+def pair_work(offsets, index, n_real):
+    """Each queried row's share of the pair loops' work (pairs evaluated): 1/2 for a partner particle (the pair is
+    computed once for both), 1 for a wall image (rows >= n_real: computed for this particle alone). It depends
+    on the particle and its neighbours only, not on the decomposition (the load-balance weight, `work`)."""
+    n = offsets.shape[0] - 1
+    out = np.empty(n)
+    for i in range(n):
+        s = 0.0
+        for k in range(offsets[i], offsets[i + 1]):
+            s += 0.5 if index[k] < n_real else 1.0
+        out[i] = s
+    return out

@@ -15,8 +15,21 @@ All three are compiled without numba's reference counting (they allocate nothing
 - `prepare(n_own, st)`: the owned rows: p (Pa) and c (m/s) from the EOS, 1/rho and V = m/rho, then the
   effects' `prepare` terms (stage deviator, von Mises, artificial stress tensor); the ghosts get theirs from
   their owners (`mpisph.solver`);
-- `rates(n_own, st, ...)`: the owned rows, gather form, neighbours in their fixed order;
+- `rates(n_own, st, ...)`: the owned rows' rates, each pair once;
 - `strain_rates(n_own, st, ...)`: continuity and the velocity-gradient terms alone (leapfrog's second half).
+
+Each pair once (`mpisph.neighbours.half_lists`): the rows (owned and halo ghosts) take turns in ascending global
+id, and at its turn a row meets its partners of higher id. A pair's terms are computed once, in that canonical
+orientation (i the lower id, dx = x_i - x_j, dv = v_i - v_j, grad W_ij = f dx), and added to both particles'
+sums: the momentum terms with opposite signs and the partner's mass (i gets m_j F, j gets -m_i F), the continuity
+and velocity-gradient terms with the same sign and the partner's volume (v_ji (x) grad_j W_ji = v_ij (x) grad_i
+W_ij). Every row has its own sums in the work arrays (`work_arrays`), zeroed at the start of a call; after the
+pairs the owned rows are finished (wall contact, corrections, the effects' finishing terms). An owned particle's
+sums receive their terms in one order, its partners' ascending ids, whatever the decomposition, and the terms
+themselves are computed from the same bits in the same orientation: the results are the same on any rank count.
+A ghost's own sums are discarded, and a wall image is a partner only (its sums are written, never read). The
+summation order is not that of the gather form (each row over its full list) this replaced, so results changed
+in their last bits with it (the default scene's e: 0.2121581831500174 -> 0.21215818315001764).
 
 Decision (against the sigma_i/rho_i^2 + sigma_j/rho_j^2 form): the momentum pair terms use
 (sigma_i + sigma_j)/(rho_i rho_j) (Libersky & Petschek 1991), the energy conjugate of the seed's volume-form
@@ -48,8 +61,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from .effects import (IRHO, MAT, OFFSETS, INDEX, P, RHO, TABLE, VOL, WALL_OF, WALL_TAB, Build, C, H, M, V, X,
-                      by_name)
+from .effects import (IRHO, MAT, P, RHO, SEQ, TABLE, UP_IDX, UP_OFF, VOL, WALL_OF, WALL_TAB, Build, C, H, M, V,
+                      X, by_name)
 from .effects.compose import compose, stable, term
 from .loop_compiler import NoAliasCompiler
 from .kernels import SUPPORT, dw_dr, dw_shape, norm, w, w_shape
@@ -120,6 +133,7 @@ class Loops:
     before: tuple  # (stage name, njit (n_own, st), halo fields) of the effects' stages before the pair loop
     rates: object
     strain_rates: object
+    n_sinks: int  # sinks per row of the work arrays (`work_arrays`)
 
 
 @functools.lru_cache(maxsize=None)
@@ -151,9 +165,39 @@ def make_loops(opts: Options) -> Loops:
     NW = opts.n_walls
     WALLS = NW > 0
     SINKS = WALLS and not GATED  # the walls' own one-sided rule (a gate decides pair by pair instead)
+    NS = NW + 1 if SINKS else 1
     BOUND = opts.boundary
     NEEDS_W = any(e.needs_w for e, _ in effs)  # W(r, h_ij) once per pair for every effect that reads it
     PRESSURE = not any(e.absorbs_pressure for e, _ in effs)  # the core pressure force, unless an effect's has it
+
+    NSC = max(opts.n_scratch, 1)
+
+    @njit(inline="always")
+    def load_row(i, Gs, accs, drs, sc, Gi, Ai, Di, Si):
+        """Row i's sums and scratch into the turn's own buffers."""
+        for w_ in range(NS):
+            Di[w_] = drs[i, w_]
+            for a in range(DIM):
+                Ai[w_, a] = accs[i, w_, a]
+                for b_ in range(DIM):
+                    Gi[w_, a, b_] = Gs[i, w_, a, b_]
+        for s_ in range(NSC):
+            Si[s_] = sc[i, s_]
+
+    @njit(inline="always")
+    def store_row(i, Gs, accs, drs, sc, Gi, Ai, Di, Si):
+        """The turn's buffers back into row i."""
+        for w_ in range(NS):
+            drs[i, w_] = Di[w_]
+            for a in range(DIM):
+                accs[i, w_, a] = Ai[w_, a]
+                for b_ in range(DIM):
+                    Gs[i, w_, a, b_] = Gi[w_, a, b_]
+        for s_ in range(NSC):
+            sc[i, s_] = Si[s_]
+
+    stable(load_row, f"core.load_row|d{DIM}|s{NS}|c{NSC}")  # a captured dispatcher needs a stable cache id
+    stable(store_row, f"core.store_row|d{DIM}|s{NS}|c{NSC}")
 
     @njit(cache=True, _nrt=False, pipeline_class=NoAliasCompiler)
     def prepare(n_own, st):
@@ -173,26 +217,30 @@ def make_loops(opts: Options) -> Loops:
     def rates(n_own, st, boundary, dxdt, dvdt, drho, dS, mu_max, wall_an, counters, work):
         """Fill dxdt (m/s), dvdt (m/s^2), drho (kg/m^3/s), dS (Pa/s), mu_max (m/s), wall_an (m/s^2) of owned rows."""
         x, v, m, h, rho, pres = st[X], st[V], st[M], st[H], st[RHO], st[P]
-        irho, vol, offsets, index = st[IRHO], st[VOL], st[OFFSETS], st[INDEX]
+        irho, vol, seq, up_off, up_idx = st[IRHO], st[VOL], st[SEQ], st[UP_OFF], st[UP_IDX]
         wall_of, wall_tab = st[WALL_OF], st[WALL_TAB]
-        Gs, accs, drs, gw, dv, dx, sc = work
+        Gs, accs, drs, gw, dv, dx, sc, Gi, Ai, Di, Si = work
         out = (dxdt, dvdt, mu_max)
         kout = (drho, dS)
-        for i in range(n_own):
-            rho_i = rho[i]
+        for i in range(Gs.shape[0]):  # every row's sums and scratch (a wall image's are written, never read)
+            for w_ in range(NS):
+                drs[i, w_] = 0.0
+                for a in range(DIM):
+                    accs[i, w_, a] = 0.0
+                    for b_ in range(DIM):
+                        Gs[i, w_, a, b_] = 0.0
+            ROW(i, st, sc[i], counters)
+        for t in range(seq.shape[0]):  # each pair once, at the turn of its lower id (neighbours.half_lists)
+            i = seq[t]
             hi = h[i]
             inv_hi = 1.0 / hi
             norm_i = norm(hi, DIM, KIND)
             fac_i = norm_i * inv_hi  # dW/dr = fac * dw_shape(q) and W = norm * w_shape(q) for pairs of equal h
-            ROW(i, st, sc, counters)
-            for w_ in range(NW + 1):
-                drs[w_] = 0.0
-                for a in range(DIM):
-                    accs[w_, a] = 0.0
-                    for b_ in range(DIM):
-                        Gs[w_, a, b_] = 0.0
-            for k in range(offsets[i], offsets[i + 1]):
-                j = index[k]
+            vol_i = vol[i]
+            m_i = m[i]
+            load_row(i, Gs, accs, drs, sc, Gi, Ai, Di, Si)  # i's sums into buffers of their own for its turn
+            for k in range(up_off[t], up_off[t + 1]):
+                j = up_idx[k]
                 r2 = 0.0
                 for a in range(DIM):
                     dx[a] = x[i, a] - x[j, a]
@@ -205,8 +253,8 @@ def make_loops(opts: Options) -> Loops:
                 for a in range(DIM):
                     dv[a] = v[i, a] - v[j, a]
                     vr += dv[a] * dx[a]
-                sk = 0  # sink of the momentum terms: 0 the particle's sums, 1 + k wall k's mirror terms
-                ck = 0  # sink of the continuity and velocity-gradient terms
+                sk = 0  # sink of i's momentum terms: 0 the particle's sums, 1 + k wall k's mirror terms
+                ck = 0  # sink of i's continuity and velocity-gradient terms (j's are sink 0: a wall image's unread)
                 g = 2
                 if GATED:
                     g = GATE(i, j, vr, dx, r2, st)
@@ -231,39 +279,47 @@ def make_loops(opts: Options) -> Loops:
                 for a in range(DIM):
                     gw[a] = f * dx[a]
                 vol_j = vol[j]
-                drs[ck] += vol_j * (f * vr)
-                KPAIR(i, j, ck, vol_j, dv, gw, st, sc, Gs)
+                fvr = f * vr
+                Di[ck] += vol_j * fvr
+                drs[j, 0] += vol_i * fvr
+                KPAIR(i, j, ck, vol_i, vol_j, dv, gw, st, Si, sc, Gi, Gs)
                 if GATED and g == 1:
                     continue  # an open contact pair that approaches: its kinematic terms only
                 inv_rr = irho[i] * irho[j]  # symmetric in i, j: pair terms stay antisymmetric to the bit
                 if PRESSURE:
-                    s = -m[j] * ((pres[i] + pres[j]) * inv_rr)
+                    s = (pres[i] + pres[j]) * inv_rr
+                    si, sj = m[j] * s, m_i * s
                     for a in range(DIM):
-                        accs[sk, a] += s * gw[a]
-                PAIR(i, j, sk, r, r2, hij, wr, inv_rr, dx, dv, gw, st, sc, accs)
+                        Ai[sk, a] -= si * gw[a]
+                        accs[j, 0, a] += sj * gw[a]
+                PAIR(i, j, sk, r, r2, hij, wr, inv_rr, dx, dv, gw, st, Si, sc, Ai, accs)
+            store_row(i, Gs, accs, drs, sc, Gi, Ai, Di, Si)
+        for i in range(n_own):
+            A, G, D = accs[i], Gs[i], drs[i]
             if SINKS:
                 for w_ in range(NW):
-                    an = accs[1 + w_, int(wall_tab[w_, 0])] * wall_tab[w_, 1]
+                    an = A[1 + w_, int(wall_tab[w_, 0])] * wall_tab[w_, 1]
                     if an > 0.0:  # the wall pushes: in contact
                         wall_an[i, w_] = an
-                        drs[0] += drs[1 + w_]
+                        D[0] += D[1 + w_]
                         for a in range(DIM):
-                            accs[0, a] += accs[1 + w_, a]
+                            A[0, a] += A[1 + w_, a]
                             for b_ in range(DIM):
-                                Gs[0, a, b_] += Gs[1 + w_, a, b_]
+                                G[0, a, b_] += G[1 + w_, a, b_]
                     else:
                         wall_an[i, w_] = 0.0
             elif WALLS:
                 for w_ in range(NW):
                     wall_an[i, w_] = 0.0
-            CORR(i, st, sc, Gs, drs, counters)  # corrections of the summed gradients (tensorial correction)
-            drho[i] = rho_i * drs[0]
+            sci = sc[i]
+            CORR(i, st, sci, G, D, counters)  # corrections of the summed gradients (tensorial correction)
+            drho[i] = rho[i] * D[0]
             mu_max[i] = 0.0
             for a in range(DIM):
                 dxdt[i, a] = v[i, a]
-                dvdt[i, a] = accs[0, a]
-            FIN(i, st, sc, accs[0], out)
-            KFIN(i, st, sc, Gs[0], kout)
+                dvdt[i, a] = A[0, a]
+            FIN(i, st, sci, A[0], out)
+            KFIN(i, st, sci, G[0], kout)
             if BOUND and boundary[i] != 0:
                 for a in range(DIM):
                     dvdt[i, a] = 0.0
@@ -274,25 +330,29 @@ def make_loops(opts: Options) -> Loops:
 
         Mirror rows of a non-adhesive wall count where the pair approaches or the last `rates` found that wall
         in contact (wall_an[i, k] > 0), as in `rates`."""
-        x, v, h, vol, offsets, index = st[X], st[V], st[H], st[VOL], st[OFFSETS], st[INDEX]
+        x, v, h, vol, seq, up_off, up_idx = st[X], st[V], st[H], st[VOL], st[SEQ], st[UP_OFF], st[UP_IDX]
         wall_of, wall_tab, rho = st[WALL_OF], st[WALL_TAB], st[RHO]
-        Gs, _, drs, gw, dv, dx, sc = work
+        Gs, accs, drs, gw, dv, dx, sc, Gi, Ai, Di, Si = work
         kout = (drho, dS)
-        for i in range(n_own):
-            ROW(i, st, sc, counters)
+        for i in range(Gs.shape[0]):  # only sink 0 of the work arrays is used here
+            drs[i, 0] = 0.0
             for a in range(DIM):
                 for b_ in range(DIM):
-                    Gs[0, a, b_] = 0.0
-            drs[0] = 0.0  # only sink 0 of the work arrays is used here
-            for k in range(offsets[i], offsets[i + 1]):
-                j = index[k]
+                    Gs[i, 0, a, b_] = 0.0
+            ROW(i, st, sc[i], counters)
+        for t in range(seq.shape[0]):
+            i = seq[t]
+            vol_i = vol[i]
+            load_row(i, Gs, accs, drs, sc, Gi, Ai, Di, Si)
+            for k in range(up_off[t], up_off[t + 1]):
+                j = up_idx[k]
                 r2 = 0.0
                 vr = 0.0
                 for a in range(DIM):
-                    d = x[i, a] - x[j, a]
+                    dx[a] = x[i, a] - x[j, a]
                     dv[a] = v[i, a] - v[j, a]
-                    r2 += d * d
-                    vr += dv[a] * d
+                    r2 += dx[a] * dx[a]
+                    vr += dv[a] * dx[a]
                 if SINKS:
                     wk = wall_of[j]
                     if wk >= 0 and wall_tab[wk, 2] == 0.0 and wall_an[i, wk] <= 0.0 and vr >= 0.0:
@@ -302,31 +362,37 @@ def make_loops(opts: Options) -> Loops:
                 if r == 0.0 or r >= SUPPORT * hij:
                     continue
                 if GATED:
-                    for a in range(DIM):
-                        dx[a] = x[i, a] - x[j, a]
                     if GATE(i, j, vr, dx, r2, st) == 0:
                         continue
                 f = dw_dr(r, hij, DIM, KIND) / r
                 for a in range(DIM):
-                    gw[a] = f * (x[i, a] - x[j, a])
-                vol_j = vol[j]
-                drs[0] += vol_j * (f * vr)
-                KPAIR(i, j, 0, vol_j, dv, gw, st, sc, Gs)
-            KCORR(i, st, sc, Gs, drs, counters)
-            drho[i] = rho[i] * drs[0]
-            KFIN(i, st, sc, Gs[0], kout)
+                    gw[a] = f * dx[a]
+                fvr = f * vr
+                Di[0] += vol[j] * fvr
+                drs[j, 0] += vol_i * fvr
+                KPAIR(i, j, 0, vol_i, vol[j], dv, gw, st, Si, sc, Gi, Gs)
+            store_row(i, Gs, accs, drs, sc, Gi, Ai, Di, Si)
+        for i in range(n_own):
+            sci, G, D = sc[i], Gs[i], drs[i]
+            KCORR(i, st, sci, G, D, counters)
+            drho[i] = rho[i] * D[0]
+            KFIN(i, st, sci, G[0], kout)
 
-    return Loops(prepare, tuple(before), rates, strain_rates)
+    return Loops(prepare, tuple(before), rates, strain_rates, NS)
 
 
-def work_arrays(opts: Options) -> tuple:
-    """The pair loops' work arrays: the sinks (velocity gradient, acceleration, continuity; one per wall + 1),
-    three vectors and the effects' scratch. The loops are compiled without numba's reference counting
+def work_arrays(opts: Options, n_rows: int) -> tuple:
+    """The pair loops' work arrays for `n_rows` rows (owned, ghosts and wall images): per row the sums (velocity
+    gradient, acceleration, continuity; one sink per non-adhesive wall + 1 where the walls' own rule is on, else
+    one) and the effects' scratch; three vectors. The loops are compiled without numba's reference counting
     (`_nrt=False`: an array taken from the state tuple inside a term would otherwise cost two atomic operations
-    per pair), so they allocate nothing themselves."""
-    nw, d = opts.n_walls + 1, opts.dim
-    return (np.zeros((nw, d, d)), np.zeros((nw, d)), np.zeros(nw), np.zeros(d), np.zeros(d), np.zeros(d),
-            np.zeros(max(opts.n_scratch, 1)))
+    per pair), so they allocate nothing themselves. Bytes per row: 8 (d^2 + d + 1) per sink + 8 per scratch slot;
+    then one row's sums and scratch: the buffers a row's turn accumulates its own terms in (apart from its
+    partners' rows, so that the compiler need not reload them after each store to a partner's row)."""
+    ns, d, nsc = make_loops(opts).n_sinks, opts.dim, max(opts.n_scratch, 1)
+    return (np.zeros((n_rows, ns, d, d)), np.zeros((n_rows, ns, d)), np.zeros((n_rows, ns)), np.zeros(d),
+            np.zeros(d), np.zeros(d), np.zeros((n_rows, nsc)),
+            np.zeros((ns, d, d)), np.zeros((ns, d)), np.zeros(ns), np.zeros(nsc))  # a turn's own sums and scratch
 
 
 def state(opts: Options, arrays: dict) -> tuple:

@@ -30,7 +30,8 @@ _SPECS = [
     FieldSpec("body", "scalar", "int32", "1", "rigid-body index, -1 for deformable particles"),
     FieldSpec("piece", "scalar", "int32", "1", "index of the scene's [[bodies]] entry the particle was built in "
               "(the contact effect acts between different pieces)"),
-    FieldSpec("work", "scalar", "float64", "1", "neighbour count of the last evaluation (load-balance weight)"),
+    FieldSpec("work", "scalar", "float64", "1", "pairs evaluated for the particle in the last evaluation: 1/2 per "
+              "neighbour particle, 1 per wall image (load-balance weight)"),
     FieldSpec("rank", "scalar", "int32", "1", "owning MPI rank (output only)"),
     FieldSpec("p", "scalar", "float64", "Pa", "pressure of the step's last evaluation (output only; compression "
               "positive): the stress is sigma = -p I + S"),

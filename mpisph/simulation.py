@@ -239,7 +239,7 @@ class Simulation:
         if "work" in q:
             off = self.solver.nb[0]
             if self._work_of is None or self._work_of[0] is not q.work or self._work_of[1] is not off:
-                q.work[: q.n_local] = np.diff(off)  # the counts change only with the lists
+                q.work[: q.n_local] = self.solver.pair_work()  # changes only with the lists
                 self._work_of = (q.work, off)
         self.n_pairs += k.n_pairs
         self.timings["rates"] += time.perf_counter() - t0

@@ -28,6 +28,9 @@ from .pair_loop import make_loops, state, work_arrays
 from .particles import row_views, shape_of
 from .pipeline import CORE_STAGE_ARRAYS
 from .rigid import rigid_accelerations
+from .walls import GID_BIT
+
+MIRROR_GID = 1 << GID_BIT  # a wall image's id is at least this (`mpisph.walls`)
 
 
 @dataclass
@@ -57,10 +60,10 @@ class Evaluation:
         n_all, dim = len(p), p.dim
         wall_of, wall_tab = solver._wall_rows(walls)
         self.wall_of = wall_of
-        offsets, index = solver.nb
+        offsets, index, seq, up_off, up_idx = solver.nb
         arrays = {"x": p.x, "v": p.v, "m": p.m, "h": p.h, "rho": p.rho, "mat": p.mat, "table": pl.table,
                   "params": pl.params, "offsets": offsets, "index": index, "wall_of": wall_of,
-                  "wall_tab": wall_tab}
+                  "wall_tab": wall_tab, "seq": seq, "up_off": up_off, "up_idx": up_idx}
         kinds = {**CORE_STAGE_ARRAYS, **pl.stage_arrays}
         for name, kind in kinds.items():  # a row no stage writes reads as NaN, never as stale memory
             arrays[name] = np.full(field_shape_of(kind, n_all, dim), np.nan)
@@ -69,6 +72,7 @@ class Evaluation:
                 arrays[name] = p.arrays[name]
         self.arrays = arrays
         self.st = state(pl.options, arrays)
+        self.work = work_arrays(pl.options, n_all)  # the loops' per-row sums, kept while the evaluation serves
         #: what the ghosts and the wall images receive after `prepare` (`PrepareStage`), as (n, w) row views
         views = row_views([(name, arrays[name]) for name in pl.ghost_arrays], n_all, "ghost arrays")
         self.ghost_arrays = tuple(zip(pl.ghost_arrays, views))
@@ -168,7 +172,7 @@ class PairStage:
         ev.wall_an = np.empty((n, opts.n_walls))
         boundary = p.boundary if opts.boundary else np.zeros(0, dtype=np.int8)
         solver.pair_loop(n, ev.st, boundary, ev.dxdt, ev.dvdt, ev.drho, ev.dS, ev.mu_max, ev.wall_an,
-                         solver.counters, work_arrays(opts))
+                         solver.counters, ev.work)
 
 
 class RigidStage:
@@ -218,12 +222,21 @@ class LocalSolver:
         self.counters = np.zeros(1, dtype=np.int64)  # [correction-matrix resets]
         self.cell_size = None  # set by the driver from the global largest h
         self.nb = None
+        self.n_real = 0  # rows of the lists' build that are particles (owned, ghosts); the wall images follow
         self.step_nb = False  # True while begin_step's lists are in use
         self.last = None  # the last Evaluation (its state is reused by strain_rates)
 
     def neighbours(self, p, pad: float = 0.0):
-        """CSR neighbour lists of the owned rows among all rows, padded by `pad` (m)."""
-        return neighbours.build(p.x, p.h, p.gid, p.n_local, self.pl.max_neighbours, self.cell_size, pad)
+        """CSR neighbour lists of the owned rows among all rows, padded by `pad` (m), and the half lists the pair
+        loops take each pair once from: (offsets, index, seq, up_off, up_idx) (`neighbours.half_lists`)."""
+        offsets, index = neighbours.build(p.x, p.h, p.gid, p.n_local, self.pl.max_neighbours, self.cell_size, pad)
+        n_real = len(p) - int(np.count_nonzero(p.gid >= MIRROR_GID))  # the wall images come after every particle
+        self.n_real = n_real
+        return (offsets, index, *neighbours.half_lists(offsets, index, p.gid, p.n_local, n_real))
+
+    def pair_work(self) -> np.ndarray:
+        """The owned rows' shares of the pair loops' work with the current lists (`neighbours.pair_work`)."""
+        return neighbours.pair_work(self.nb[0], self.nb[1], self.n_real)
 
     def begin_step(self, p, pad: float) -> None:
         """Build the step's neighbour lists once, padded so they hold for every stage of the step."""
@@ -267,7 +280,7 @@ class LocalSolver:
         n, dim = p.n_local, p.dim
         drho = np.empty(n)
         dS = np.empty((n, dim, dim)) if self.solid else np.zeros((0, dim, dim))
-        self.strain_loop(n, ev.st, ev.wall_an, drho, dS, self.counters, work_arrays(self.opts))
+        self.strain_loop(n, ev.st, ev.wall_an, drho, dS, self.counters, ev.work)
         if self.pl.rigid_bodies:
             self._freeze_rigid(p, drho, dS)
         return drho, dS if self.solid else None

@@ -34,7 +34,7 @@ def _loop_arguments(sim):
     """Every array the pair loop is handed: the state tuple, the outputs, the work arrays."""
     ev = sim.solver.last
     outs = [ev.dxdt, ev.dvdt, ev.drho, ev.dS, ev.mu_max, ev.wall_an, sim.solver.counters]
-    return list(ev.st) + outs + list(work_arrays(sim.solver.opts))
+    return list(ev.st) + outs + list(ev.work)
 
 
 @pytest.mark.parametrize("job", ["default", "porous_collision", "bead_drop_2d_reduced"])
@@ -71,9 +71,9 @@ def test_noalias_loops_agree_with_the_default_pipeline_to_rounding(contact):
     def run(rates, prepare, strain):
         prepare(len(p), ev.st)
         out = [np.empty_like(a) for a in (ev.dxdt, ev.dvdt, ev.drho, ev.dS, ev.mu_max, ev.wall_an)]
-        rates(n, ev.st, boundary, *out, np.zeros(1, dtype=np.int64), work_arrays(s.opts))
+        rates(n, ev.st, boundary, *out, np.zeros(1, dtype=np.int64), work_arrays(s.opts, len(p)))
         kin = [np.empty_like(ev.drho), np.empty_like(ev.dS)]
-        strain(n, ev.st, out[5], *kin, np.zeros(1, dtype=np.int64), work_arrays(s.opts))
+        strain(n, ev.st, out[5], *kin, np.zeros(1, dtype=np.int64), work_arrays(s.opts, len(p)))
         return out + kin + [ev.st[i].copy() for i in range(len(ev.st))]
 
     fast = run(s.pair_loop, s.prepare, s.strain_loop)

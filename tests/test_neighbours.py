@@ -66,3 +66,32 @@ def test_too_many_neighbours_names_particle():
     gid = np.arange(50, dtype=np.int64) + 100
     with pytest.raises(neighbours.NeighbourError, match=r"gid 100 .*max_neighbours = 10"):
         neighbours.build(x, h, gid, 50, max_neighbours=10)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_half_lists_meet_every_pair_with_an_owned_particle_once_at_its_lower_id(dim):
+    """`half_lists`: the turns go in ascending id; each pair with an owned particle is met once, by its lower id's
+    row; no ghost-ghost pair; a row's partners all have higher ids; a wall image (id >= 2^40) is a partner only."""
+    rng = np.random.default_rng(10 + dim)
+    n = 900 if dim == 3 else 700
+    x = rng.uniform(-1e-3, 1e-3, (n, dim))
+    h = np.full(n, 1.3 * 2e-3 / n ** (1 / dim))
+    n_own, n_mirror = n - 150, 40  # rows: owned (ascending id), ghosts (ascending id), wall images last
+    gid = np.sort(rng.choice(10 * n, n, replace=False)).astype(np.int64)
+    gid[n_own:] = np.sort(rng.choice(np.setdiff1d(np.arange(10 * n), gid[:n_own]), n - n_own, replace=False))
+    gid[n - n_mirror:] = (1 << 40) + gid[n - n_mirror:]
+    n_real = n - n_mirror
+    off, idx = neighbours.build(x, h, gid, n_own)
+    seq, up_off, up_idx = neighbours.half_lists(off, idx, gid, n_own, n_real)
+    assert sorted(seq.tolist()) == list(range(n_real)) and np.all(np.diff(gid[seq]) > 0)
+    met = []
+    for t, i in enumerate(seq):
+        part = up_idx[up_off[t]:up_off[t + 1]]
+        assert np.all(gid[part] > gid[i])
+        if i >= n_own:  # a ghost meets owned rows only
+            assert np.all(part < n_own)
+        met += [(int(i), int(j)) for j in part]
+    want = {(min(i, j, key=lambda r: gid[r]), max(i, j, key=lambda r: gid[r]))
+            for i in range(n_own) for j in idx[off[i]:off[i + 1]]}
+    assert len(met) == len(set(met)) and set(met) == want
+    assert all(i < n_own or j < n_own for i, j in met)

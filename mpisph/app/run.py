@@ -40,7 +40,8 @@ def make_domain(scene: dict, comm=None):
 
 
 def _work_weights(p):
-    """Each particle's work: its neighbour count in the last evaluation (1 before the first one)."""
+    """Each particle's work: its share of the pairs in the last evaluation (`neighbours.pair_work`; 1 before the
+    first one)."""
     w = p.work[: p.n_local]
     return np.where(w > 0, w, 1.0)
 

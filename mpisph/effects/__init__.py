@@ -20,12 +20,19 @@ declares
     `eos_state(i, st) -> (rho0p, K)`               the EOS's state (porosity)
     `before_pairs(n_own, st)`                      a stage over the owned rows (then a halo refresh)
     `prepare(i, st)`                               each owned row, before the pair loop (EOS-side work)
-    `row(i, st, sc, counters)`                     each owned row, before its pairs (reset scratch)
-    `kinematic_pair(i, j, ck, vol_j, dv, cg, st, sc, Gs)`   velocity-gradient terms (rates and strain pass)
-    `pair(i, j, sk, r, r2, hij, wr, inv_rr, dx, dv, gw, st, sc, accs)`   momentum and other pair terms
+    `row(i, st, sc, counters)`                     every row (owned, ghost, wall image) before the pairs, sc its
+                                                   own scratch row (reset it)
+    `kinematic_pair(i, j, ck, vol_i, vol_j, dv, gw, st, sci, sc, Gsi, Gs)`   velocity-gradient terms (rates and
+                                                   strain pass)
+    `pair(i, j, sk, r, r2, hij, wr, inv_rr, dx, dv, gw, st, sci, sc, accsi, accs)`   momentum and other pair terms
                                                    (rates); wr = W(r, h_ij) where an effect `needs_w`, else 0
+  The pair terms see each pair once (i the lower id; `mpisph.pair_loop`) and add to both particles: to i's own
+  sums, sink ck / sk of Gsi (sinks, d, d) and accsi (sinks, d), and its scratch row sci (slots), and to sink 0 of
+  j's rows of the per-row sums Gs (n, sinks, d, d), accs (n, sinks, d) and scratch sc (n, slots): a momentum term
+  with opposite signs and the partner's mass, a kinematic one with the partner's volume. (i's sums are its rows,
+  held in buffers of their own for its turn, which do not alias the partners' rows.)
     `pair_gate(i, j, vr, dx, r2, st) -> 0|1|2`     which of a pair's terms count (contact between bodies)
-    `correct(i, st, sc, Gs, drs, counters)`        after the pairs (rates): corrects the summed velocity
+    `correct(i, st, sc, Gs, drs, counters)`        after the pairs (rates; sc, Gs, drs the row's own): corrects the summed velocity
                                                    gradient Gs[0] and continuity drs[0] (tensorial correction)
     `kinematic_correct(...)`                       the same in the strain pass
     `kinematic_finish(i, st, sc, G, out)`          after the pairs (rates and strain pass), out = (drho, dS)
@@ -44,7 +51,7 @@ The pair loop (`mpisph.pair_loop`) is one skeleton that calls the composition of
 registry order; an effect that is off is not part of the composition (its code does not exist in the
 compiled loop, and its fields are not allocated). `st` is the tuple of arrays the loop reads: the core arrays
 at the fixed indices `CORE` below, then the arrays the enabled effects name in `reads`, at the indices
-`Build.at[name]`; `sc` is a per-row float scratch vector in which each effect owns `scratch` slots starting at
+`Build.at[name]`; `sc` is a float scratch row per row in which each effect owns `scratch` slots starting at
 `Build.sc[name]`; `params` (`st[PARAMS]`) holds the effects' scalar parameters from `values(scene)` at
 `Build.par[name]`.
 
@@ -56,8 +63,7 @@ from __future__ import annotations
 import contextlib
 
 from .base import (C, CORE, H, INDEX, IRHO, M, MAT, OFFSETS, P, PARAMS, RHO, TABLE, V, VOL,  # noqa: F401
-                   WALL_OF, WALL_TAB,
-                   X, Build, Effect)
+                   SEQ, UP_IDX, UP_OFF, WALL_OF, WALL_TAB, X, Build, Effect)
 
 
 def _registry():

@@ -58,10 +58,10 @@ class ArtificialStress(Effect):
         N_INT = int(AS_N) if AS_N == int(AS_N) and 1 <= AS_N <= 8 else 0  # small integer n: products, no pow
 
         @term
-        def pair(i, j, sk, r, r2, hij, wr, inv_rr, dx, dv, gw, st, sc, accs):
+        def pair(i, j, sk, r, r2, hij, wr, inv_rr, dx, dv, gw, st, sci, sc, accsi, accs):
             Rr, params, m, h = st[R], st[PARAMS], st[MASS], st[H]
             if h[j] == h[i]:
-                ratio = wr * sc[S0]
+                ratio = wr * sci[S0]
             else:
                 ratio = wr / w(params[P0 + 1], hij, DIM, KIND)
             if N_INT > 0:
@@ -70,12 +70,13 @@ class ArtificialStress(Effect):
                     fn *= ratio
             else:
                 fn = ratio ** AS_N
-            mj = m[j]
+            mi, mj = m[i] * fn, m[j] * fn
             for a in range(DIM):
                 s = 0.0
                 for c in range(DIM):
                     s += (Rr[i, a, c] + Rr[j, a, c]) * inv_rr * gw[c]
-                accs[sk, a] += mj * fn * s
+                accsi[sk, a] += mj * s
+                accs[j, 0, a] -= mi * s
         return self.compiled(b, pair)
 
 

@@ -6,9 +6,11 @@ import contextlib
 from dataclasses import dataclass, field
 
 #: indices of the core arrays in the loop's state tuple `st`
+#: (offsets, index: the owned rows' full lists; seq, up_off, up_idx: each pair once, `mpisph.neighbours.half_lists`)
 CORE = ("x", "v", "m", "h", "rho", "mat", "table", "pressure", "c", "irho", "vol", "params", "offsets", "index",
-        "wall_of", "wall_tab")
-X, V, M, H, RHO, MAT, TABLE, P, C, IRHO, VOL, PARAMS, OFFSETS, INDEX, WALL_OF, WALL_TAB = range(len(CORE))
+        "wall_of", "wall_tab", "seq", "up_off", "up_idx")
+(X, V, M, H, RHO, MAT, TABLE, P, C, IRHO, VOL, PARAMS, OFFSETS, INDEX, WALL_OF, WALL_TAB, SEQ, UP_OFF,
+ UP_IDX) = range(len(CORE))
 
 
 @dataclass(frozen=True)

@@ -16,7 +16,7 @@ from numba import njit
 term = njit(cache=True, inline="always")
 
 #: argument count of each kind of term (see mpisph.effects)
-ARITY = {"prepare": 2, "row": 4, "correct": 6, "kinematic_correct": 6, "kinematic_pair": 9, "pair": 14,
+ARITY = {"prepare": 2, "row": 4, "correct": 6, "kinematic_correct": 6, "kinematic_pair": 12, "pair": 16,
          "kinematic_finish": 5, "finish": 5, "before_pairs": 2}
 
 
@@ -86,16 +86,16 @@ def chain(kind: str, f, g):
         def h(a0, a1, a2, a3, a4, a5):
             f(a0, a1, a2, a3, a4, a5)
             g(a0, a1, a2, a3, a4, a5)
-    elif n == 9:
+    elif n == 12:
         @term
-        def h(a0, a1, a2, a3, a4, a5, a6, a7, a8):
-            f(a0, a1, a2, a3, a4, a5, a6, a7, a8)
-            g(a0, a1, a2, a3, a4, a5, a6, a7, a8)
-    elif n == 14:
+        def h(a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11):
+            f(a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11)
+            g(a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11)
+    elif n == 16:
         @term
-        def h(a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11, a12, a13):
-            f(a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11, a12, a13)
-            g(a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11, a12, a13)
+        def h(a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11, a12, a13, a14, a15):
+            f(a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11, a12, a13, a14, a15)
+            g(a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11, a12, a13, a14, a15)
     else:  # pragma: no cover - ARITY lists every kind
         raise ValueError(kind)
     return stable(h, f"chain:{kind}({_ident(f)},{_ident(g)})")
@@ -127,14 +127,14 @@ def _make_noops():
         pass
 
     @term
-    def n9(a0, a1, a2, a3, a4, a5, a6, a7, a8):
+    def n12(a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11):
         pass
 
     @term
-    def n14(a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11, a12, a13):
+    def n16(a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11, a12, a13, a14, a15):
         pass
 
-    by_arity = {2: n2, 4: n4, 5: n5, 6: n6, 9: n9, 14: n14}
+    by_arity = {2: n2, 4: n4, 5: n5, 6: n6, 12: n12, 16: n16}
     for n, d in by_arity.items():
         stable(d, f"noop{n}")
     return {kind: by_arity[n] for kind, n in ARITY.items()}

@@ -123,7 +123,9 @@ class Contact(Effect):
                     return 2
             elif wall_tab[wk, 2] != 0.0:
                 return 2  # an adhesive wall is welded from the start
-            st[CNT][i] += 1.0
+            cnt = st[CNT]
+            cnt[i] += 1.0
+            cnt[j] += 1.0  # a wall image's count is never read
             if welded(i, j, st):
                 return 2
             pres = st[P]

@@ -1,6 +1,7 @@
 """Solid stress: the deviatoric stress S with Hooke's law and the Jaumann rate (seed eq. 2-6).
 
   momentum      dv_i/dt += sum_j m_j (S_i + S_j)/(rho_i rho_j) . grad W_ij                  (seed eq. 2, 3)
+                (each pair once: j gets -m_i times i's term over m_j, `mpisph.pair_loop`)
   velocity gradient G_i^ab = -sum_j V_j v_ij^a (C_i grad W_ij)^b
   Hooke/Jaumann dS_i/dt = 2 mu (eps - tr(eps)/d I) + Omega S - S Omega, eps = sym G, Omega = skew G (seed eq. 4-6)
 
@@ -41,14 +42,19 @@ def stress_rate(i, G, mu_i, Slim, dS, dim):
 
 
 def velocity_gradient_term(effect: Effect, b: Build):
-    """`effect`'s pair term of the raw velocity gradient, G_raw^ac -= V_j v_ij^a (grad W_ij)^c, into sink ck."""
+    """`effect`'s pair term of the raw velocity gradient, G_raw^ac -= V_j v_ij^a (grad W_ij)^c, into sink ck of
+    row i (its own sums Gsi), and its partner's, G_raw,j^ac -= V_i v_ij^a (grad W_ij)^c (v_ji (x) grad_j W_ji = v_ij (x) grad_i W_ij),
+    into sink 0 of row j."""
     DIM = b.dim
 
     @term
-    def kinematic_pair(i, j, ck, vol_j, dv, cg, st, sc, Gs):
+    def kinematic_pair(i, j, ck, vol_i, vol_j, dv, gw, st, sci, sc, Gsi, Gs):
+        Gi, Gj = Gsi[ck], Gs[j, 0]
         for a in range(DIM):
             for c in range(DIM):
-                Gs[ck, a, c] -= vol_j * dv[a] * cg[c]
+                d = dv[a] * gw[c]
+                Gi[a, c] -= vol_j * d
+                Gj[a, c] -= vol_i * d
     return effect.compiled(b, kinematic_pair)
 
 
@@ -79,15 +85,17 @@ class SolidStress(Effect):
         DIM, SL = b.dim, b.at["Slim"]
 
         @term
-        def pair(i, j, sk, r, r2, hij, wr, inv_rr, dx, dv, gw, st, sc, accs):
+        def pair(i, j, sk, r, r2, hij, wr, inv_rr, dx, dv, gw, st, sci, sc, accsi, accs):
             Sl, m, pres = st[SL], st[MASS], st[P]
-            mj = m[j]
+            mi, mj = m[i], m[j]
             pp = pres[i] + pres[j]
             for a in range(DIM):  # (sigma_i + sigma_j) . grad W with sigma = S - p I: the pressure force too
                 s = -pp * gw[a]
                 for c in range(DIM):
                     s += (Sl[i, a, c] + Sl[j, a, c]) * gw[c]
-                accs[sk, a] += mj * (s * inv_rr)
+                s *= inv_rr
+                accsi[sk, a] += mj * s
+                accs[j, 0, a] -= mi * s
         return self.compiled(b, pair)
 
     def kinematic_finish(self, b: Build):

@@ -72,15 +72,17 @@ class Viscosity(Effect):
                 if ai == 0.0:
                     for k in range(offsets[i], offsets[i + 1]):
                         j = index[k]
+                        aj = table[mat[j], MT.ALPHA] if mat[j] != mat[i] else 0.0
+                        if walls and wall_of[j] >= 0:
+                            aj = max(aj, wall_tab[wall_of[j], 3])
+                        if aj <= ai:
+                            continue  # the cheap tests first: most neighbours are of the same material
                         r2 = 0.0
                         for a in range(DIM):
                             r2 += (x[i, a] - x[j, a]) ** 2
                         s = SUPPORT * 0.5 * (h[i] + h[j])
                         if r2 < s * s:
-                            if mat[j] != mat[i]:
-                                ai = max(ai, table[mat[j], MT.ALPHA])
-                            if walls and wall_of[j] >= 0:
-                                ai = max(ai, wall_tab[wall_of[j], 3])
+                            ai = aj
                 alpha[i] = ai
         return self.compiled(b, contact_alpha)
 
@@ -100,25 +102,32 @@ class Viscosity(Effect):
         AL = b.at["alpha"] if CONTACT else 0
 
         @term
-        def pair(i, j, sk, r, r2, hij, wr, inv_rr, dx, dv, gw, st, sc, accs):
+        def pair(i, j, sk, r, r2, hij, wr, inv_rr, dx, dv, gw, st, sci, sc, accsi, accs):
             table, mat, c, rho, m, alpha = st[TABLE], st[MAT], st[C], st[RHO], st[MASS], st[AL]
             vr = 0.0
             for a in range(DIM):
                 vr += dv[a] * dx[a]
             if vr < 0.0:
-                mu = hij * vr / (r2 + 0.01 * hij * hij)
                 if CONTACT:
                     aij = 0.5 * (alpha[i] + alpha[j])
                 else:
                     aij = 0.5 * (table[mat[i], MT.ALPHA] + table[mat[j], MT.ALPHA])
+                if aij == 0.0 and not BETA:
+                    return  # no viscosity on this pair (the contact rule leaves most pairs without)
+                mu = hij * vr / (r2 + 0.01 * hij * hij)
                 pi_ij = -aij * 0.5 * (c[i] + c[j]) * mu
                 if BETA:
                     pi_ij += 0.5 * (table[mat[i], MT.BETA] + table[mat[j], MT.BETA]) * mu * mu
-                s = -m[j] * pi_ij / (0.5 * (rho[i] + rho[j]))
+                s = pi_ij / (0.5 * (rho[i] + rho[j]))
+                si, sj = m[j] * s, m[i] * s
                 for a in range(DIM):
-                    accs[sk, a] += s * gw[a]
-                if aij > 0.0 and -mu > sc[S0]:
-                    sc[S0] = -mu
+                    accsi[sk, a] -= si * gw[a]
+                    accs[j, 0, a] += sj * gw[a]
+                if aij > 0.0:
+                    if -mu > sci[S0]:
+                        sci[S0] = -mu
+                    if -mu > sc[j, S0]:
+                        sc[j, S0] = -mu
         return self.compiled(b, pair)
 
     def finish(self, b: Build):

@@ -30,11 +30,13 @@ class Xsph(Effect):
         DIM, S0 = b.dim, b.sc["xsph"]
 
         @term
-        def pair(i, j, sk, r, r2, hij, wr, inv_rr, dx, dv, gw, st, sc, accs):
+        def pair(i, j, sk, r, r2, hij, wr, inv_rr, dx, dv, gw, st, sci, sc, accsi, accs):
             rho, m = st[RHO], st[MASS]
-            wij = wr * m[j] / (0.5 * (rho[i] + rho[j]))
+            wij = wr / (0.5 * (rho[i] + rho[j]))
+            wi, wj = wij * m[j], wij * m[i]
             for a in range(DIM):
-                sc[S0 + a] -= wij * dv[a]
+                sci[S0 + a] -= wi * dv[a]
+                sc[j, S0 + a] += wj * dv[a]
         return self.compiled(b, pair)
 
     def finish(self, b: Build):

@@ -40,8 +40,9 @@ class PairCount(Effect):
         S0 = b.sc["toy"]
 
         @njit(cache=True)
-        def pair(i, j, sk, r, r2, hij, wr, inv_rr, dx, dv, gw, st, sc, accs):
-            sc[S0] += 1.0
+        def pair(i, j, sk, r, r2, hij, wr, inv_rr, dx, dv, gw, st, sci, sc, accsi, accs):
+            sci[S0] += 1.0  # each pair once: both of its particles count it
+            sc[j, S0] += 1.0
         return stable(pair, "toy.pair|" + b.key("toy"))
 
     def finish(self, b: Build):
@@ -168,9 +169,11 @@ class Tracer(Effect):
         DIM, S0, Q, VOL_ = b.dim, b.sc["tracer"], b.at["tracer_q"], effects.VOL
 
         @njit(cache=True)
-        def pair(i, j, sk, r, r2, hij, wr, inv_rr, dx, dv, gw, st, sc, accs):
-            for a in range(DIM):
-                sc[S0 + a] += st[VOL_][j] * st[Q][j, a] * wr
+        def pair(i, j, sk, r, r2, hij, wr, inv_rr, dx, dv, gw, st, sci, sc, accsi, accs):
+            vol, q = st[VOL_], st[Q]
+            for a in range(DIM):  # each pair once: i's sum and j's
+                sci[S0 + a] += vol[j] * q[j, a] * wr
+                sc[j, S0 + a] += vol[i] * q[i, a] * wr
         return self.compiled(b, pair)
 
     def finish(self, b: Build):

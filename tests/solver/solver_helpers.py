@@ -78,7 +78,7 @@ def corrected_rows(q, nb, dim: int) -> np.ndarray:
     Recomputes M_i = sum_j V_j (x_j - x_i) (x) grad W_ij from the solver's neighbour lists and asks the
     solver's own safeguard, so the test checks exactness exactly where the correction is applied.
     """
-    offsets, index = nb
+    offsets, index = nb[:2]  # the full lists (the half lists follow)
     ok = np.zeros(q.n_local, dtype=bool)
     out = np.zeros((dim, dim))
     for i in range(q.n_local):

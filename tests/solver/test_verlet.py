@@ -27,7 +27,7 @@ def test_lists_hold_every_pair_and_live_for_many_steps(integrator):
     checked = {"n": 0, "missing": 0}
 
     def checked_evaluate(q):
-        off, idx = sim.solver.nb
+        off, idx = sim.solver.nb[:2]
         n = q.n_local
         for i in range(n):
             have = set(idx[off[i]:off[i + 1]].tolist())

@@ -27,7 +27,7 @@ from .scenes import block_scene
 def held_bytes(sim) -> dict:
     """Bytes a run holds between steps (by part): the particle rows (the kept build with its ghosts and wall mirrors,
     or the owned rows), the positions at the last build, the neighbour lists and the kept evaluation's work
-    arrays (`mpisph.solver.Evaluation`)."""
+    arrays (`mpisph.solver.Evaluation`: its stage arrays and the pair loops' per-row sums)."""
     q = sim._q if sim._q is not None else sim.p
     rows = sum(a.nbytes for a in q.arrays.values())
     if sim._x_build is not None:
@@ -35,6 +35,7 @@ def held_bytes(sim) -> dict:
     lists = sum(a.nbytes for a in sim.solver.nb) if sim.solver.nb is not None else 0
     ev = sim.solver.last
     work = 0 if ev is None else sum(ev.arrays[k].nbytes for k in (*CORE_STAGE_ARRAYS, *sim.pl.stage_arrays))
+    work += 0 if ev is None else sum(a.nbytes for a in getattr(ev, "work", ()))  # the pair loops' per-row sums
     return {"particle_rows": rows, "neighbour_lists": lists, "evaluation_work_arrays": work}
 
 
@@ -110,7 +111,7 @@ def bench_solver(n: int = 30000, steps: int = 40, repeats: int = 5, integrator: 
     # the reference loops and the neighbour search on precomputed lists of the current state
     p = sim.p
     search = sim.solver.neighbours.original
-    offsets, index = search(p)
+    offsets, index = search(p)[:2]  # the full lists (the half lists follow)
     nq = p.n_local
     out = np.empty(nq)
     ref_pairs = int(offsets[-1])
