@@ -57,11 +57,12 @@ def test_bench_solver_smoke(tmp_path):
     # the pair accounting is the lattice's exact count (support 2 h = 2.6 dx)
     expected = lattice_pairs_per_particle(SIDE, 2 * H_OVER_DX)
     assert abs(res["pairs_per_particle"] - expected) < 1e-9 * expected, (res["pairs_per_particle"], expected)
-    # memory: the particle arrays are exactly the scene's fields; the neighbour lists hold >= one int64 per pair
+    # memory: the particle arrays are exactly the scene's fields; the neighbour lists hold >= one int32 per directed
+    # pair (the full lists) and one per pair (the half lists)
     pl = pipeline.build(block_scene(N))
     per_particle = sum(int(np.prod(field_shape(f, 1, 3))) * np.dtype(FIELDS[f].dtype).itemsize for f in pl.fields)
     assert res["memory_particle_arrays_bytes_per_particle"] == per_particle
-    assert res["memory_neighbour_lists_bytes_per_particle"] >= 8 * res["pairs_per_particle"]
+    assert res["memory_neighbour_lists_bytes_per_particle"] >= (4 + 2) * res["pairs_per_particle"]
     assert res["memory_bytes_per_particle"] >= per_particle + res["memory_neighbour_lists_bytes_per_particle"]
     assert rec["machine"]["cores"] >= 1 and rec["config"]["steps"] == 1
 

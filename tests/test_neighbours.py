@@ -95,3 +95,17 @@ def test_half_lists_meet_every_pair_with_an_owned_particle_once_at_its_lower_id(
             for i in range(n_own) for j in idx[off[i]:off[i + 1]]}
     assert len(met) == len(set(met)) and set(met) == want
     assert all(i < n_own or j < n_own for i, j in met)
+
+
+def test_pair_work_counts_half_a_pair_per_neighbour_particle_and_one_per_wall_image():
+    """The load-balance weight: a pair of two particles is computed once for both, a wall image's pair for one."""
+    x = lattice(2, 12, 1e-5)
+    h = np.full(len(x), 1.3e-5)
+    gid = np.arange(len(x), dtype=np.int64)
+    n_own, n_real = 100, len(x) - 20  # the last 20 rows stand for wall images
+    off, idx = neighbours.build(x, h, gid, n_own)
+    work = neighbours.pair_work(off, idx, n_real)
+    for i in range(n_own):
+        part = idx[off[i]:off[i + 1]]
+        assert work[i] == 0.5 * np.count_nonzero(part < n_real) + np.count_nonzero(part >= n_real)
+    assert work.max() > work.min() > 0.0
