@@ -13,7 +13,8 @@
 #                  max phi and the compacted volumes, 2D and revolved). BEAD_1X=1 adds the seed's resolution,
 #                  jobs/bead_drop_2d_rigid.toml (65,708 particles, 8 x 5 mm block), fixed and density-following h;
 #   fragmentation  the 8.4 m/s fragmentation, calibrated set (jobs/fragmentation.toml) and shifted set
-#                  (jobs/fragmentation_shifted.toml), at 5, 7.5, 10, 12.5 particles per radius
+#                  (jobs/fragmentation_shifted.toml), at 5, 7.5, 10, 12.5 particles per radius, fixed and
+#                  density-following h
 #                  (bodies.aggregate.spacing = 0.5 mm / n), to 2 ms; metric sticking_mass_fraction against the
 #                  lab's ~0.1. (The 5 per radius figures of docs/ACCURACY.md were run to 1 ms: FRAG_T_END=1e-3
 #                  FRAG_PER_RADIUS=5.)
@@ -30,7 +31,7 @@
 #   BEAD_SPACINGS=107.2e-6 H_MODES=false jobs/studies/convergence.sh /tmp/conv bead   # the 4x rung only, ~20 CPU-s
 #   BEAD_1X=1 MPIRUN=".venv/bin/mpiexec -n 2" jobs/studies/convergence.sh runs/convergence bead   # with the 1x rung
 # Subsets and options (environment):
-#   H_MODES          effects.variable_h values of bounce, two_body and bead (default false,true)
+#   H_MODES          effects.variable_h values of bounce, two_body, bead and fragmentation (default false,true)
 #   BEAD_SPACINGS    bead rungs in m, coarse to fine (default 107.2e-6,80.4e-6,53.6e-6)
 #   BEAD_1X=1        also the seed's resolution (OUT_DIR/bead_1x)
 #   FRAG_PER_RADIUS  fragmentation rungs in particles per radius (default 5,7.5,10,12.5)
@@ -84,7 +85,7 @@ for w in $WHICH; do
       for job in $FRAG_SETS; do
         $RUN $PY -m mpisph study "$ROOT/jobs/$job.toml" --out "$OUT/$job" --set output.every_time=0 \
           --set scene.t_end=$FRAG_T_END --vary bodies.aggregate.spacing=$spacings \
-          --lab sticking_mass_fraction=0.1 --metric sticking_mass_fraction
+          --vary effects.variable_h=$H_MODES --lab sticking_mass_fraction=0.1 --metric sticking_mass_fraction
       done ;;
     *) echo "convergence.sh: unknown ladder $w (bounce, two_body, speed, bead, fragmentation)" >&2; exit 2 ;;
   esac

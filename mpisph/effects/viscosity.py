@@ -34,7 +34,8 @@ class Viscosity(Effect):
         return ("alpha",) if self.mode(opts) == "contact" else ()
 
     def reads_for(self, opts):
-        return ("alpha", "offsets", "index", "wall_of", "wall_tab") if self.mode(opts) == "contact" else ()
+        return ("alpha", "alpha_scan", "offsets", "index", "wall_of", "wall_tab") if self.mode(opts) == "contact" \
+            else ()
 
     def halo_for(self, opts):
         return {"contact_alpha": ("alpha",)} if self.mode(opts) == "contact" else {}
@@ -59,17 +60,29 @@ class Viscosity(Effect):
     def before_pairs(self, b: Build):
         if self.mode(b.options["viscosity"]) != "contact":
             return None
-        DIM, AL = b.dim, b.at["alpha"]
+        DIM, AL, SCAN = b.dim, b.at["alpha"], b.at["alpha_scan"]
         OFF, IDX, WOF, WTAB = b.at["offsets"], b.at["index"], b.at["wall_of"], b.at["wall_tab"]
+        # alpha_scan (a stage array: NaN in each new evaluation's arrays, i.e. after every list rebuild) records per
+        # row whether its list holds a neighbour of another material or a wall image; rows without one keep their
+        # own alpha without scanning their list again until the next rebuild (lists, materials and images are
+        # fixed in between)
 
         @term
         def contact_alpha(n_own, st):
-            x, h, mat, table, alpha = st[X], st[H], st[MAT], st[TABLE], st[AL]
+            x, h, mat, table, alpha, scan = st[X], st[H], st[MAT], st[TABLE], st[AL], st[SCAN]
             offsets, index, wall_of, wall_tab = st[OFF], st[IDX], st[WOF], st[WTAB]
             walls = wall_tab.shape[0] > 0
             for i in range(n_own):
                 ai = table[mat[i], MT.ALPHA]
-                if ai == 0.0:
+                if scan[i] != scan[i]:  # NaN: the first call on these lists; does row i's list hold a candidate?
+                    found = 0.0
+                    for k in range(offsets[i], offsets[i + 1]):
+                        j = index[k]
+                        if mat[j] != mat[i] or (walls and wall_of[j] >= 0):
+                            found = 1.0
+                            break
+                    scan[i] = found
+                if ai == 0.0 and scan[i] != 0.0:
                     for k in range(offsets[i], offsets[i + 1]):
                         j = index[k]
                         aj = table[mat[j], MT.ALPHA] if mat[j] != mat[i] else 0.0
@@ -172,5 +185,5 @@ SPECS = (
 )
 
 EFFECT = Viscosity("viscosity", __doc__.splitlines()[0], field_specs=SPECS, default="off", choices=("off", "all", "contact"),
-                   scratch=1, ghost_fields=("rho",), ghost_arrays=("c",),
+                   scratch=1, ghost_fields=("rho",), ghost_arrays=("c",), stage_arrays={"alpha_scan": "scalar"},
                    bench=("all", {"alpha": 1.0, "beta": 2.0}))
