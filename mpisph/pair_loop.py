@@ -27,9 +27,7 @@ W_ij). Every row has its own sums in the work arrays (`work_arrays`), zeroed at 
 pairs the owned rows are finished (wall contact, corrections, the effects' finishing terms). An owned particle's
 sums receive their terms in one order, its partners' ascending ids, whatever the decomposition, and the terms
 themselves are computed from the same bits in the same orientation: the results are the same on any rank count.
-A ghost's own sums are discarded, and a wall image is a partner only (its sums are written, never read). The
-summation order is not that of the gather form (each row over its full list) this replaced, so results changed
-in their last bits with it (the default scene's e: 0.2121581831500174 -> 0.21215818315001764).
+A ghost's own sums are discarded, and a wall image is a partner only (its sums are written, never read).
 
 Decision (against the sigma_i/rho_i^2 + sigma_j/rho_j^2 form): the momentum pair terms use
 (sigma_i + sigma_j)/(rho_i rho_j) (Libersky & Petschek 1991), the energy conjugate of the seed's volume-form
