@@ -3,8 +3,8 @@
 j is a neighbour of i when |x_i - x_j| < 2 h_ij, h_ij = (h_i + h_j)/2, j != i. Lists are in CSR form
 (`offsets`, `index`) for the first `n_query` rows. Cells sit on a grid anchored at the origin (not at the
 local bounding box), and within a cell candidates are visited in ascending global id, so every particle sees
-its neighbours in the same order whatever the storage order or the rank count: the gather sums of the
-solver are then identical to the last bit on any decomposition.
+its neighbours in the same order whatever the storage order or the rank count. `half_lists` turns the lists into
+the pair loops' each-pair-once form, whose sums are then identical to the last bit on any decomposition.
 """
 from __future__ import annotations
 

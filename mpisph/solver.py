@@ -222,7 +222,6 @@ class LocalSolver:
         self.counters = np.zeros(1, dtype=np.int64)  # [correction-matrix resets]
         self.cell_size = None  # set by the driver from the global largest h
         self.nb = None
-        self.n_real = 0  # rows of the lists' build that are particles (owned, ghosts); the wall images follow
         self.step_nb = False  # True while begin_step's lists are in use
         self.last = None  # the last Evaluation (its state is reused by strain_rates)
 
@@ -231,12 +230,12 @@ class LocalSolver:
         loops take each pair once from: (offsets, index, seq, up_off, up_idx) (`neighbours.half_lists`)."""
         offsets, index = neighbours.build(p.x, p.h, p.gid, p.n_local, self.pl.max_neighbours, self.cell_size, pad)
         n_real = len(p) - int(np.count_nonzero(p.gid >= MIRROR_GID))  # the wall images come after every particle
-        self.n_real = n_real
         return (offsets, index, *neighbours.half_lists(offsets, index, p.gid, p.n_local, n_real))
 
     def pair_work(self) -> np.ndarray:
         """The owned rows' shares of the pair loops' work with the current lists (`neighbours.pair_work`)."""
-        return neighbours.pair_work(self.nb[0], self.nb[1], self.n_real)
+        offsets, index, seq = self.nb[:3]
+        return neighbours.pair_work(offsets, index, len(seq))  # one turn per particle row: the rows before the images
 
     def begin_step(self, p, pad: float) -> None:
         """Build the step's neighbour lists once, padded so they hold for every stage of the step."""

@@ -34,6 +34,8 @@ import math
 import tomllib
 from pathlib import Path
 
+from mpisph.app.converge import observed_order
+
 ROOT = Path(__file__).resolve().parents[2]
 SEED_BEAD_SPACING = 26.8e-6  # m: the seed's lattice spacing of the bead drop ("1x")
 AGGREGATE_RADIUS = 0.5e-3    # m: the bounce, two-body and fragmentation aggregates
@@ -205,16 +207,16 @@ def reference(rows: list[dict], scene: str, column: str) -> dict | None:
 
 
 def order(f1: float, f2: float, f3: float, r: float) -> tuple[float | None, float | None, str]:
-    """Observed order p and Richardson estimate f_inf from three rungs at a constant refinement ratio r."""
-    d12, d23 = f1 - f2, f2 - f3
-    if d12 == 0 or d23 == 0:
+    """Observed order p and Richardson estimate f_inf from three rungs at a constant refinement ratio r
+    (`mpisph.app.converge.observed_order`, the spacings r^2, r, 1)."""
+    if f1 == f2 or f2 == f3:
         return None, None, "two rungs equal (to the digits given): no order"
-    if (d12 > 0) != (d23 > 0):
+    o = observed_order([r * r, r, 1.0], [f1, f2, f3])
+    if not o["monotone"]:
         return None, None, "not monotone: no order"
-    p = math.log(abs(d12) / abs(d23)) / math.log(r)
-    if p <= 0:
-        return p, None, "differences grow: no order"
-    return p, f3 + (f3 - f2) / (r ** p - 1), ""
+    if o["order"] <= 0:
+        return o["order"], None, "differences grow: no order"
+    return o["order"], o["richardson"], ""
 
 
 def order_general(f1: float, f2: float, f3: float, ra: float, rb: float) -> tuple[float | None, float | None, str]:

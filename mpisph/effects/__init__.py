@@ -32,8 +32,9 @@ declares
   with opposite signs and the partner's mass, a kinematic one with the partner's volume. (i's sums are its rows,
   held in buffers of their own for its turn, which do not alias the partners' rows.)
     `pair_gate(i, j, vr, dx, r2, st) -> 0|1|2`     which of a pair's terms count (contact between bodies)
-    `correct(i, st, sc, Gs, drs, counters)`        after the pairs (rates; sc, Gs, drs the row's own): corrects the summed velocity
-                                                   gradient Gs[0] and continuity drs[0] (tensorial correction)
+    `correct(i, st, sc, Gs, drs, counters)`        after the pairs (rates; sc, Gs, drs the row's own): corrects
+                                                   the summed velocity gradient Gs[0] and continuity drs[0]
+                                                   (tensorial correction)
     `kinematic_correct(...)`                       the same in the strain pass
     `kinematic_finish(i, st, sc, G, out)`          after the pairs (rates and strain pass), out = (drho, dS)
     `finish(i, st, sc, acc, out)`                  after the pairs (rates), out = (dxdt, dvdt, mu_max)

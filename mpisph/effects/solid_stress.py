@@ -43,8 +43,8 @@ def stress_rate(i, G, mu_i, Slim, dS, dim):
 
 def velocity_gradient_term(effect: Effect, b: Build):
     """`effect`'s pair term of the raw velocity gradient, G_raw^ac -= V_j v_ij^a (grad W_ij)^c, into sink ck of
-    row i (its own sums Gsi), and its partner's, G_raw,j^ac -= V_i v_ij^a (grad W_ij)^c (v_ji (x) grad_j W_ji = v_ij (x) grad_i W_ij),
-    into sink 0 of row j."""
+    row i (its own sums Gsi), and its partner's, G_raw,j^ac -= V_i v_ij^a (grad W_ij)^c (as v_ji (x) grad_j W_ji =
+    v_ij (x) grad_i W_ij), into sink 0 of row j."""
     DIM = b.dim
 
     @term

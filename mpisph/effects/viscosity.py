@@ -74,28 +74,26 @@ class Viscosity(Effect):
             walls = wall_tab.shape[0] > 0
             for i in range(n_own):
                 ai = table[mat[i], MT.ALPHA]
-                if scan[i] != scan[i]:  # NaN: the first call on these lists; does row i's list hold a candidate?
+                if ai == 0.0 and scan[i] != 0.0:  # NaN (not scanned since the build) or a candidate seen
                     found = 0.0
                     for k in range(offsets[i], offsets[i + 1]):
                         j = index[k]
-                        if mat[j] != mat[i] or (walls and wall_of[j] >= 0):
-                            found = 1.0
-                            break
-                    scan[i] = found
-                if ai == 0.0 and scan[i] != 0.0:
-                    for k in range(offsets[i], offsets[i + 1]):
-                        j = index[k]
-                        aj = table[mat[j], MT.ALPHA] if mat[j] != mat[i] else 0.0
-                        if walls and wall_of[j] >= 0:
+                        other, image = mat[j] != mat[i], walls and wall_of[j] >= 0
+                        if not (other or image):
+                            continue  # the cheap tests first: most neighbours are of the same material
+                        found = 1.0
+                        aj = table[mat[j], MT.ALPHA] if other else 0.0
+                        if image:
                             aj = max(aj, wall_tab[wall_of[j], 3])
                         if aj <= ai:
-                            continue  # the cheap tests first: most neighbours are of the same material
+                            continue
                         r2 = 0.0
                         for a in range(DIM):
                             r2 += (x[i, a] - x[j, a]) ** 2
                         s = SUPPORT * 0.5 * (h[i] + h[j])
                         if r2 < s * s:
                             ai = aj
+                    scan[i] = found
                 alpha[i] = ai
         return self.compiled(b, contact_alpha)
 
@@ -185,5 +183,6 @@ SPECS = (
 )
 
 EFFECT = Viscosity("viscosity", __doc__.splitlines()[0], field_specs=SPECS, default="off", choices=("off", "all", "contact"),
-                   scratch=1, ghost_fields=("rho",), ghost_arrays=("c",), stage_arrays={"alpha_scan": "scalar"},
+                   scratch=1, ghost_fields=("rho",), ghost_arrays=("c",),
+                   stage_arrays={"alpha_scan": "scalar"},
                    bench=("all", {"alpha": 1.0, "beta": 2.0}))

@@ -35,7 +35,7 @@ def held_bytes(sim) -> dict:
     lists = sum(a.nbytes for a in sim.solver.nb) if sim.solver.nb is not None else 0
     ev = sim.solver.last
     work = 0 if ev is None else sum(ev.arrays[k].nbytes for k in (*CORE_STAGE_ARRAYS, *sim.pl.stage_arrays))
-    work += 0 if ev is None else sum(a.nbytes for a in getattr(ev, "work", ()))  # the pair loops' per-row sums
+    work += 0 if ev is None else sum(a.nbytes for a in ev.work)  # the pair loops' per-row sums
     return {"particle_rows": rows, "neighbour_lists": lists, "evaluation_work_arrays": work}
 
 
