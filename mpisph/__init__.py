@@ -1,5 +1,9 @@
 """mpisph: MPI-parallel solid-body SPH with the modified Sirono porosity model (Guettler et al. 2009).
 
+The Python API (`mpisph.app.api`, README "Scenes in Python"): `mpisph.Scene` builds a scene, `mpisph.run` runs it on
+one rank or under `mpirun -n N`, `mpisph.stop` holds the stop rules, `mpisph.read_snapshot` reads a snapshot as
+arrays. These names load `mpisph.app.api` (a driver, above the solver) at their first use, so `import mpisph` alone loads neither MPI nor h5py.
+
 The local solver (this package's core modules) uses numpy and numba only; the domain decomposition lives in
 `mpisph.decomposition` (mpi4py), snapshots in `mpisph.io` (h5py, meshio).
 """
@@ -32,3 +36,15 @@ _key = _hashlib.sha256(b"".join(p.read_bytes() for p in _src)).hexdigest()[:16]
 _base = _Path(_os.environ["NUMBA_CACHE_DIR"]) if _os.environ.get("NUMBA_CACHE_DIR") else (
     _Path.home() / ".cache" / "mpisph-numba")
 _numba.config.CACHE_DIR = str(_base / _key)
+
+#: the public API's names, each an attribute of `mpisph.app.api` (loaded at the first use of one of them)
+API = ("Scene", "Result", "run", "read_snapshot", "load_result", "world")
+
+
+def __getattr__(name: str):
+    import importlib
+    if name in API:
+        return getattr(importlib.import_module("mpisph.app.api"), name)
+    if name == "stop":  # the stop rules' module (core: no MPI)
+        return importlib.import_module("mpisph.stop")
+    raise AttributeError(f"module 'mpisph' has no attribute {name!r}")

@@ -254,7 +254,8 @@ def check_effects(s: dict) -> None:
     by_effect(s)
 
 
-def _toml_value(v) -> str:
+def toml_value(v) -> str:
+    """A Python value (bool, number, string, list) as TOML text."""
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, float):
@@ -266,7 +267,7 @@ def _toml_value(v) -> str:
     if isinstance(v, str):
         return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
     if isinstance(v, list):
-        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+        return "[" + ", ".join(toml_value(x) for x in v) + "]"
     if v is None:
         return '""'
     raise TypeError(f"cannot write {v!r} as TOML")
@@ -277,16 +278,16 @@ def to_toml(s: dict) -> str:
     lines = []
     for sec in schema()[0]:
         lines.append(f"[{sec}]")
-        lines += [f"{k} = {_toml_value(v)}" for k, v in s[sec].items()]
+        lines += [f"{k} = {toml_value(v)}" for k, v in s[sec].items()]
         lines.append("")
     for name, m in s["materials"].items():
         lines.append(f"[materials.{name}]")
-        lines += [f"{k} = {_toml_value(v)}" for k, v in m.items() if v is not None]
+        lines += [f"{k} = {toml_value(v)}" for k, v in m.items() if v is not None]
         lines.append("")
     for key in ("bodies", "walls"):
         for b in s[key]:
             lines.append(f"[[{key}]]")
-            lines += [f"{k} = {_toml_value(v)}" for k, v in b.items() if v is not None]
+            lines += [f"{k} = {toml_value(v)}" for k, v in b.items() if v is not None]
             lines.append("")
     return "\n".join(lines)
 

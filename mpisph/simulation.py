@@ -82,6 +82,12 @@ class NonFiniteError(RuntimeError):
     """A field became NaN or infinite."""
 
 
+def compile_scene(scene: dict):
+    """The first stage of a `Simulation`: the scene's pipeline (its enabled effects, fields, stage arrays and the
+    composed loops, `mpisph.pipeline.build`)."""
+    return pipeline.build(scene)
+
+
 def initial_particles(scene: dict, pl, rank: int = 0, size: int = 1) -> Particles:
     """The scene's particles with gid % size == rank (every rank builds the same global set)."""
     dim = scene["scene"]["dim"]
@@ -103,11 +109,18 @@ def initial_particles(scene: dict, pl, rank: int = 0, size: int = 1) -> Particle
 
 
 class Simulation:
-    """Owns the state of one run; `advance()` takes one step, `run()` loops to the end time."""
+    """Owns the state of one run; `advance()` takes one step, `run()` is the step loop (end time, step cap, stop
+    rule, observer)."""
 
-    def __init__(self, scene: dict, domain=None, particles: Particles | None = None):
+    def __init__(self, scene: dict, domain=None, particles: Particles | None = None, pl=None):
+        """Built in three stages, each of which a caller may do itself and hand in:
+        1. compile: `pl = compile_scene(scene)`, the scene's pipeline of effects (its loops compile, or load from
+           numba's cache, at their first call);
+        2. particles: `initial_particles(scene, pl, rank, size)`, this rank's share of the scene's bodies (or a
+           snapshot's rows for a resumed run);
+        3. decomposition: here, `domain.decompose` hands each rank its own rows (SerialDomain on one rank)."""
         self.scene = scene
-        self.pl = pipeline.build(scene)
+        self.pl = compile_scene(scene) if pl is None else pl
         self.domain = domain or SerialDomain()
         self.solver = LocalSolver(self.pl, self.pl.table)
         self.walls = Walls(scene["walls"], scene["scene"]["dim"])
@@ -369,14 +382,43 @@ class Simulation:
         self._unchecked = self._first_non_finite()
         self._raise_if_non_finite(self.domain.min(self._unchecked[0]))
 
-    def run(self, t_end: float | None = None, max_steps: int | None = None, callback=None) -> None:
+    def run(self, t_end: float | None = None, max_steps: int | None = None, callback=None, stop=None,
+            every: int = 1, diagnostic=None) -> str:
+        """The one step loop: step until `t_end` (s; default the scene's), the step count `max_steps` (counted from
+        step 0 of the run; default the scene's) or the stop rule `stop` (`mpisph.stop`), whichever comes first.
+        After every `every`-th step `callback(sim)` is called (an observer; `every` counts from where this call
+        started). The stop rule is asked on the steps it asks for, on every rank alike, and its verdict is made
+        the same on every rank (reduced unless the rule is collective), so all ranks leave on the same step.
+        `diagnostic`: what the rule's `start` gets (the run's scene diagnostic). Ends with the collective
+        finiteness check of the last step. Returns why it stopped: 't_end', 'max_steps' or the rule's name."""
         t_end = self.scene["scene"]["t_end"] if t_end is None else t_end
         max_steps = self.scene["scene"]["max_steps"] if max_steps is None else max_steps
-        while self.t < t_end * (1 - 1e-12) and self.step < max_steps:
+        if isinstance(every, bool) or not isinstance(every, int) or every < 1:
+            raise ValueError(f"every = {every!r}: allowed a whole number of steps >= 1")
+        start = self.step
+        if stop is not None:
+            stop.start(self, diagnostic)
+        why = None
+        while why is None:
+            if self.t >= t_end * (1 - 1e-12):
+                why = "t_end"
+                break
+            if self.step >= max_steps:
+                why = "max_steps"
+                break
             self.advance()
-            if callback is not None:
+            k = self.step - start
+            if callback is not None and k % every == 0:
                 callback(self)
+            if stop is not None and k % stop.every == 0:
+                verdict = bool(stop(self))
+                if not stop.collective:
+                    verdict = self.domain.max(1.0 if verdict else 0.0) > 0.0
+                if verdict:
+                    why = getattr(stop, "fired", None) or stop
+                    why = why.name
         self.check_finite()
+        return why
 
     # ---- diagnostics -------------------------------------------------------------------------------------
     def gather(self) -> Particles | None:

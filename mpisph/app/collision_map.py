@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ConfigError
+from ..stop import Stop
 from .study import cases, parse_vary
 
 DERIVED = ("impact_speed", "projectile_radius")
@@ -136,11 +137,41 @@ def crossing_time(scene: dict) -> float:
     return 2.0 * r / v
 
 
+class OutcomeDecided(Stop):
+    """The map's stop rule: every `check` crossing times the outcome is classified (`Monitor.check`, collective)
+    and the run stops once `StopRule` says it is decided. Every `log_every` wall seconds (at a check) the case's
+    root prints where it is. Collective: every rank checks at the same simulated times."""
+
+    collective = True
+    name = "outcome decided"
+
+    def __init__(self, monitor, rule, interval: float, t_cap: float, label: str = "", log_every: float = 60.0):
+        self.monitor, self.rule, self.interval, self.t_cap = monitor, rule, interval, t_cap
+        self.label, self.log_every = label, log_every
+        self.next_check = interval
+        self.last = None  # the last check's outcome
+        self.wall0 = self.last_log = time.perf_counter()
+
+    def __call__(self, sim) -> bool:
+        if sim.t < self.next_check:
+            return False
+        self.next_check += self.interval
+        self.last = self.monitor.check(sim)
+        if self.rule.update(self.last):
+            return True
+        if time.perf_counter() - self.last_log > self.log_every and sim.domain.is_root:
+            self.last_log = time.perf_counter()
+            print(f"map: case {self.label}: t = {sim.t:.3g} s ({sim.t / self.t_cap:.0%} of the cap), step {sim.step}, "
+                  f"{self.last['outcome']} (leans {self.last['provisional']}), {self.last_log - self.wall0:.0f} s",
+                  flush=True)
+        return False
+
+
 def run_case(scene: dict, comm=None, check: float = 0.025, cap: float = 12.0, t_max: float | None = None,
              max_steps: int | None = None, persist: int = 3, target: str | None = None, label: str = "",
              log_every: float = 60.0) -> dict:
-    """Run one case until its outcome is decided or the cap; returns the last outcome with the cost (collective).
-    Every `log_every` wall seconds (at a check) the case's root prints where it is."""
+    """Run one case until its outcome is decided (`OutcomeDecided`) or the cap; returns the last outcome with the
+    cost (collective)."""
     from ..diagnostics.outcome import Monitor, StopRule
     from .run import make_domain
     from ..simulation import NonFiniteError, Simulation
@@ -152,39 +183,26 @@ def run_case(scene: dict, comm=None, check: float = 0.025, cap: float = 12.0, t_
     domain = make_domain(scene, comm)
     sim = Simulation(scene, domain)
     mon = Monitor(sim, target)
-    rule = StopRule(persist)
-    next_check = check * tau
-    first = None
-    failed, res, decided = "", None, False
-    last_log = wall0
+    decide = OutcomeDecided(mon, StopRule(persist), check * tau, t_cap, label, log_every)
+    first = {}
+    failed, decided = "", False
+
+    def first_step(s):
+        first.setdefault("s", time.perf_counter() - wall0)
+
     try:
-        while sim.t < t_cap * (1 - 1e-12) and sim.step < max_steps:
-            sim.advance()
-            if first is None:
-                first = time.perf_counter() - wall0
-            if sim.t >= next_check:
-                next_check += check * tau
-                res = mon.check(sim)
-                if rule.update(res):
-                    decided = True
-                    break
-                if time.perf_counter() - last_log > log_every and domain.is_root:
-                    last_log = time.perf_counter()
-                    print(f"map: case {label}: t = {sim.t:.3g} s ({sim.t / t_cap:.0%} of the cap), step {sim.step}, "
-                          f"{res['outcome']} (leans {res['provisional']}), {last_log - wall0:.0f} s", flush=True)
-        sim.check_finite()  # the last step's (advance leaves its collective part to the next step)
+        decided = sim.run(t_end=t_cap, max_steps=max_steps, callback=first_step, stop=decide) == decide.name
     except (NonFiniteError, StepCollapse) as e:  # every rank together
         failed = str(e).splitlines()[0]
-    if not decided or res is None:
-        res = mon.check(sim)
+    res = decide.last if decided and decide.last is not None else mon.check(sim)
     if not decided:  # the cap came first: what the last check found is only what the case leans to
         res = {**res, "outcome": "undecided",
                "provisional": res["outcome"] if res["outcome"] != "undecided" else res["provisional"]}
     cpu = time.process_time() - cpu0
     return {**res, "decided": decided, "time_s": sim.t, "cap_s": t_cap, "crossing_time_s": tau, "steps": sim.step,
             "particles": int(domain.sum(float(sim.p.n_local))), "ranks": domain.size,
-            "cpu_time_s": domain.sum(cpu), "wall_time_s": time.perf_counter() - wall0, "first_step_s": first or 0.0,
-            "failed": failed}
+            "cpu_time_s": domain.sum(cpu), "wall_time_s": time.perf_counter() - wall0,
+            "first_step_s": first.get("s", 0.0), "failed": failed}
 
 
 def _work(scene: dict) -> float:

@@ -77,8 +77,7 @@ def main(args, comm=None) -> int:
             status = f"budget of {args.budget_cpu:g} CPU-s spent before case {k}"
             break
         sc = scene_mod.load(path, args.overrides + [f"{key}={v}"])
-        s = run_scene(sc, out / f"case_{k:03d}", comm=comm, max_steps=args.max_steps, quiet=True)
-        s.pop("_simulation", None)
+        s = run_scene(sc, out / f"case_{k:03d}", comm=comm, max_steps=args.max_steps, quiet=True).summary
         diag = numeric_leaves(s.get("diagnostics", {}))
         if metric not in diag:
             raise ConfigError(f"--metric {metric!r}: case {k} ({key}={v}) reports no such number; it has "

@@ -14,6 +14,7 @@ import math
 import os
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -22,7 +23,7 @@ from .. import __version__
 from ..errors import ConfigError
 from ..scene import to_toml
 from ..neighbours import NeighbourError
-from ..simulation import NonFiniteError, Simulation
+from ..simulation import NonFiniteError, Simulation, compile_scene
 from ..timestep import StepCollapse
 
 
@@ -55,7 +56,9 @@ class Progress:
     def __init__(self, sim: Simulation, t_end: float, max_steps: int, quiet: bool, every: int):
         self.sim, self.t_end, self.max_steps = sim, t_end, max_steps
         self.quiet = quiet or not sim.domain.is_root
-        self.tty = bool(sim.domain.bcast(sys.stdout.isatty()))  # same choice on every rank (collectives below)
+        # a terminal or a notebook (Jupyter's kernel) redraws one line; a log gets plain lines every `every` steps;
+        # the same choice on every rank (collectives below)
+        self.tty = bool(sim.domain.bcast(sys.stdout.isatty() or "ipykernel" in sys.modules))
         self.every = max(1, every)
         self.start_clock()
 
@@ -169,34 +172,89 @@ def _prepare_out(out: Path, domain, overwrite: bool, resumed: bool) -> None:
         raise ConfigError(verdict)
 
 
+@dataclass
+class Run:
+    """What `run_scene` returns on every rank: the summary (also in out/summary.json), this rank's simulation
+    (its owned particles, `sim.p`), the scene diagnostic or None, the output folder and why the loop stopped
+    ('t_end', 'max_steps' or the stop rule's name)."""
+
+    summary: dict
+    simulation: Simulation
+    diagnostic: object
+    out: Path
+    stopped_by: str
+
+
 def run_scene(scene: dict | None, out_dir: str | Path, comm=None, max_steps: int | None = None, quiet: bool = False,
-              diagnostics=None, resume: str | Path | None = None, overwrite: bool = False) -> dict:
-    """Run `scene` (or continue the run in folder `resume`); returns the summary dict (also written to
-    out_dir/summary.json on rank 0). `max_steps` counts from the start of the original run. A new run refuses an
-    `out_dir` holding an earlier run unless `overwrite` (then that run's files are removed first)."""
-    particles, meta, state, notes = None, None, None, []
-    if resume is not None:
-        scene, particles, meta, state, notes = resume_state(resume, comm if comm is not None and comm.size > 1
-                                                            else None)
+              diagnostics=None, resume: str | Path | None = None, overwrite: bool = False, stop=None,
+              observe=None, every: int = 1) -> Run:
+    """Run `scene` (or continue the run in folder `resume`) into `out_dir`. `max_steps` counts from the start of
+    the original run. A new run refuses an `out_dir` holding an earlier run unless `overwrite` (then that run's
+    files are removed first). `stop`: a stop rule (`mpisph.stop`); `observe(sim)`: called after every `every`-th
+    step on every rank. Collective: every rank calls it and gets the same summary."""
+    scene, particles, meta, state, notes = _load(scene, resume, comm)
     t_end = scene["scene"]["t_end"]
     max_steps = scene["scene"]["max_steps"] if max_steps is None else max_steps
+    _refuse_ended(meta, resume, t_end, max_steps)
+    domain = make_domain(scene, comm)
+    out = _open_out(scene, out_dir, domain, overwrite, meta, resume)
+    sim = _simulation(scene, domain, particles, meta, state)
+    _announce(sim, out, meta, notes, quiet)
+    diag = _diagnostic(sim, diagnostics, state)
+    writer = _snapshot_writer(scene, out, domain, resumed=meta, diag=diag)
+    progress = Progress(sim, t_end, max_steps, quiet, scene["output"]["log_every"])
+    clock = _step(sim, t_end, max_steps, _observers(progress, diag, writer, observe, every), writer, out, stop, diag,
+                  progress)
+    progress.close()
+    if writer is not None:
+        writer(sim, force=True)
+    summary = _summary(sim, clock, meta)
+    if diag is not None:
+        summary["diagnostics"] = diag.result(sim)
+    _publish(sim, out, summary, diag, quiet, clock)
+    return Run(summary, sim, diag, out, clock["stopped_by"])
+
+
+def _load(scene, resume, comm):
+    """(scene, particles, snapshot meta, run state, notes): the scene as given, or those of the run in folder
+    `resume` (particles None for a new run)."""
+    if resume is None:
+        return scene, None, None, None, []
+    return resume_state(resume, comm if comm is not None and comm.size > 1 else None)
+
+
+def _refuse_ended(meta, resume, t_end: float, max_steps: int) -> None:
     if meta is not None and (float(meta["time"]) >= t_end * (1 - 1e-12) or int(meta["step"]) >= max_steps):
         raise ConfigError(f"--resume {str(resume)!r}: the run there has ended (step {meta['step']}, t = "
                           f"{float(meta['time']):.6g} s of t_end {t_end:.6g} s, max_steps {max_steps}); its results "
                           f"stay as they are: nothing to continue")
-    domain = make_domain(scene, comm)
+
+
+def _open_out(scene: dict, out_dir, domain, overwrite: bool, meta, resume) -> Path:
+    """The output folder, checked (one run per folder) and holding the resolved scene.toml."""
     out = Path(out_dir)
     _prepare_out(out, domain, overwrite, resumed=meta is not None and out.resolve() == Path(resume).resolve())
     if domain.is_root:
         (out / "scene.toml").write_text(to_toml(scene))
     domain.barrier()
-    sim = Simulation(scene, domain, particles=particles)
+    return out
+
+
+def _simulation(scene: dict, domain, particles, meta, state) -> Simulation:
+    """The simulation in its three stages (`Simulation`), with a resumed run's clock and counters."""
+    sim = Simulation(scene, domain, particles=particles, pl=compile_scene(scene))
     if meta is not None:
         sim.t, sim.step, sim.dt = float(meta["time"]), int(meta["step"]), float(meta["dt"])
         dt_next = float(meta.get("dt_next", -1.0))
         sim.dt_next = dt_next if dt_next > 0 else None
         if state is not None:
             sim.restore_counters(state["counters"])
+    return sim
+
+
+def _announce(sim: Simulation, out: Path, meta, notes, quiet: bool) -> None:
+    """Rank 0 says what runs where (collective: the particle count)."""
+    domain, scene = sim.domain, sim.scene
     n_total = int(domain.sum(float(sim.p.n_local)))
     if domain.is_root and not quiet:
         print(f"mpisph {__version__}: scene {scene['scene']['name']!r}, {scene['scene']['dim']}D, {n_total} particles "
@@ -208,14 +266,23 @@ def run_scene(scene: dict | None, out_dir: str | Path, comm=None, max_steps: int
     if domain.is_root:
         for line in notes:
             print(f"mpisph: warning: {line}", file=sys.stderr, flush=True)
+
+
+def _diagnostic(sim: Simulation, diagnostics, state):
+    """The scene's diagnostic (or the factory `diagnostics`'), with a resumed run's history."""
     if diagnostics is None:
         from ..diagnostics import for_scene
-        diagnostics = for_scene(scene)
+        diagnostics = for_scene(sim.scene)
     diag = diagnostics(sim) if diagnostics is not None else None
     if diag is not None and state is not None and state.get("diagnostics") is not None and hasattr(diag, "restore"):
         diag.restore(state["diagnostics"])
-    writer = _snapshot_writer(scene, out, domain, resumed=meta, diag=diag)
-    progress = Progress(sim, t_end, max_steps, quiet, scene["output"]["log_every"])
+    return diag
+
+
+def _observers(progress, diag, writer, observe, every: int):
+    """The per-step callback: progress, the diagnostic's sample, the snapshot schedule; the user's observer every
+    `every` steps of the run."""
+    counter = {"k": 0}
 
     def callback(s):
         progress(s)
@@ -223,22 +290,32 @@ def run_scene(scene: dict | None, out_dir: str | Path, comm=None, max_steps: int
             diag.update(s)
         if writer is not None:
             writer(s)
+        counter["k"] += 1
+        if observe is not None and counter["k"] % every == 0:
+            observe(s)
 
+    return callback
+
+
+def _step(sim: Simulation, t_end: float, max_steps: int, callback, writer, out: Path, stop, diag, progress) -> dict:
+    """Step to the end (`Simulation.run`). The first step, which compiles the scene's loops (numba, cached on
+    disk), is timed apart from the rest (and the ETA starts after it). A failure raised on every rank together
+    writes a last snapshot (or this rank's rows); one raised on a single rank keeps that rank's rows (the entry
+    point aborts the rest). Returns the clock: first-step, wall and CPU seconds, timed steps, why it stopped."""
+    domain = sim.domain
     if writer is not None:
         writer(sim, force=True)
-    # the first step compiles the scene's loops (numba, cached on disk): timed apart from the rest
-    t_first = time.perf_counter()
-    first_steps = 0
-    t0 = None
+    step0 = sim.step
+    clock = {"start": time.perf_counter(), "t0": None, "cpu0": None}
+
+    def observed(s):
+        callback(s)
+        if clock["t0"] is None:  # after the first step
+            progress.start_clock()
+            clock["t0"], clock["cpu0"] = time.perf_counter(), time.process_time()
+
     try:
-        if sim.t < t_end * (1 - 1e-12) and sim.step < max_steps:
-            sim.advance()
-            callback(sim)
-            first_steps = 1
-        progress.start_clock()
-        t0 = time.perf_counter()
-        cpu0 = time.process_time()
-        sim.run(t_end=t_end, max_steps=max_steps, callback=callback)
+        stopped_by = sim.run(t_end=t_end, max_steps=max_steps, callback=observed, stop=stop, diagnostic=diag)
     except (NonFiniteError, StepCollapse):  # raised on every rank together: a collective last snapshot
         if writer is not None:
             writer(sim, force=True)
@@ -248,24 +325,32 @@ def run_scene(scene: dict | None, out_dir: str | Path, comm=None, max_steps: int
     except NeighbourError:  # raised on one rank: keep what that rank has, the entry point aborts the rest
         _dump_rank(sim, out, domain)
         raise
-    t_first = t0 - t_first
-    wall = time.perf_counter() - t0
-    cpu = time.process_time() - cpu0
-    timed_steps = max(sim.step - (int(meta["step"]) if meta is not None else 0) - first_steps, 0)
-    progress.close()
-    if writer is not None:
-        writer(sim, force=True)
-    summary = {
+    end, cpu_end = time.perf_counter(), time.process_time()
+    t0 = end if clock["t0"] is None else clock["t0"]
+    cpu0 = cpu_end if clock["cpu0"] is None else clock["cpu0"]
+    first_steps = 1 if clock["t0"] is not None else 0
+    return {"first_s": t0 - clock["start"], "wall_s": end - t0, "cpu_s": cpu_end - cpu0,
+            "timed_steps": max(sim.step - step0 - first_steps, 0), "stopped_by": stopped_by}
+
+
+def _summary(sim: Simulation, clock: dict, meta) -> dict:
+    """summary.json's content (collective: its reductions)."""
+    domain, scene = sim.domain, sim.scene
+    n_total = int(domain.sum(float(sim.p.n_local)))
+    wall, t_first = clock["wall_s"], clock["first_s"]
+    timed = clock["timed_steps"]
+    return {
         "scene": scene["scene"]["name"],
         "ranks": domain.size,
         "decomposition": domain.name,
         "particles": n_total,
         "steps": sim.step,
         "simulated_time_s": sim.t,
+        "stopped_by": clock["stopped_by"],
         "wall_time_s": wall + t_first,
         "first_step_s": t_first,
-        "cpu_time_s": domain.max(cpu),  # CPU seconds after the first step (largest rank): not inflated by a loaded machine
-        "particle_steps_per_s": n_total * timed_steps / wall if wall > 0 and timed_steps > 0 else None,
+        "cpu_time_s": domain.max(clock["cpu_s"]),  # CPU seconds after the first step (largest rank)
+        "particle_steps_per_s": n_total * timed / wall if wall > 0 and timed > 0 else None,
         "last_dt_s": sim.dt,
         "resumed_from": None if meta is None else {"snapshot": Path(meta["path"]).name, "step": int(meta["step"]),
                                                    "time_s": float(meta["time"])},
@@ -280,20 +365,21 @@ def run_scene(scene: dict | None, out_dir: str | Path, comm=None, max_steps: int
         "ghosts_per_rank": domain.sum(sim.n_ghost_rows / max(sim.n_halo_builds, 1)) / domain.size,
         "neighbour_rebuilds": sim.n_halo_builds,  # Verlet rebuilds of halo, mirrors and lists (mpisph.simulation)
     }
-    if diag is not None:
-        summary["diagnostics"] = diag.result(sim)
-    if domain.is_root:
-        (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
-        if diag is not None and hasattr(diag, "write_outputs"):  # time series CSV and comparison PNGs, beside the data
-            diag.write_outputs(sim, out, summary["diagnostics"])
-        if not quiet:
-            print(f"done: {sim.step} steps to t = {sim.t:.4e} s in {wall + t_first:.1f} s "
-                  f"({summary['particle_steps_per_s'] or 0:.3g} particle-steps/s); summary: {out / 'summary.json'}",
-                  flush=True)
-            if diag is not None and hasattr(diag, "headline"):
-                print(f"result: {diag.headline(summary['diagnostics'])}", flush=True)
-    summary["_simulation"] = sim
-    return summary
+
+
+def _publish(sim: Simulation, out: Path, summary: dict, diag, quiet: bool, clock: dict) -> None:
+    """Rank 0 writes summary.json and the diagnostic's CSV and plots, and prints the closing lines."""
+    if not sim.domain.is_root:
+        return
+    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
+    if diag is not None and hasattr(diag, "write_outputs"):  # time series CSV and comparison PNGs, beside the data
+        diag.write_outputs(sim, out, summary["diagnostics"])
+    if not quiet:
+        print(f"done: {sim.step} steps to t = {sim.t:.4e} s in {summary['wall_time_s']:.1f} s "
+              f"({summary['particle_steps_per_s'] or 0:.3g} particle-steps/s); summary: {out / 'summary.json'}",
+              flush=True)
+        if diag is not None and hasattr(diag, "headline"):
+            print(f"result: {diag.headline(summary['diagnostics'])}", flush=True)
 
 
 def _safeguards(sim, c: dict) -> dict:

@@ -78,11 +78,10 @@ def main(argv: list[str], comm=None) -> int:
     for k in range(color, len(grid), n_groups):
         sc = scene_mod.load(path, args.overrides + grid[k])
         try:
-            s = run_scene(sc, out / f"case_{k:03d}", comm=sub, max_steps=args.max_steps, quiet=True)
+            s = run_scene(sc, out / f"case_{k:03d}", comm=sub, max_steps=args.max_steps, quiet=True).summary
         except (NonFiniteError, StepCollapse) as e:  # collective on the case's ranks: record it, go on
             s = {"failed": one_line(e), "wall_time_s": float("nan"), "first_step_s": 0.0,
                  "cpu_time_s": float("nan"), "particle_steps_per_s": None, "particles": None, "steps": None}
-        s.pop("_simulation", None)
         if sub is None or sub.rank == 0:
             mine.append((k, s))
     allres = comm.gather(mine, root=0) if comm is not None else [mine]

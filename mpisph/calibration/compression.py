@@ -30,6 +30,7 @@ from ..materials import RHO0
 from ..physics.eos import p_wave_speed, pressure
 from ..physics.strength import compressive_strength, shear_strength
 from ..simulation import Simulation
+from ..stop import When
 
 MODES = ("isotropic", "uniaxial")
 #: default location of the seed Table 1 parameters (curve, phi1, phi2, pm_kPa, Delta_dex)
@@ -229,13 +230,19 @@ def run_compression(scene: dict, mode: str = "isotropic", strain_rate: float | N
         return phi, pm
 
     impose()
-    phi, pm = record()
-    while phi < phi_end and pm < p_end and sim.step < max_steps:
-        sim.advance()
+    last = {"phi_p": record()}
+
+    def step(s):
         impose()
-        if sim.step % record_every == 0:
-            phi, pm = record()
-    sim.check_finite()  # the last step's (advance leaves its collective part to the next step)
+        if s.step % record_every == 0:
+            last["phi_p"] = record()
+
+    def compressed(s):
+        phi, pm = last["phi_p"]
+        return phi >= phi_end or pm >= p_end
+
+    if not compressed(sim):
+        sim.run(t_end=math.inf, max_steps=max_steps, callback=step, stop=When(compressed, name="compressed"))
     if sim.step % record_every:
         record()
     res.steps = sim.step

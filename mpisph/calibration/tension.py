@@ -28,6 +28,7 @@ from .. import kernels
 from ..errors import ConfigError
 from ..physics.strength import shear_strength, tensile_strength
 from ..simulation import Simulation
+from ..stop import When
 from .compression import check_box_scene, particle_state, sirono_counts
 
 
@@ -165,22 +166,22 @@ def run_tension(scene: dict, strain_rate: float = 100.0, grip_layers: int = 2, s
         return strain, stress, sep
 
     record()
-    while sim.step < max_steps:
-        sim.advance()
-        impose(sim.p)
-        if sim.step % record_every:
-            continue
+
+    def step(s):
+        impose(s.p)
+
+    def ended(s) -> bool:
+        """After a record: the bar has separated, reached strain_end, or (stop_drop) lost its load."""
         strain, stress, sep = record()
         if stress > res.peak_stress:
             res.peak_stress, res.strain_at_peak = stress, strain
         if sep:
             res.separated, res.strain_at_separation = True, strain
-            break
-        if strain >= strain_end:
-            break
-        if stop_drop is not None and res.peak_stress > 0 and stress < stop_drop * res.peak_stress:
-            break
-    sim.check_finite()  # the last step's (advance leaves its collective part to the next step)
+            return True
+        return strain >= strain_end or (stop_drop is not None and res.peak_stress > 0
+                                         and stress < stop_drop * res.peak_stress)
+
+    sim.run(t_end=math.inf, max_steps=max_steps, callback=step, stop=When(ended, every=record_every, name="ended"))
     res.steps = sim.step
     return res
 

@@ -27,3 +27,9 @@ KINDS = {"bounce": Bounce, "penetration": Penetration, "fragmentation": Fragment
 def for_scene(scene: dict):
     """The diagnostics factory of the scene's [diagnostics] kind, or None."""
     return KINDS.get(scene["diagnostics"]["kind"])
+
+
+def series_of(diag) -> dict:
+    """The diagnostic's time series as {column: numpy array} (its `series()`), {} for none or a diagnostic
+    without one."""
+    return diag.series() if diag is not None and hasattr(diag, "series") else {}

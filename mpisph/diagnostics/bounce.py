@@ -151,6 +151,18 @@ class Bounce(Resumable):
             cols, phi_max = both, max(phi_max, phi_b)
         return sim.domain.exact_partial(cols), phi_max
 
+    def contact_times(self, sim) -> tuple[float | None, float | None]:
+        """(first contact, end of the last contact) in s, None where not yet; collective (reduces the pending
+        steps' sums)."""
+        self._flush(sim)
+        return self.contact_start, self.contact_end
+
+    def series(self) -> dict:
+        """The time series sampled so far (bounce.csv's columns): t_s and v_normal_m_s, the projectile's
+        centre-of-mass velocity along the normal (relative to the target body's, for two bodies; positive when
+        they separate). The steps not yet reduced are not in it (`contact_times` or `result` reduces them)."""
+        return {"t_s": np.array(self.t), "v_normal_m_s": np.array(self.vn)}
+
     def result(self, sim) -> dict:
         self._flush(sim)
         phi_max = sim.domain.max(self.phi_max)
@@ -211,7 +223,7 @@ class Bounce(Resumable):
         through the centre, normal to the first horizontal axis)."""
         from ..csv_table import write_csv
         from ..plotting import pyplot
-        write_csv(out / "bounce.csv", {"t_s": np.array(self.t), "v_normal_m_s": np.array(self.vn)},
+        write_csv(out / "bounce.csv", self.series(),
                   [f"scene {sim.scene['scene']['name']}: " + (
                       "centre-of-mass velocity along the wall normal (positive away from the wall)"
                       if self.partner is None else

@@ -38,7 +38,7 @@ def straight(tmp_path_factory):
 @pytest.mark.slow
 def test_resume_reports_the_whole_run(straight, tmp_path):
     out = tmp_path / "cut"
-    cut = run_scene(_default(), out, quiet=True, max_steps=1000)["diagnostics"]
+    cut = run_scene(_default(), out, quiet=True, max_steps=1000).summary["diagnostics"]
     assert cut["restitution_status"] == "in contact" and cut["coefficient_of_restitution"] is None  # no e yet
     run_scene(None, out, quiet=True, resume=out)
     (a, csv_a), (b, csv_b) = _result(straight), _result(out)

@@ -26,8 +26,8 @@ pytestmark = pytest.mark.slow  # every test reads a module fixture that runs a w
 def calibrated(tmp_path_factory):
     out = tmp_path_factory.mktemp("frag")
     sc = scene.load(jobs.path("fragmentation"), ["bodies.aggregate.spacing=1e-4", "output.every_time=0"])
-    s = run_scene(sc, out, quiet=True)
-    return json.loads((out / "summary.json").read_text()), s["_simulation"], out
+    sim = run_scene(sc, out, quiet=True).simulation
+    return json.loads((out / "summary.json").read_text()), sim, out
 
 
 @pytest.fixture(scope="module")

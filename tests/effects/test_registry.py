@@ -236,8 +236,7 @@ def test_tracer_owns_its_field_integration_limit_and_counter(tmp_path):
     with effects.registered(TRACER):
         sc = scene.resolve(tomllib.loads(TRACER_SCENE))
         assert mirror_kind("tracer_q") == VECTOR
-        s = run_scene(sc, tmp_path, quiet=True, max_steps=60)
-        sim = s.pop("_simulation")
+        sim = run_scene(sc, tmp_path, quiet=True, max_steps=60).simulation
         assert sim.dt == 1.5e-5  # the toy's limit is below the sound-speed one (4.1e-5 s)
         q = sim.p.tracer_q
         assert np.all(np.isfinite(q)) and not np.array_equal(q, sim.p.v)  # integrated, apart from v

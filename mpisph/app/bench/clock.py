@@ -6,6 +6,7 @@
 """
 from __future__ import annotations
 
+import math
 import statistics
 import time
 
@@ -77,11 +78,16 @@ def timed_steps(sim, clock: StageClock, steps: int) -> dict:
     builds0 = sim.n_halo_builds
     n = sim.p.n_local
     walls, cpus = [], []
-    for _ in range(steps):
-        w0, c0 = time.perf_counter(), time.process_time()
-        sim.advance()
-        walls.append(time.perf_counter() - w0)
-        cpus.append(time.process_time() - c0)
+    last = [time.perf_counter(), time.process_time()]
+
+    def tick(s):  # after each step: its wall and CPU seconds
+        w, c = time.perf_counter(), time.process_time()
+        walls.append(w - last[0])
+        cpus.append(c - last[1])
+        last[:] = time.perf_counter(), time.process_time()
+
+    last[:] = time.perf_counter(), time.process_time()
+    sim.run(t_end=math.inf, max_steps=sim.step + steps, callback=tick)
     wall, cpu = sum(walls), sum(cpus)
     after = clock.snapshot()
     d = {k: after["t"][k] - before["t"][k] for k in after["t"]}

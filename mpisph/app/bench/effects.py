@@ -4,6 +4,8 @@ effect `false` versus absent: both resolve to the same compiled `Options`, hence
 """
 from __future__ import annotations
 
+import math
+
 from .clock import StageClock, timed_steps
 from .scenes import two_spheres
 
@@ -48,7 +50,7 @@ def _cost(sc: dict, steps: int) -> dict:
     from ...simulation import Simulation
     sim = Simulation(sc)
     clock = StageClock(sim.solver)
-    sim.advance()
+    sim.run(t_end=math.inf, max_steps=sim.step + 1)  # warm-up
     r = timed_steps(sim, clock, steps)
     ps = r["n"] * steps
     # CPU seconds of this single-threaded process (the figure other load disturbs least), median step

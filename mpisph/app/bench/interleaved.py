@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import statistics
 import time
 from pathlib import Path
@@ -64,9 +65,7 @@ class Run:
             self._steps(WARM_STEPS)
 
     def _steps(self, n: int) -> None:
-        for _ in range(n):
-            self.sim.advance()
-            self.diag.update(self.sim)
+        self.sim.run(t_end=math.inf, max_steps=self.sim.step + n, callback=self.diag.update)
 
     def block(self, n: int) -> None:
         """`n` steps on its ranks while the others sleep; the block's seconds (the slowest rank's) on all."""

@@ -113,13 +113,16 @@ def mpisph_worker(short: int, long: int) -> None:
     left_gids = np.sort(p.gid[:n][p.v[:n, 0] > 0])
     v_left0 = float(np.mean(p.v[:n][p.v[:n, 0] > 0, 0]))
     marks, dts = {}, []
-    t_prev = sim.t
-    for k in range(1, long + 1):
-        sim.advance()
-        dts.append(sim.t - t_prev)
-        t_prev = sim.t
-        if k in (short, long):
-            marks[k] = (time.process_time(), time.perf_counter())
+    t_prev = [sim.t]
+    step0 = sim.step
+
+    def tick(s):  # after each step: its dt, and the clocks at the two marks
+        dts.append(s.t - t_prev[0])
+        t_prev[0] = s.t
+        if s.step - step0 in (short, long):
+            marks[s.step - step0] = (time.process_time(), time.perf_counter())
+
+    sim.run(t_end=math.inf, max_steps=step0 + long, callback=tick)
     p = sim.p
     n = p.n_local
     left = np.isin(p.gid[:n], left_gids)

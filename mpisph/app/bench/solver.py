@@ -92,7 +92,7 @@ def bench_solver(n: int = 30000, steps: int = 40, repeats: int = 5, integrator: 
     clock = StageClock(sim.solver)
     say(f"bench solver: {n} particles, 3D elastic block, h/dx 1.3, {integrator}, effects {', '.join(sim.pl.stages)}")
     t0 = time.perf_counter()
-    sim.advance()  # warm-up: loads (or compiles) every compiled loop of the step
+    sim.run(t_end=math.inf, max_steps=sim.step + 1)  # warm-up: loads (or compiles) every compiled loop of the step
     gather, minimal = make_reference_loops(opts.dim, opts.kernel)
     tiny = np.zeros(2, dtype=np.int64)
     gather(1, tiny, tiny, np.zeros(1), np.zeros(1))
@@ -124,7 +124,7 @@ def bench_solver(n: int = 30000, steps: int = 40, repeats: int = 5, integrator: 
     arrays_bytes = sum(a.nbytes for a in sim.p.arrays.values())
     held = held_bytes(sim)
     tracemalloc.start()
-    sim.advance()
+    sim.run(t_end=math.inf, max_steps=sim.step + 1)
     _, step_peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
     tracemalloc.start()
