@@ -1,56 +1,15 @@
-"""Initial particle sets of the scene's bodies: lattices carved to spheres, circles, rings, boxes, rectangles.
+"""Initial particle sets of the scene's bodies: each body's lattice (`mpisph.shapes`: points carved to its
+shape, and the volume per point) placed at its centre, with its velocity, mass, h, density and flags.
 
-Lattices: 'cubic' (square in 2D, simple cubic in 3D, cell volume dx^d) and 'triangular' (2D, cell area
-sqrt(3)/2 dx^2). Particle mass m = rho_init * cell volume (kg, or kg/m in 2D), h = h_over_dx * dx (m).
-Lattice points sit at centre + integer multiples of the spacing, so round bodies are symmetric about their
-centre. Global ids are assigned in body order, then lattice order: independent of the rank count.
+Particle mass m = rho_init * cell volume (kg, or kg/m in 2D), h = h_over_dx * dx (m). Global ids are assigned
+in body order, then lattice order: independent of the rank count.
 """
 from __future__ import annotations
-
-import math
 
 import numpy as np
 
 from .materials import reference_density
-
-
-def lattice_points(body: dict, dim: int) -> tuple[np.ndarray, float]:
-    """Points (n, dim) of `body` relative to its centre, and the volume (area in 2D) per point."""
-    dx = body["spacing"]
-    shape = body["shape"]
-    if shape in ("sphere", "circle", "ring"):
-        half = np.array([body["radius"]] * dim)
-    else:
-        half = 0.5 * np.array(body["size"])
-    if body["lattice"] == "triangular":
-        dy = dx * math.sqrt(3.0) / 2.0
-        ny = int(math.floor(half[1] / dy + 1e-9))
-        rows = []
-        for j in range(-ny, ny + 1):
-            off = 0.5 * dx if j % 2 else 0.0
-            nx = int(math.floor((half[0] + off) / dx + 1e-9)) + 1
-            xs = np.arange(-nx, nx + 1) * dx + off
-            rows.append(np.column_stack([xs, np.full(len(xs), j * dy)]))
-        pts = np.concatenate(rows)
-        cell = dx * dy
-    else:
-        n = [int(math.floor(hh / dx + 1e-9)) for hh in half]
-        grids = np.meshgrid(*[np.arange(-k, k + 1) * dx for k in n], indexing="ij")
-        pts = np.column_stack([g.ravel() for g in grids])
-        cell = dx ** dim
-    if shape in ("sphere", "circle"):
-        # strictly inside: a sphere carved at an integer radius would otherwise keep a lone particle at each
-        # pole, which a mirror wall pushes through itself (its kernel gradient vanishes at the wall)
-        keep = np.einsum("ij,ij->i", pts, pts) < (body["radius"] * (1 - 1e-9)) ** 2
-    elif shape == "ring":
-        r2 = np.einsum("ij,ij->i", pts, pts)
-        keep = (r2 <= body["radius"] ** 2 * (1 + 1e-9)) & (r2 >= body["inner_radius"] ** 2 * (1 - 1e-9))
-    else:
-        keep = np.all(np.abs(pts) <= half * (1 + 1e-9), axis=1)
-    pts = pts[keep]
-    # a canonical order (lexicographic in position) so that gids do not depend on how the lattice was built
-    order = np.lexsort(pts.T[::-1])
-    return pts[order], cell
+from .shapes import lattice_points
 
 
 def body_boundary_flags(body: dict, rel: np.ndarray) -> np.ndarray:

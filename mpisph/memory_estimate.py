@@ -1,7 +1,8 @@
 """How much memory a scene needs per rank, estimated from its specs before any particle is built.
 
-Particle count: each body's volume (area in 2D) over the volume per lattice point (`mpisph.geometry`: dx^d on the
-cubic lattice, sqrt(3)/2 dx^2 on the triangular one); a box or rectangle is counted exactly, lattice row by row.
+Particle count: `mpisph.shapes.estimated_count`, no lattice built: each body's volume (area in 2D) over the volume
+per lattice point (dx^d on the cubic lattice, sqrt(3)/2 dx^2 on the triangular one); a box or rectangle is
+counted exactly, lattice row by row.
 
 Bytes (measured on the default scene, 106,431 particles, 3 steps on one rank: peak RSS 389 MB against 208 MB
 after a 251-particle run in the same process, i.e. 1,701 B per particle):
@@ -31,6 +32,7 @@ import math
 
 import numpy as np
 
+from . import shapes
 from .errors import ConfigError
 from .particles import FIELDS, shape_of
 
@@ -45,59 +47,15 @@ BASE_BYTES = 2.1e8
 GIB = 2.0 ** 30
 
 
-def _cell(body: dict, dim: int) -> float:
-    """Volume (m^3; m^2 in 2D) per lattice point of `body`."""
-    dx = body["spacing"]
-    return dx * dx * math.sqrt(3.0) / 2.0 if body["lattice"] == "triangular" else dx ** dim
-
-
-def body_particles(body: dict, dim: int) -> float:
-    """Estimated particle count of one resolved body spec (no particles built)."""
-    dx = body["spacing"]
-    shape = body["shape"]
-    if shape in ("box", "rectangle"):
-        half = 0.5 * np.asarray(body["size"], dtype=float)
-        if body["lattice"] == "triangular":  # rows dy apart, odd rows shifted by dx / 2 (mpisph.geometry)
-            dy = dx * math.sqrt(3.0) / 2.0
-            ny = math.floor(half[1] / dy + 1e-9)
-            a = half[0] / dx
-            even = 2 * (ny // 2) + 1
-            return even * (2 * math.floor(a + 1e-9) + 1) + (2 * ny + 1 - even) * 2 * math.floor(a + 0.5 + 1e-9)
-        return float(np.prod(2 * np.floor(half / dx + 1e-9) + 1))
-    r = body["radius"]
-    if shape == "sphere":
-        volume = 4.0 / 3.0 * math.pi * r ** 3
-    elif shape == "circle":
-        volume = math.pi * r ** 2
-    elif shape == "ring":
-        volume = math.pi * (r ** 2 - body["inner_radius"] ** 2)
-    else:
-        raise ValueError(f"bodies.{body['name']}.shape = {shape!r}: no particle estimate")
-    return volume / _cell(body, dim)
-
-
 def estimate_particles(scene: dict) -> float:
     """Estimated particle count of a resolved scene (all bodies)."""
     dim = scene["scene"]["dim"]
-    return float(sum(body_particles(b, dim) for b in scene["bodies"]))
+    return float(sum(shapes.estimated_count(b, dim) for b in scene["bodies"]))
 
 
 def _row_bytes(names, dim: int) -> int:
     """Bytes of one row of the named fields."""
     return sum(np.dtype(FIELDS[k].dtype).itemsize * math.prod(shape_of(FIELDS[k].shape, 1, dim)[1:]) for k in names)
-
-
-def _lattice_ball(radius: float, dim: int, triangular: bool) -> int:
-    """Lattice points other than the origin strictly within `radius` spacings of it."""
-    k = math.ceil(radius) + 1
-    g = np.arange(-k, k + 1, dtype=float)
-    if triangular:  # rows sqrt(3)/2 apart, odd rows shifted by half a spacing
-        j, i = np.meshgrid(g, g, indexing="ij")
-        pts = [i + 0.5 * (j % 2), j * math.sqrt(3.0) / 2.0]
-    else:
-        pts = np.meshgrid(*[g] * dim, indexing="ij")
-    r2 = sum(c * c for c in pts)
-    return int((r2 < radius * radius).sum()) - 1
 
 
 def neighbours_per_particle(body: dict, scene: dict) -> float:
@@ -106,7 +64,7 @@ def neighbours_per_particle(body: dict, scene: dict) -> float:
     num = scene["numerics"]
     dx_max = max(b["spacing"] for b in scene["bodies"])
     radius = (2.0 + num["skin"] * dx_max / body["spacing"]) * num["h_over_dx"]  # spacings
-    n = _lattice_ball(radius, scene["scene"]["dim"], body["lattice"] == "triangular")
+    n = shapes.lattice_of(body).within(radius, scene["scene"]["dim"])
     return float(min(num["max_neighbours"], n))
 
 
@@ -119,7 +77,7 @@ def estimate(scene: dict, n_ranks: int) -> dict:
     """The estimate's parts: particles (total, per rank, ghosts per rank) and bytes per rank (build, run, total)."""
     dim = scene["scene"]["dim"]
     num = scene["numerics"]
-    counts = [body_particles(b, dim) for b in scene["bodies"]]
+    counts = [shapes.estimated_count(b, dim) for b in scene["bodies"]]
     n = float(sum(counts))
     nb = sum(c * neighbours_per_particle(b, scene) for c, b in zip(counts, scene["bodies"])) / max(n, 1.0)
     imbalance = scene["decomposition"]["rebalance_threshold"] if n_ranks > 1 else 1.0

@@ -12,6 +12,7 @@ import math
 import tomllib
 from pathlib import Path
 
+from . import shapes
 from .errors import ConfigError
 from .materials import resolve_material
 from .scene_checks import check_scene
@@ -28,13 +29,14 @@ SCHEMA: dict[str, dict] = {
     "decomposition": {"method": "orb", "axis": "auto", "rebalance_threshold": 1.1, "weights": "neighbours"},
     "diagnostics": {"kind": "none", "target": "", "projectile": ""},
 }
-BODY_SCHEMA = {"name": "", "shape": "", "material": "", "center": None, "radius": 0.0, "inner_radius": 0.0,
-               "size": None, "spacing": 0.0, "lattice": "cubic", "velocity": None, "angular_velocity": 0.0,
-               "boundary_bottom": 0.0, "boundary_sides": 0.0, "n_particles": 0}
+BODY_SCHEMA = {"name": "", "shape": "", "material": "", "center": None, **shapes.KEYS, "spacing": 0.0,
+               "lattice": "cubic", "velocity": None, "angular_velocity": 0.0, "boundary_bottom": 0.0,
+               "boundary_sides": 0.0, "n_particles": 0}
 WALL_SCHEMA = {"axis": "z", "position": 0.0, "side": "below", "slip": True, "adhesion": False, "friction": 0.0,
                "alpha": 0.0}
-SHAPES = {2: ("circle", "rectangle", "ring"), 3: ("sphere", "box")}
-LATTICES = {2: ("cubic", "triangular"), 3: ("cubic",)}
+#: body shapes and lattice kinds allowed in each dimension (`mpisph.shapes`)
+SHAPES = {d: shapes.names(d) for d in (2, 3)}
+LATTICES = {d: shapes.lattice_names(d) for d in (2, 3)}
 CHOICES = {
     ("numerics", "kernel"): ("cubic", "wendland_c2", "cubic_tc"),
     ("numerics", "integrator"): ("predictor_corrector", "leapfrog"),
@@ -184,19 +186,14 @@ def _resolve_body(i: int, spec: dict, dim: int, materials: dict) -> dict:
         raise ConfigError(f"{where}.lattice = {b['lattice']!r}: allowed in {dim}D {', '.join(LATTICES[dim])}")
     b["center"] = _vector(f"{where}.center", b["center"] if b["center"] is not None else [0.0] * dim, dim)
     b["velocity"] = _vector(f"{where}.velocity", b["velocity"] if b["velocity"] is not None else [0.0] * dim, dim)
-    for k in ("spacing", "radius", "inner_radius", "boundary_bottom", "boundary_sides"):
+    for k in ("spacing", *shapes.LENGTH_KEYS, "boundary_bottom", "boundary_sides"):
         b[k] = _length(f"{where}.{k}", b[k])
     if not b["spacing"] > 0:
         raise ConfigError(f"{where}.spacing = {b['spacing']!r}: must be > 0 (m)")
-    if b["shape"] in ("sphere", "circle", "ring"):
-        if not b["radius"] > b["spacing"]:
-            raise ConfigError(f"{where}.radius = {b['radius']!r}: must be > spacing = {b['spacing']} (m)")
-    if b["shape"] == "ring" and not 0 < b["inner_radius"] < b["radius"]:
-        raise ConfigError(f"{where}.inner_radius = {b['inner_radius']!r}: allowed 0 < inner_radius < radius")
-    if b["shape"] in ("box", "rectangle"):
-        b["size"] = _vector(f"{where}.size", b["size"], dim)
-        if min(b["size"]) <= b["spacing"]:
-            raise ConfigError(f"{where}.size = {b['size']!r}: every edge must exceed spacing = {b['spacing']} (m)")
+    shape = shapes.SHAPES[b["shape"]]
+    for k in shape.vectors:
+        b[k] = _vector(f"{where}.{k}", b[k], dim)
+    shape.check(b, where)  # the shape's own keys in range
     om = b["angular_velocity"]
     if dim == 3:
         b["angular_velocity"] = _vector(f"{where}.angular_velocity", om if isinstance(om, list) else [0.0, 0.0, float(om)], 3)

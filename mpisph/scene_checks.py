@@ -1,16 +1,17 @@
 """Checks that a resolved scene can be physical: bodies apart, on the fluid side of every wall, diagnostics aimed
-at bodies that exist, a projectile that approaches its target, a time step and materials that do what they say.
+at bodies that exist, a projectile that approaches its target, a kernel that reaches its neighbours, a time step
+and materials that do what they say.
 
-Extents come from the body specs (no particles are built). Each lattice point stands for a cell of one spacing,
-so a body's material ends half a spacing beyond its outermost lattice points. A box or rectangle carves its
-lattice along the axes, so its material extent is exact: the outermost lattice multiple of the spacing inside
-`size` / 2, plus half a spacing (`material_half`). A sphere, circle or ring is taken as the ball (annulus) of its
-radii; its material surface lies within half a spacing of that (its `band`). Hence:
+Extents, regions and their bands come from the body specs (`mpisph.shapes`; no particles are built): a box's
+material extent is exact, a round body's material surface lies within half a spacing (its band) of its radii.
+Hence:
 
 - material that overlaps by more than the sum of the two bands (a body reaching more than its band into a wall)
   is an error: the particle sets interpenetrate, whatever the lattice alignment;
 - a smaller overlap is a warning (the user may mean bodies in contact at t = 0);
 - a diagnostic whose projectile does not approach its target (and no gravity pulls it there) is a warning;
+- a smoothing length whose kernel support does not reach a particle's nearest lattice neighbours is an error
+  (`check_kernel_reach`), one outside the h/dx the accuracy studies tested (`H_OVER_DX_TESTED`) a warning;
 - so are a Courant number above what the accuracy studies tested (`COURANT_TESTED`) and a porous material whose
   phi0 is at or beyond its compressive strength curve's phi2 (no compaction is possible).
 
@@ -20,99 +21,30 @@ or the distance (m).
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass
 
 import numpy as np
 
 from .errors import ConfigError
+from .kernels import SUPPORT
+from .shapes import band, body_gap, extent, lattice_of
 
 #: relative round-off allowed on every distance comparison
 TOL = 1e-9
 #: largest Courant number of the accuracy studies (docs/ACCURACY.md, "Courant number": 0.15, 0.3, 0.5)
 COURANT_TESTED = 0.5
+#: smallest and largest h/dx of the accuracy studies (docs/ACCURACY.md, "Smoothing length h/dx": 1.2, 1.3, 1.5)
+H_OVER_DX_TESTED = (1.2, 1.5)
 
 
 class SceneWarning(UserWarning):
     """A scene that may not be what the user meant (one line, naming the bodies)."""
 
 
-@dataclass(frozen=True)
-class Shape:
-    """A body's geometric region: kind 'ball' (radius), 'ring' (radius, inner) or 'box' (half extents), in m."""
-    kind: str
-    center: np.ndarray
-    radius: float = 0.0
-    inner: float = 0.0
-    half: np.ndarray | None = None
-
-
-def material_half(body: dict) -> np.ndarray:
-    """Half extents (m) of a box or rectangle's material: outermost lattice point + half a spacing per axis."""
-    dx = body["spacing"]
-    half = 0.5 * np.asarray(body["size"], dtype=float)
-    if body["lattice"] == "triangular":  # rows dy apart; odd rows shifted by dx / 2 (mpisph.geometry)
-        dy = dx * np.sqrt(3.0) / 2.0
-        ny = np.floor(half[1] / dy + 1e-9)
-        step = 0.5 * dx if ny >= 1 else dx
-        return np.array([np.floor(half[0] / step + 1e-9) * step + 0.5 * dx, (ny + 0.5) * dy])
-    return (np.floor(half / dx + 1e-9) + 0.5) * dx
-
-
-def shape_of(body: dict) -> Shape:
-    """The material region of a resolved body spec."""
-    c = np.asarray(body["center"], dtype=float)
-    if body["shape"] in ("sphere", "circle"):
-        return Shape("ball", c, radius=body["radius"])
-    if body["shape"] == "ring":
-        return Shape("ring", c, radius=body["radius"], inner=body["inner_radius"])
-    return Shape("box", c, half=material_half(body))
-
-
-def band(body: dict) -> float:
-    """How far (m) the material surface may lie from `shape_of`: half a spacing for round bodies, 0 for boxes."""
-    return 0.0 if body["shape"] in ("box", "rectangle") else 0.5 * body["spacing"]
-
-
-def extent(body: dict, axis: int) -> tuple[float, float]:
-    """Lowest and highest coordinate (m) of the body's material along `axis`."""
-    s = shape_of(body)
-    half = s.half[axis] if s.kind == "box" else s.radius
-    return float(s.center[axis] - half), float(s.center[axis] + half)
-
-
-def _farthest(s: Shape, point: np.ndarray) -> float:
-    """Largest distance (m) from `point` to a point of `s`."""
-    if s.kind == "box":
-        return float(np.linalg.norm(np.abs(s.center - point) + s.half))
-    return float(np.linalg.norm(s.center - point)) + s.radius
-
-
-def gap(a: Shape, b: Shape) -> float:
-    """Signed distance (m) between two regions: > 0 apart, < 0 overlapping by about -gap."""
-    if a.kind == "ring":
-        outer = gap(Shape("ball", a.center, radius=a.radius), b)
-        if outer >= 0:
-            return outer
-        hole = a.inner - _farthest(b, a.center)  # >= 0: b lies in the ring's hole
-        return hole if hole >= 0 else max(outer, hole)
-    if b.kind == "ring":
-        return gap(b, a)
-    if a.kind == "ball" and b.kind == "ball":
-        return float(np.linalg.norm(a.center - b.center)) - a.radius - b.radius
-    if a.kind == "ball":
-        a, b = b, a
-    # a is a box; b a box (Minkowski sum of the two boxes against b's centre) or a ball (box distance - radius)
-    half = a.half + (b.half if b.kind == "box" else 0.0)
-    q = np.abs(b.center - a.center) - half
-    box = float(np.linalg.norm(np.maximum(q, 0.0))) + min(float(q.max()), 0.0)
-    return box - (b.radius if b.kind == "ball" else 0.0)
-
-
 def check_overlaps(bodies: list[dict]) -> None:
     """Error (warning within their bands) for every pair of bodies whose material overlaps."""
     for i, a in enumerate(bodies):
         for b in bodies[i + 1:]:
-            g = gap(shape_of(a), shape_of(b))
+            g = body_gap(a, b)
             scale = a["spacing"] + b["spacing"]
             allowed = band(a) + band(b)
             what = f"bodies.{a['name']} and bodies.{b['name']} overlap by {-g:.4g} m"
@@ -203,6 +135,32 @@ def _approaches(kind: str, proj: dict, target: str, normal: np.ndarray, v_rel: n
                   f"{vn:+.4g} m/s along the line from the target): no impact to diagnose", SceneWarning, stacklevel=3)
 
 
+def check_kernel_reach(scene: dict) -> None:
+    """Refuse an h_over_dx whose kernel does not reach a particle's nearest lattice neighbours; warn outside
+    H_OVER_DX_TESTED.
+
+    The bound: a particle of a body with spacing dx has h = h_over_dx dx, and its kernel (every kernel of
+    `mpisph.kernels`) is zero from r = SUPPORT h = 2 h on. Its nearest lattice neighbours lie `Lattice.nearest` dx
+    away (one spacing on the cubic and on the triangular lattice, `mpisph.shapes`). Unless SUPPORT h_over_dx >
+    nearest, they get neither kernel weight nor gradient: the particle has no neighbour in its own body and feels
+    no pressure or stress from it. So h_over_dx must exceed nearest / SUPPORT = 0.5 (both lattices).
+    """
+    num = scene["numerics"]
+    hdx = num["h_over_dx"]
+    for b in scene["bodies"]:
+        lat = lattice_of(b)
+        bound = lat.nearest / SUPPORT
+        if not hdx > bound:
+            raise ConfigError(f"numerics.h_over_dx = {hdx!r}: allowed h_over_dx > {bound:g} (the {num['kernel']} "
+                              f"kernel's support {SUPPORT:g} h must reach the nearest neighbours, {lat.nearest:g} "
+                              f"spacing away on the {lat.name} lattice of bodies.{b['name']}; default 1.3)")
+    lo, hi = H_OVER_DX_TESTED
+    if not lo <= hdx <= hi:
+        warnings.warn(f"numerics.h_over_dx = {hdx!r}: outside {lo:g}-{hi:g}, the range the accuracy studies tested "
+                      "(docs/ACCURACY.md; the default is 1.3): the answer may depend on the smoothing length",
+                      SceneWarning, stacklevel=3)
+
+
 def check_numerics(scene: dict) -> None:
     """Warn for a Courant number above COURANT_TESTED (scene.py refuses one above 1)."""
     c = scene["numerics"]["courant"]
@@ -225,6 +183,7 @@ def check_materials(scene: dict) -> None:
 
 def check_scene(scene: dict) -> None:
     """All checks of this module on a resolved scene; raises ConfigError, warns SceneWarning."""
+    check_kernel_reach(scene)
     check_overlaps(scene["bodies"])
     check_walls(scene["bodies"], scene["walls"])
     check_diagnostics(scene)

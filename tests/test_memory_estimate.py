@@ -5,7 +5,7 @@ import pytest
 from mpisph import jobs, scene
 from mpisph.geometry import build_bodies
 from mpisph.errors import ConfigError
-from mpisph.memory_estimate import GIB, check_memory, estimate, estimate_particles
+from mpisph.memory_estimate import GIB, check_memory, estimate, estimate_particles, neighbours_per_particle
 
 
 @pytest.mark.parametrize("name", ["default", "bead_drop_2d_reduced", "fragmentation"])
@@ -30,3 +30,10 @@ def test_refusal_names_count_and_estimate():
     msg = str(e.value)
     assert "\n" not in msg and "particles" in msg and "GiB per rank on 2 rank(s)" in msg and "8 GiB" in msg
     assert check_memory(scene.load(jobs.path("default")), 1, available=8 * GIB)["particles"] > 800
+
+
+def test_neighbours_of_an_interior_particle_are_the_lattice_points_in_reach():
+    # one body, h/dx = 1.3, skin 0.1: the points of the simple cubic lattice within 2.73 spacings, as the docstring says
+    sc = scene.load(jobs.path("default"))
+    assert len(sc["bodies"]) == 1 and sc["numerics"]["h_over_dx"] == 1.3 and sc["numerics"]["skin"] == 0.1
+    assert neighbours_per_particle(sc["bodies"][0], sc) == 80.0

@@ -1,5 +1,6 @@
 """Scene checks (mpisph.scene_checks): overlapping bodies, bodies in or beyond a wall, diagnostics that cannot see
-an impact; every shipped and test scene still validates without a warning."""
+an impact, a kernel too short for its lattice; every shipped and test scene still validates without a warning."""
+import re
 import tomllib
 import warnings
 from pathlib import Path
@@ -10,7 +11,9 @@ import pytest
 from mpisph import diagnostics, jobs, scene
 from mpisph.app import cli
 from mpisph.errors import ConfigError
-from mpisph.scene_checks import SceneWarning, Shape, gap
+from mpisph.kernels import SUPPORT
+from mpisph.scene_checks import H_OVER_DX_TESTED, SceneWarning
+from mpisph.shapes import Region, gap
 
 ROOT = Path(__file__).resolve().parents[1]
 DX = 1.0e-4  # m
@@ -62,9 +65,9 @@ def warns(r, *parts):
 
 # ---- geometry of the checks --------------------------------------------------------------------------------------
 def test_gap_between_regions():
-    ball = lambda c, r: Shape("ball", np.array(c, float), radius=r)
-    cube = lambda c, h: Shape("box", np.array(c, float), half=np.full(3, h))
-    ring = lambda c, r, ri: Shape("ring", np.array(c, float), radius=r, inner=ri)
+    ball = lambda c, r: Region("ball", np.array(c, float), radius=r)
+    cube = lambda c, h: Region("box", np.array(c, float), half=np.full(3, h))
+    ring = lambda c, r, ri: Region("ring", np.array(c, float), radius=r, inner=ri)
     assert gap(ball([0, 0, 0], 1), ball([3, 4, 0], 2)) == pytest.approx(2.0)
     assert gap(ball([0, 0, 0], 1), ball([0, 0, 0], 1)) == pytest.approx(-2.0)
     assert gap(cube([0, 0, 0], 1), ball([3, 0, 0], 1)) == pytest.approx(1.0)
@@ -125,6 +128,46 @@ def test_contact_with_a_wall_within_half_a_spacing_is_a_warning():
     # a box's lattice is exact: its bottom row half a spacing above the plane touches it
     resolves_quietly(raw([box("blk", [0, 0, 2.5 * DX], [4 * DX] * 3)], [wall]))
     one_line_error(raw([box("blk", [0, 0, 2.4 * DX], [4 * DX] * 3)], [wall]), "bodies.blk reaches 1e-05 m")
+
+
+# ---- the kernel against the lattice --------------------------------------------------------------------------------
+def with_h(r, h_over_dx, kernel="cubic"):
+    r["numerics"] = {"h_over_dx": h_over_dx, "kernel": kernel}
+    return r
+
+
+@pytest.mark.parametrize("kernel", ["cubic", "wendland_c2", "cubic_tc"])
+def test_kernel_shorter_than_the_spacing_is_an_error(kernel):
+    # the support 2 h must reach the nearest neighbours, one spacing away: h_over_dx > 1 / 2
+    for h in (0.2, 0.5):
+        msg = one_line_error(with_h(raw([sphere("a", [0, 0, 0])]), h, kernel), f"numerics.h_over_dx = {h!r}",
+                             "allowed h_over_dx > 0.5", f"the {kernel} kernel's support 2 h",
+                             "1 spacing away on the cubic lattice of bodies.a")
+        assert msg.startswith("numerics.h_over_dx")
+
+
+def test_kernel_bound_holds_on_the_triangular_lattice():
+    mats = {"el": {"eos": "linear", "rho0": 1000.0, "K0": 1e6, "mu": 5e5}}
+    disc = {"name": "disc", "shape": "circle", "material": "el", "radius": 5e-4, "spacing": DX, "lattice": "triangular"}
+    r = {"scene": {"dim": 2}, "materials": mats, "bodies": [disc]}
+    one_line_error(with_h(r, 0.45), "numerics.h_over_dx = 0.45", "triangular lattice of bodies.disc")
+    warns(with_h(r, 0.55), "numerics.h_over_dx = 0.55", "outside 1.2-1.5")
+
+
+def test_h_over_dx_outside_the_tested_range_is_a_warning():
+    lo, hi = H_OVER_DX_TESTED
+    assert lo * SUPPORT > 1.0  # the tested range is well above the refusal
+    for h in (0.51, 1.0, 1.6, 3.0):
+        warns(with_h(raw([sphere("a", [0, 0, 0])]), h), f"numerics.h_over_dx = {h!r}", "outside 1.2-1.5",
+              "docs/ACCURACY.md")
+    for h in (lo, 1.3, hi):
+        resolves_quietly(with_h(raw([sphere("a", [0, 0, 0])]), h))
+
+
+def test_tested_h_over_dx_range_is_the_one_docs_accuracy_measured():
+    text = (ROOT / "docs" / "ACCURACY.md").read_text()
+    measured = sorted({float(v) for v in re.findall(r"\| h_over_dx = ([0-9.]+) \|", text)})
+    assert measured and (measured[0], measured[-1]) == H_OVER_DX_TESTED, measured
 
 
 # ---- diagnostics -------------------------------------------------------------------------------------------------

@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import shapes
 from ..errors import ConfigError
 from .study import cases, parse_vary
 
@@ -111,12 +112,12 @@ def expand(base: dict, settings: list[str]) -> list[str]:
             vel = v / np.linalg.norm(v) * float(val)
             out.append(f"bodies.{name}.velocity=[{','.join(f'{c:.9g}' for c in vel)}]")
         elif key == "projectile_radius":
-            if b["shape"] not in ("sphere", "circle") or not base["walls"]:
+            if shapes.of(b).kind != "ball" or not base["walls"]:
                 raise ConfigError(f"--vary projectile_radius: needs a sphere or circle projectile and a wall "
                                   f"(bodies.{name}.shape = {b['shape']!r}, {len(base['walls'])} walls)")
             w = base["walls"][0]
             a, s = "xyz".index(w["axis"]), 1.0 if w["side"] == "below" else -1.0
-            gap = (b["center"][a] - w["position"]) * s - b["radius"]
+            gap = shapes.plane_gap(b, a, w["position"], w["side"])
             c = list(b["center"])
             c[a] = w["position"] + s * (gap + float(val))
             out += [f"bodies.{name}.radius={float(val):.9g}",
@@ -129,7 +130,7 @@ def expand(base: dict, settings: list[str]) -> list[str]:
 def crossing_time(scene: dict) -> float:
     """tau = 2 R / v0 of the projectile (R: radius, or half the largest edge of a box), s."""
     b = scene["bodies"][projectile_index(scene)]
-    r = b["radius"] if b["shape"] in ("sphere", "circle", "ring") else 0.5 * max(b["size"])
+    r = shapes.half_width(b)
     v = float(np.linalg.norm(b["velocity"]))
     if not v > 0:
         raise ConfigError(f"map: bodies.{b['name']}.velocity = {b['velocity']}: the projectile must move")
@@ -190,8 +191,7 @@ def run_case(scene: dict, comm=None, check: float = 0.025, cap: float = 12.0, t_
 def _work(scene: dict) -> float:
     """A case's expected cost, for the ETA: particles^(4/3) (the steps grow as the spacing shrinks). Not the
     crossing time: measured, a slow case is decided within a few contact times, a fast one takes smaller steps."""
-    from ..geometry import lattice_points
-    n = sum(len(lattice_points(b, scene["scene"]["dim"])[0]) for b in scene["bodies"])
+    n = sum(shapes.count(b, scene["scene"]["dim"]) for b in scene["bodies"])
     return float(n) ** (4.0 / 3.0)
 
 

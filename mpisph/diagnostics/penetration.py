@@ -29,6 +29,7 @@ import math
 
 import numpy as np
 
+from .. import shapes
 from ..materials import RHO0
 from .bodies import Body
 from .resumable import Resumable
@@ -85,12 +86,12 @@ class Penetration(Resumable):
         n = p.n_local
         tsel = self.target.mask(p)
         top = p.x[:n][tsel, self.up].max() if tsel.any() else -math.inf
-        row = tb["spacing"] * (math.sqrt(3.0) / 2.0 if tb["lattice"] == "triangular" and self.dim == 2 else 1.0)
+        row = shapes.row_pitch(tb)
         self.top_row = sim.domain.max(float(top))
         self.surface = self.top_row + 0.5 * row  # m: the target's geometric top surface
         sel = self.body.mask(p)
         lowest = sim.domain.min(float(p.x[:n][sel, self.up].min()) if sel.any() else math.inf)
-        self.radius = pb["radius"] if pb["shape"] in ("circle", "sphere") and pb["radius"] > 0 else None
+        self.radius = shapes.ball_radius(pb)
         self.mass = float(sim.domain.exact_sum(p.m[:n][sel])[0])  # kg (kg/m in 2D)
         c, v = self.body.state(sim)
         # m: height of the centre of mass above the projectile's lowest surface point
@@ -162,10 +163,10 @@ class Penetration(Resumable):
         free = ~bnd
         lateral = np.sqrt(((xt[:, : self.up] - xc[: self.up]) ** 2).sum(axis=1))
         R = self.radius or 0.5 * float(x[bsel, 0].max() - x[bsel, 0].min())
-        v_bead_2d = math.pi * R ** 2 if self.dim == 2 else 4.0 / 3.0 * math.pi * R ** 3  # m^2 (2D) or m^3
+        v_bead_2d = shapes.ball_volume(R, self.dim)  # m^2 (2D) or m^3
         levels = sorted(set(PHI_LEVELS) | {PHI_COMPRESSED})
         cum = [float(vt[free & (pt > lv)].sum() / v_bead_2d) for lv in levels]
-        cum_rev = ([float(math.pi * (lateral * vt)[free & (pt > lv)].sum() / (4.0 / 3.0 * math.pi * R ** 3))
+        cum_rev = ([float(math.pi * (lateral * vt)[free & (pt > lv)].sum() / shapes.ball_volume(R, 3))
                     for lv in levels] if self.dim == 2 else cum)
         # mode of the compressed material's filling factors (Fig. 11 top: peak near 0.23), bins of 0.01
         comp = free & (pt > PHI_COMPRESSED)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 from ... import scene as scene_mod
+from ... import shapes
 
 
 def block_scene(n: int, integrator: str = "predictor_corrector") -> dict:
@@ -25,7 +26,7 @@ def two_spheres(n: int, material: dict, effects: dict, name: str, speed: float, 
     """Two equal spheres of about n/2 particles each along x, approaching at +-speed (m/s), their facing
     surface particles `surface_gap` lattice spacings apart (below 2 h/dx = 2.6 they interact from the start)."""
     radius = dx * max(2.0, (3 * n / 2 / (4 * math.pi)) ** (1 / 3))
-    gap = (math.floor(radius / dx + 1e-9) + 0.5 * surface_gap) * dx  # centre offset from the origin
+    gap = (shapes.steps(radius, dx) + 0.5 * surface_gap) * dx  # centre offset: outermost lattice index + gap
     raw = {"scene": {"name": name, "dim": 3, "t_end": t_end},
            "numerics": {"h_over_dx": 1.3, **(numerics or {})},
            "effects": effects,
