@@ -41,6 +41,38 @@ def initial_velocity(body: dict, rel: np.ndarray) -> np.ndarray:
     return v
 
 
+def phi_field(body: dict, mat: dict):
+    """The body's initial filling-factor field (`mpisph.initial_fields`), or None for a homogeneous body."""
+    from .initial_fields import GaussianField, GridField
+    if body["phi_std"] > 0:
+        return GaussianField(mat["phi0"], body["phi_std"], body["phi_correlation_length"], body["phi_seed"])
+    if body["phi_file"]:
+        return GridField.load(body["phi_file"])
+    return None
+
+
+#: the range an initial filling factor is clipped to: (phi1, and a hair below 1), phi1 the random-packing limit of
+#: the compressive curve (seed eq. 10) below which the dust has no compaction history to start from
+PHI_MAX = 0.99
+
+
+def initial_density(body: dict, mat: dict, x: np.ndarray) -> np.ndarray:
+    """Initial density (kg/m^3) at the body's positions x (m): the material's reference density, or phi(x) rho_s
+    of the body's filling-factor field, clipped to [phi1, PHI_MAX] (a warning counts the clipped particles)."""
+    field = phi_field(body, mat)
+    if field is None:
+        return np.full(len(x), reference_density(mat))
+    from .initial_fields import clip
+    phi, n_clipped = clip(field.value(x), mat["phi1"], PHI_MAX)
+    if n_clipped:
+        import warnings
+
+        from .scene_checks import SceneWarning
+        warnings.warn(f"bodies.{body['name']}: {n_clipped} of {len(x)} particles' initial filling factor clipped to "
+                      f"[phi1 = {mat['phi1']:g}, {PHI_MAX:g}]", SceneWarning, stacklevel=2)
+    return phi * mat["rho_s"]
+
+
 def build_bodies(scene: dict):
     """Positions, velocities, masses, h, density, material index, boundary flag, rigid-body index and
     piece (the body's index in the scene) of all bodies."""
@@ -53,13 +85,14 @@ def build_bodies(scene: dict):
         if len(rel) == 0:
             raise ValueError(f"bodies.{b['name']}: no lattice point inside the shape (spacing too large)")
         mat = scene["materials"][b["material"]]
-        rho0 = reference_density(mat)
         n = len(rel)
-        out["x"].append(rel + np.asarray(b["center"]))
+        x = rel + np.asarray(b["center"])
+        rho = initial_density(b, mat, x)
+        out["x"].append(x)
         out["v"].append(initial_velocity(b, rel))
-        out["m"].append(np.full(n, rho0 * cell))
+        out["m"].append(rho * cell)
         out["h"].append(np.full(n, hdx * b["spacing"]))
-        out["rho"].append(np.full(n, rho0))
+        out["rho"].append(rho)
         out["mat"].append(np.full(n, mat_names.index(b["material"]), dtype=np.int32))
         out["boundary"].append(body_boundary_flags(b, rel))
         out["body"].append(np.full(n, ib if mat["rigid"] else -1, dtype=np.int32))

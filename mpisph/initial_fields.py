@@ -20,6 +20,7 @@ Two sources, one interface (`value(x) -> phi`, x in m, phi dimensionless):
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -122,11 +123,15 @@ class GridField:
         return out
 
     def save(self, path: str | Path) -> Path:
-        """Write the grid as an .npz data file (values, origin, spacing)."""
+        """Write the grid as an .npz data file (values, origin, spacing); atomic (a temporary file renamed), so
+        ranks that write the same file at once leave it whole."""
         path = Path(path)
-        np.savez(path, values=self.values, origin=np.asarray(self.origin, dtype=np.float64),
+        path = path if path.suffix == ".npz" else path.with_name(path.name + ".npz")
+        tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}.npz")
+        np.savez(tmp, values=self.values, origin=np.asarray(self.origin, dtype=np.float64),
                  spacing=np.float64(self.spacing))
-        return path if path.suffix == ".npz" else path.with_name(path.name + ".npz")
+        os.replace(tmp, path)
+        return path
 
     @classmethod
     def load(cls, path: str | Path) -> "GridField":

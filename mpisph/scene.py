@@ -31,7 +31,9 @@ SCHEMA: dict[str, dict] = {
 }
 BODY_SCHEMA = {"name": "", "shape": "", "material": "", "center": None, **shapes.KEYS, "spacing": 0.0,
                "lattice": "cubic", "velocity": None, "angular_velocity": 0.0, "boundary_bottom": 0.0,
-               "boundary_sides": 0.0, "n_particles": 0}
+               "boundary_sides": 0.0, "n_particles": 0,
+               # the initial filling factor as a field of position (`mpisph.initial_fields`; 0 / "": homogeneous)
+               "phi_std": 0.0, "phi_correlation_length": 0.0, "phi_seed": 0, "phi_file": ""}
 WALL_SCHEMA = {"axis": "z", "position": 0.0, "side": "below", "slip": True, "adhesion": False, "friction": 0.0,
                "alpha": 0.0}
 #: body shapes and lattice kinds allowed in each dimension (`mpisph.shapes`)
@@ -160,7 +162,7 @@ def resolve(raw: dict, source: str = "<scene>") -> dict:
     bodies = raw.get("bodies", [])
     if not isinstance(bodies, list) or not bodies:
         raise ConfigError(f"{source}: [[bodies]] are required (at least one body)")
-    out["bodies"] = [_resolve_body(i, b, dim, out["materials"]) for i, b in enumerate(bodies)]
+    out["bodies"] = [_resolve_body(i, b, dim, out["materials"], _folder(source)) for i, b in enumerate(bodies)]
     names = [b["name"] for b in out["bodies"]]
     if len(set(names)) != len(names):
         raise ConfigError(f"bodies: names must be unique, got {names}")
@@ -170,7 +172,45 @@ def resolve(raw: dict, source: str = "<scene>") -> dict:
     return out
 
 
-def _resolve_body(i: int, spec: dict, dim: int, materials: dict) -> dict:
+def _folder(source: str) -> Path | None:
+    """The folder of the scene file `source` (relative data files are found there), None for no file."""
+    p = Path(source)
+    return p.resolve().parent if p.is_file() else None
+
+
+def _resolve_phi_field(b: dict, where: str, materials: dict, folder: Path | None) -> None:
+    """The body's initial filling-factor field: a Gaussian random field (phi_std > 0 with its correlation length
+    and seed) or a grid map (phi_file, an .npz data file: absolute, or relative to the scene file's folder), on a
+    porous (Sirono) material only. phi_file is stored as an absolute path."""
+    std, ell, seed, file = b["phi_std"], b["phi_correlation_length"], b["phi_seed"], b["phi_file"]
+    if isinstance(std, bool) or not isinstance(std, (int, float)) or not (math.isfinite(std) and std >= 0):
+        raise ConfigError(f"{where}.phi_std = {std!r}: allowed a finite number >= 0 (the spread of phi; 0: none)")
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ConfigError(f"{where}.phi_seed = {seed!r}: allowed a whole number >= 0")
+    if not isinstance(file, str):
+        raise ConfigError(f"{where}.phi_file = {file!r}: allowed the path of an .npz grid (text), or \"\"")
+    b["phi_std"], b["phi_correlation_length"] = float(std), _length(f"{where}.phi_correlation_length", ell)
+    if not (std > 0 or file):
+        return
+    if std > 0 and file:
+        raise ConfigError(f"{where}: phi_std = {std!r} and phi_file = {file!r}: allowed one source of the initial "
+                          f"filling factor (a random field or a grid map), not both")
+    if materials[b["material"]]["eos"] != "sirono":
+        raise ConfigError(f"{where}: phi_std / phi_file set a filling factor: allowed on a porous (eos = 'sirono') "
+                          f"material only, {b['material']!r} is {materials[b['material']]['eos']!r}")
+    if std > 0 and not b["phi_correlation_length"] > 0:
+        raise ConfigError(f"{where}.phi_correlation_length = {ell!r}: a random field (phi_std > 0) needs a "
+                          f"correlation length > 0 (m)")
+    if file:
+        path = Path(file)
+        if not path.is_absolute() and folder is not None:
+            path = folder / path
+        if not path.is_file():
+            raise ConfigError(f"{where}.phi_file = {file!r}: no such file ({path})")
+        b["phi_file"] = str(path.resolve())
+
+
+def _resolve_body(i: int, spec: dict, dim: int, materials: dict, folder: Path | None = None) -> dict:
     where = f"bodies[{i}]"
     for k in spec:
         if k not in BODY_SCHEMA:
@@ -204,6 +244,7 @@ def _resolve_body(i: int, spec: dict, dim: int, materials: dict) -> dict:
     for k in ("boundary_bottom", "boundary_sides"):
         if not b[k] >= 0:
             raise ConfigError(f"{where}.{k} = {b[k]!r}: must be >= 0 (m)")
+    _resolve_phi_field(b, where, materials, folder)
     return b
 
 

@@ -181,9 +181,27 @@ def check_materials(scene: dict) -> None:
                           SceneWarning, stacklevel=3)
 
 
+#: the smallest correlation length of an initial random field, in smoothing lengths, that the kernel resolves
+PHI_CORRELATION_MIN_H = 2.0
+
+
+def check_phi_fields(scene: dict) -> None:
+    """Warn where a body's random filling-factor field varies on a scale below PHI_CORRELATION_MIN_H h: the
+    kernel averages over 2 h, so a finer field is smoothed away by the SPH sums and the aggregate changes with
+    resolution (`mpisph.initial_fields`)."""
+    hdx = scene["numerics"]["h_over_dx"]
+    for b in scene["bodies"]:
+        h = hdx * b["spacing"]
+        if b["phi_std"] > 0 and b["phi_correlation_length"] < PHI_CORRELATION_MIN_H * h:
+            warnings.warn(f"bodies.{b['name']}.phi_correlation_length = {b['phi_correlation_length']!r}: below "
+                          f"{PHI_CORRELATION_MIN_H:g} h = {PHI_CORRELATION_MIN_H * h:.3g} m: the kernel smooths the "
+                          f"field away, so the aggregate changes with resolution", SceneWarning, stacklevel=3)
+
+
 def check_scene(scene: dict) -> None:
     """All checks of this module on a resolved scene; raises ConfigError, warns SceneWarning."""
     check_kernel_reach(scene)
+    check_phi_fields(scene)
     check_overlaps(scene["bodies"])
     check_walls(scene["bodies"], scene["walls"])
     check_diagnostics(scene)

@@ -136,3 +136,42 @@ def test_import_mpisph_loads_no_mpi():
     code = "import sys, mpisph; mpisph.stop; assert 'mpi4py' not in sys.modules and 'h5py' not in sys.modules"
     checked(run_python("-c", code, timeout=120))
     assert sys.modules.get("mpisph.app.api") is not None  # this module's use of mpisph.Scene loaded it
+
+
+def test_a_measured_map_travels_with_the_scene(tmp_path):
+    """A body's filling factor given as arrays: saved as TOML plus the data file it names, read back the same,
+    and the run's folder holds both (scene.toml names the copy beside it)."""
+    from mpisph.initial_fields import GridField
+    vals = np.linspace(0.14, 0.18, 5)[:, None, None] * np.ones((5, 5, 5))  # phi rising along x
+    g = GridField(vals, (-0.6e-3, -0.6e-3, -0.05e-3), 0.3e-3)
+    s = _small()
+    s.raw["bodies"] = []
+    s.body("aggregate", "sphere", "dust", radius=0.5e-3, spacing=0.5e-3 / 4, center=[0.0, 0.0, 0.55e-3],
+           velocity=[0.0, 0.0, -0.2], phi_field=g)
+    path = s.save(tmp_path / "scene" / "map.toml")
+    again = scene.load(path)
+    assert again["bodies"][0]["phi_file"] == str((tmp_path / "scene" / "default_aggregate_phi.npz").resolve())
+    res = mpisph.run(s, tmp_path / "run", stop=stop.after_steps(2))
+    x, rho = res.particles()["x"], res.particles()["rho"]
+    from mpisph.geometry import build_bodies
+    built = build_bodies(again)
+    assert np.array_equal(built["rho"], g.value(built["x"]) * 2000.0)  # phi rho_s, from the map
+    assert np.corrcoef(x[:, 0], rho)[0, 1] > 0.9  # denser where the map says (after 2 steps)
+    written = (tmp_path / "run" / "scene.toml").read_text()
+    assert 'phi_file = "default_aggregate_phi.npz"' in written and (tmp_path / "run" / "default_aggregate_phi.npz").is_file()
+
+
+def test_random_field_keys(tmp_path):
+    from mpisph.geometry import build_bodies
+    from mpisph.scene_checks import SceneWarning
+    s = _small().set("bodies.aggregate.phi_std", 0.01).set("bodies.aggregate.phi_correlation_length", 3.0e-4)
+    phi = build_bodies(s.resolve())["rho"] / 2000.0
+    # one draw over a body ~3 correlation lengths across: its spread is below the field's, its mean near phi0
+    assert 0.003 < phi.std() < 0.012 and abs(phi.mean() - 0.15) < 0.01
+    with pytest.raises(ConfigError, match="phi_correlation_length"):
+        _small().set("bodies.aggregate.phi_std", 0.02).resolve()
+    with pytest.raises(ConfigError, match="phi_std"):
+        _small().set("bodies.aggregate.phi_std", -1.0).resolve()
+    with pytest.warns(SceneWarning, match="below 2 h"):
+        _small().set("bodies.aggregate.phi_std", 0.02).set("bodies.aggregate.phi_correlation_length",
+                                                            1.0e-4).resolve()

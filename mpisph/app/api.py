@@ -56,12 +56,16 @@ class Scene:
 
     def __init__(self, name: str = "unnamed", dim: int = 3, t_end: float = 1.0e-3, **scene_keys):
         self.raw: dict = {"scene": {"name": name, "dim": dim, "t_end": t_end, **_plain(scene_keys)}}
+        #: body name -> its filling-factor map given as arrays (`initial_fields.GridField`), written as an .npz
+        #: data file that the TOML names (`save`, `resolve`)
+        self.grids: dict = {}
 
     # ---- from and to TOML --------------------------------------------------------------------------------
     @classmethod
     def from_dict(cls, raw: dict) -> "Scene":
         s = cls.__new__(cls)
         s.raw = copy.deepcopy(raw)
+        s.grids = {}
         return s
 
     @classmethod
@@ -84,15 +88,36 @@ class Scene:
         return s
 
     def to_toml(self) -> str:
-        """The resolved scene (every default filled in) as TOML: what a run writes as scene.toml."""
+        """The resolved scene (every default filled in) as TOML: what a run writes as scene.toml (a body's map
+        given as arrays is named by the data file `resolve` wrote)."""
         return scene_mod.to_toml(self.resolve())
 
-    def resolve(self) -> dict:
-        """The validated scene with every default filled in (raises ConfigError naming a bad key)."""
-        return scene_mod.resolve(copy.deepcopy(self.raw), f"<Scene {self.raw.get('scene', {}).get('name', '')!r}>")
+    def resolve(self, data_dir: str | Path | None = None) -> dict:
+        """The validated scene with every default filled in (raises ConfigError naming a bad key). Maps given
+        as arrays are first written as .npz files into `data_dir` (default: a temporary folder)."""
+        raw = copy.deepcopy(self.raw)
+        if self.grids:
+            folder = Path(data_dir) if data_dir is not None else Path(_data_dir())
+            folder.mkdir(parents=True, exist_ok=True)
+            for b in raw.get("bodies", []):
+                if b.get("name") in self.grids:
+                    path = self.grids[b["name"]].save(folder / f"{self.raw['scene']['name']}_{b['name']}_phi.npz")
+                    b["phi_file"] = str(path.resolve())
+        return scene_mod.resolve(raw, f"<Scene {self.raw.get('scene', {}).get('name', '')!r}>")
+
+    def save(self, path: str | Path) -> Path:
+        """Write the scene as a TOML file, with the data files of its array maps beside it (named relatively);
+        `Scene.load(path)` or `python -m mpisph run PATH` reads it back."""
+        from .run import scene_text
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(scene_text(self.resolve(path.parent), path.parent, copy_data=True))
+        return path
 
     def copy(self) -> "Scene":
-        return Scene.from_dict(self.raw)
+        s = Scene.from_dict(self.raw)
+        s.grids = dict(self.grids)
+        return s
 
     # ---- building ----------------------------------------------------------------------------------------
     def section(self, name: str, **keys) -> "Scene":
@@ -119,9 +144,19 @@ class Scene:
         self.raw.setdefault("materials", {}).setdefault(name, {}).update(_plain(keys))
         return self
 
-    def body(self, name: str, shape: str, material: str, **keys) -> "Scene":
+    def body(self, name: str, shape: str, material: str, phi_field=None, **keys) -> "Scene":
         """A [[bodies]] entry: shape ("sphere", "box"; 2D "circle", "rectangle", "ring"), material, and its keys
-        (center, radius or size, spacing, velocity, angular_velocity, ...; m, m/s, rad/s)."""
+        (center, radius or size, spacing, velocity, angular_velocity, ...; m, m/s, rad/s). The initial filling
+        factor of a porous body may vary: `phi_std`, `phi_correlation_length` (m), `phi_seed` give a Gaussian
+        random field around the material's phi0; `phi_field = GridField(values, origin, spacing)` (or
+        `GridField.load(file)`) a measured map (`mpisph.initial_fields`)."""
+        if phi_field is not None:
+            from ..initial_fields import GridField
+            if not isinstance(phi_field, GridField):
+                raise ConfigError(f"bodies.{name}.phi_field = {type(phi_field).__name__}: allowed a "
+                                  f"mpisph.initial_fields.GridField (a random field: phi_std, "
+                                  f"phi_correlation_length, phi_seed)")
+            self.grids[name] = phi_field
         self.raw.setdefault("bodies", []).append({"name": name, "shape": shape, "material": material,
                                                   **_plain(keys)})
         return self
@@ -143,10 +178,22 @@ class Scene:
                 f"{len(self.raw.get('walls', []))} walls)")
 
 
-def _as_scene(scene) -> dict:
+def _data_dir() -> str:
+    """A temporary folder for the data files of scenes resolved without one (removed at exit)."""
+    global _TMP
+    if _TMP is None:
+        import tempfile
+        _TMP = tempfile.TemporaryDirectory(prefix="mpisph-scene-")
+    return _TMP.name
+
+
+_TMP = None
+
+
+def _as_scene(scene, data_dir=None) -> dict:
     """A resolved scene from a Scene, a raw or resolved dict, or a file / shipped scene name."""
     if isinstance(scene, Scene):
-        return scene.resolve()
+        return scene.resolve(data_dir)
     if isinstance(scene, dict):
         return scene_mod.resolve(copy.deepcopy(scene), "<scene dict>")
     if isinstance(scene, (str, Path)):
@@ -232,7 +279,7 @@ def run(scene, out: str | Path | None = None, *, stop=None, observe=None, every:
         quiet = not (sys.stdout.isatty() or "ipykernel" in sys.modules)
 
     def go():
-        sc = None if resume is not None and scene is None else _as_scene(scene)
+        sc = None if resume is not None and scene is None else _as_scene(scene, out)
         folder = out if out is not None else (resume if sc is None else default_out_dir(sc))
         return run_scene(sc, folder, comm=comm, max_steps=max_steps, quiet=quiet, overwrite=overwrite,
                          resume=resume, stop=stop, observe=observe, every=every)

@@ -235,9 +235,26 @@ def _open_out(scene: dict, out_dir, domain, overwrite: bool, meta, resume) -> Pa
     out = Path(out_dir)
     _prepare_out(out, domain, overwrite, resumed=meta is not None and out.resolve() == Path(resume).resolve())
     if domain.is_root:
-        (out / "scene.toml").write_text(to_toml(scene))
+        (out / "scene.toml").write_text(scene_text(scene, out, copy_data=True))
     domain.barrier()
     return out
+
+
+def scene_text(scene: dict, out: Path, copy_data: bool = False) -> str:
+    """The resolved scene as TOML for the run folder `out` (scene.toml, every snapshot): the data files it names
+    (a body's phi_file) are copied into `out` (with `copy_data`, on rank 0) and named by their file name there,
+    so that the folder holds the whole scene and may be moved (a resume finds them beside its snapshot)."""
+    import copy
+    import shutil
+    sc = copy.deepcopy(scene)
+    for b in sc["bodies"]:
+        if b["phi_file"]:
+            src = Path(b["phi_file"])
+            dst = out / src.name
+            if copy_data and src.resolve() != dst.resolve():
+                shutil.copyfile(src, dst)
+            b["phi_file"] = dst.name
+    return to_toml(sc)
 
 
 def _simulation(scene: dict, domain, particles, meta, state) -> Simulation:
@@ -461,7 +478,7 @@ def _snapshot_writer(scene: dict, out: Path, domain, resumed: dict | None = None
         return None
     from ..io.snapshot import snapshot_name, write_run_state, write_snapshot  # h5py is a requirement
     sched = OutputSchedule(cfg["every_time"] or None, cfg["every_steps"] or None)
-    toml_text = to_toml(scene)
+    toml_text = scene_text(scene, out)
     state = {"index": 0, "last_step": -1}
     if resumed is not None:
         from ..io.snapshot import list_snapshots, snapshot_index
