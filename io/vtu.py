@@ -30,6 +30,7 @@ import meshio
 import numpy as np
 
 from mpisph.errors import one_line
+from mpisph.fieldspec import TENSOR, VECTOR, of_rank
 from mpisph.particles import FIELDS
 
 from .snapshot import SnapshotError, list_snapshots, read_snapshot, scan_snapshots
@@ -63,40 +64,23 @@ def filling_factor(arrays: dict[str, np.ndarray], meta: dict) -> np.ndarray:
     return phi
 
 
-def _pad3(a: np.ndarray) -> np.ndarray:
-    out = np.zeros((len(a), 3))
-    out[:, : a.shape[1]] = a
-    return out
-
-
-def _pad33(a: np.ndarray) -> np.ndarray:
-    d = a.shape[1]
-    out = np.zeros((len(a), 3, 3))
-    out[:, :d, :d] = a
-    return out
-
-
 def point_data(arrays: dict[str, np.ndarray], meta: dict) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """Points (N, 3) in m and the VTU point-data arrays of one snapshot (see the module docstring)."""
-    points = _pad3(np.asarray(arrays["x"], dtype=np.float64))
+    points = VECTOR.padded(np.asarray(arrays["x"], dtype=np.float64))
     n = len(points)
     data: dict[str, np.ndarray] = {}
     for k, a in arrays.items():
         if k == "x":
             continue
-        kind = FIELDS[k].shape if k in FIELDS else ("scalar" if a.ndim == 1 else "vector" if a.ndim == 2 else "tensor")
-        if kind == "vector":
-            a = _pad3(a)
-        elif kind == "tensor":
-            a = _pad33(a).reshape(n, 9)
-        data[RENAMED.get(k, k)] = a
+        shape = FIELDS[k].shape if k in FIELDS else of_rank(a.ndim)  # its VTU mapping (`Shape.vtk`)
+        data[RENAMED.get(k, k)] = shape.vtk(a)
     if "rho" in arrays:
         data["filling_factor"] = filling_factor(arrays, meta)
     if "rank" not in arrays:
         counts = meta.get("rank_counts") or [n]
         data["rank"] = np.repeat(np.arange(len(counts), dtype=np.int32), counts)
     if "p" in arrays or "S" in arrays:
-        sigma = _pad33(arrays["S"]) if "S" in arrays else np.zeros((n, 3, 3))
+        sigma = TENSOR.padded(arrays["S"]) if "S" in arrays else np.zeros((n, 3, 3))
         if "p" in arrays:
             sigma -= np.asarray(arrays["p"], dtype=np.float64)[:, None, None] * np.eye(3)
         data["stress"] = sigma.reshape(n, 9)

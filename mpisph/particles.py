@@ -15,27 +15,28 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from .fieldspec import FieldSpec
+from .fieldspec import SCALAR, VECTOR, FieldSpec, Shape
+from .fieldspec import shape_of as _shape
 
 #: the core's fields (every effect's own are in its module)
 _SPECS = [
-    FieldSpec("gid", "scalar", "int64", "1", "global particle id, unique over all ranks"),
-    FieldSpec("mat", "scalar", "int32", "1", "material index into the scene's material table"),
-    FieldSpec("x", "vector", "float64", "m", "position"),
-    FieldSpec("v", "vector", "float64", "m/s", "velocity"),
-    FieldSpec("m", "scalar", "float64", "kg (3D), kg/m (2D)", "particle mass (per unit length in 2D)"),
-    FieldSpec("h", "scalar", "float64", "m", "smoothing length (kernel support 2h)"),
-    FieldSpec("rho", "scalar", "float64", "kg/m^3", "density, integrated with the continuity equation"),
-    FieldSpec("boundary", "scalar", "int8", "1", "1 for boundary particles whose acceleration is zeroed"),
-    FieldSpec("body", "scalar", "int32", "1", "rigid-body index, -1 for deformable particles"),
-    FieldSpec("piece", "scalar", "int32", "1", "index of the scene's [[bodies]] entry the particle was built in "
+    FieldSpec("gid", SCALAR, "int64", "1", "global particle id, unique over all ranks"),
+    FieldSpec("mat", SCALAR, "int32", "1", "material index into the scene's material table"),
+    FieldSpec("x", VECTOR, "float64", "m", "position"),
+    FieldSpec("v", VECTOR, "float64", "m/s", "velocity"),
+    FieldSpec("m", SCALAR, "float64", "kg (3D), kg/m (2D)", "particle mass (per unit length in 2D)"),
+    FieldSpec("h", SCALAR, "float64", "m", "smoothing length (kernel support 2h)"),
+    FieldSpec("rho", SCALAR, "float64", "kg/m^3", "density, integrated with the continuity equation"),
+    FieldSpec("boundary", SCALAR, "int8", "1", "1 for boundary particles whose acceleration is zeroed"),
+    FieldSpec("body", SCALAR, "int32", "1", "rigid-body index, -1 for deformable particles"),
+    FieldSpec("piece", SCALAR, "int32", "1", "index of the scene's [[bodies]] entry the particle was built in "
               "(the contact effect acts between different pieces)"),
-    FieldSpec("work", "scalar", "float64", "1", "pairs evaluated for the particle in the last evaluation: 1/2 per "
+    FieldSpec("work", SCALAR, "float64", "1", "pairs evaluated for the particle in the last evaluation: 1/2 per "
               "neighbour particle, 1 per wall image (load-balance weight)"),
-    FieldSpec("rank", "scalar", "int32", "1", "owning MPI rank (output only)"),
-    FieldSpec("p", "scalar", "float64", "Pa", "pressure of the step's last evaluation (output only; compression "
+    FieldSpec("rank", SCALAR, "int32", "1", "owning MPI rank (output only)"),
+    FieldSpec("p", SCALAR, "float64", "Pa", "pressure of the step's last evaluation (output only; compression "
               "positive): the stress is sigma = -p I + S"),
-    FieldSpec("x_build", "vector", "float64", "m", "position at the last neighbour-list build (snapshot only: a "
+    FieldSpec("x_build", VECTOR, "float64", "m", "position at the last neighbour-list build (snapshot only: a "
               "resumed run builds the same lists from it)"),
 ]
 CORE_SPECS: dict[str, FieldSpec] = {s.name: s for s in _SPECS}
@@ -79,16 +80,12 @@ CORE_FIELDS = ("gid", "mat", "x", "v", "m", "h", "rho")
 
 def field_shape(name: str, n: int, dim: int) -> tuple[int, ...]:
     """Array shape of field `name` for `n` particles in `dim` dimensions."""
-    return shape_of(FIELDS[name].shape, n, dim)
+    return FIELDS[name].shape.rows(n, dim)
 
 
-def shape_of(kind: str, n: int, dim: int) -> tuple[int, ...]:
-    """Array shape of `n` rows of a 'scalar', 'vector' (d) or 'tensor' (d x d)."""
-    if kind == "scalar":
-        return (n,)
-    if kind == "vector":
-        return (n, dim)
-    return (n, dim, dim)
+def shape_of(kind: Shape | str, n: int, dim: int) -> tuple[int, ...]:
+    """Array shape of `n` rows of a `mpisph.fieldspec.Shape` (or its name): (n,), (n, d) or (n, d, d)."""
+    return _shape(kind).rows(n, dim)
 
 
 class Particles:

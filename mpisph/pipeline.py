@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import effects, kernels
+from .fieldspec import SCALAR, is_shape, shape_of
 from .effects import CORE
 from .materials import material_table
 from .pair_loop import Options
@@ -22,7 +23,7 @@ from .particles import CORE_FIELDS, FIELDS
 #: the integrated fields whose rates the core's loops compute (`mpisph.solver.Derivatives`)
 CORE_RATES = ("x", "v", "rho", "S")
 #: the core's stage arrays (one row per particle, computed by `prepare`): p (Pa), c (m/s), 1/rho (m^3/kg), V (m^3)
-CORE_STAGE_ARRAYS = {"pressure": "scalar", "c": "scalar", "irho": "scalar", "vol": "scalar"}
+CORE_STAGE_ARRAYS = {"pressure": SCALAR, "c": SCALAR, "irho": SCALAR, "vol": SCALAR}
 
 
 @dataclass
@@ -34,7 +35,7 @@ class Pipeline:
     checked: tuple[str, ...]  # fields whose finiteness is checked after each step
     ghost_fields: tuple[str, ...]  # changing particle fields the pair terms read on ghost rows
     ghost_arrays: tuple[str, ...]  # stage arrays the pair terms read on ghost rows (computed by their owners)
-    stage_arrays: dict  # name -> "scalar" | "vector" | "tensor": scratch arrays of one evaluation (all rows)
+    stage_arrays: dict  # name -> a Shape (or its name) or a work buffer's name: scratch arrays of one evaluation
     params: np.ndarray  # the effects' scalar parameters (see Options.par)
     table: np.ndarray
     max_neighbours: int
@@ -102,7 +103,7 @@ def build(scene: dict) -> Pipeline:
     )
     for name in ghost_arrays:
         kind = CORE_STAGE_ARRAYS.get(name, stage_arrays.get(name))
-        if kind not in ("scalar", "vector", "tensor"):
+        if not is_shape(kind):
             raise ValueError(f"ghost array {name!r}: allowed a stage array of one row per particle (scalar, vector "
                              f"or tensor), not {kind!r}")
     for name in integrated:
@@ -110,7 +111,8 @@ def build(scene: dict) -> Pipeline:
             raise ValueError(f"integrated field {name!r}: no rate (the core's are {', '.join(CORE_RATES)}; an effect "
                              "names the stage array of its own fields' rates in Effect.rates)")
     for name, arr in rates.items():
-        if stage_arrays.get(arr) != FIELDS[name].shape:
+        kind = stage_arrays.get(arr)
+        if not is_shape(kind) or shape_of(kind) != FIELDS[name].shape:
             raise ValueError(f"rate of {name!r}: stage array {arr!r} must be a {FIELDS[name].shape} stage array")
     return Pipeline(opts, tuple(fields), tuple(integrated), rates, tuple(checked), tuple(ghost_fields),
                     tuple(ghost_arrays), stage_arrays,

@@ -25,7 +25,8 @@ import numpy as np
 from . import neighbours
 from .materials import RIGID as _RIGID
 from .pair_loop import make_loops, state, work_arrays
-from .particles import row_views, shape_of
+from .fieldspec import is_shape, shape_of
+from .particles import row_views
 from .pipeline import CORE_STAGE_ARRAYS
 from .rigid import rigid_accelerations
 from .walls import GID_BIT
@@ -64,7 +65,7 @@ class Evaluation:
         arrays = {"x": p.x, "v": p.v, "m": p.m, "h": p.h, "rho": p.rho, "mat": p.mat, "table": pl.table,
                   "params": pl.params, "offsets": offsets, "index": index, "wall_of": wall_of,
                   "wall_tab": wall_tab, "seq": seq, "up_off": up_off, "up_idx": up_idx}
-        kinds = {**CORE_STAGE_ARRAYS, **pl.stage_arrays}
+        kinds = {name: stage_kind(kind) for name, kind in {**CORE_STAGE_ARRAYS, **pl.stage_arrays}.items()}
         for name, kind in kinds.items():  # a row no stage writes reads as NaN, never as stale memory
             arrays[name] = np.full(field_shape_of(kind, n_all, dim), np.nan)
         for name in dict(pl.options.at):
@@ -90,14 +91,21 @@ class Evaluation:
 WORK_BUFFERS = {"matrix": lambda dim: (1, dim, dim), "triple": lambda dim: (1, 3), "matrix3": lambda dim: (1, 3, 3)}
 
 
-def field_shape_of(kind: str, n: int, dim: int) -> tuple[int, ...]:
-    """Shape of a stage array: one row per particle ("scalar", "vector", "tensor", as particle fields), or one of
-    the single work buffers (`WORK_BUFFERS`)."""
-    if kind in WORK_BUFFERS:
-        return WORK_BUFFERS[kind](dim)
-    if kind not in ("scalar", "vector", "tensor"):
+def stage_kind(kind):
+    """A stage array's declared kind as the solver uses it: the name of a single work buffer (`WORK_BUFFERS`), or
+    the `mpisph.fieldspec.Shape` of an array of one row per particle (given as one or by its name)."""
+    if isinstance(kind, str) and kind in WORK_BUFFERS:
+        return kind
+    if not is_shape(kind):
         raise ValueError(f"stage array kind {kind!r}: allowed scalar, vector, tensor, {', '.join(WORK_BUFFERS)}")
-    return shape_of(kind, n, dim)
+    return shape_of(kind)
+
+
+def field_shape_of(kind, n: int, dim: int) -> tuple[int, ...]:
+    """Shape of a stage array: one row per particle (a `Shape` or its name, as particle fields), or one of the
+    single work buffers (`WORK_BUFFERS`)."""
+    kind = stage_kind(kind)
+    return WORK_BUFFERS[kind](dim) if isinstance(kind, str) else kind.rows(n, dim)
 
 
 class NeighbourStage:

@@ -23,6 +23,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .fieldspec import MIRROR_COPY, MIRROR_TENSOR, MIRROR_VECTOR, shape_of
 from .particles import FIELDS, Particles, row_views
 
 GID_BIT = 40  # mirror ids: gid | 2^(GID_BIT + k) for wall k (global ids stay below 2^40)
@@ -94,12 +95,11 @@ class Walls:
 
     def refresh(self, p: Particles, names, arrays=()) -> None:
         """Recompute the mirror rows of the named fields from their (already refreshed) sources; `arrays`:
-        (name, array, kind) triples of further float64 arrays with one row per row of `p` (the solver's stage
-        arrays), kind "scalar" (copied), "vector" (reflected on the wall axis) or "tensor" (T'_ab = s_a s_b T_ab)."""
+        (name, array, shape) triples of further float64 arrays with one row per row of `p` (the solver's stage
+        arrays), shape a `mpisph.fieldspec.Shape` or its name: a scalar is copied, a vector reflected on the wall
+        axis, a tensor T'_ab = s_a s_b T_ab (`Shape.mirror`)."""
         names = tuple(names)
-        for name, _, kind in arrays:
-            if kind not in STAGE_KIND:
-                raise ValueError(f"walls: array {name!r} has kind {kind!r}: allowed {', '.join(STAGE_KIND)}")
+        arrays = tuple((name, a, shape_of(kind, f"walls: array {name!r}: kind")) for name, a, kind in arrays)
         extra = row_views(arrays, len(p), "walls")
         views = p.float_row_views(names) if names else ()
         if views is not None:  # one numba pass per wall: copy and reflect (`_mirror_rows`)
@@ -118,11 +118,11 @@ class Walls:
 
     def _mirror(self, views: tuple, names: tuple, arrays: tuple, dim: int) -> None:
         """Mirror rows of the (n, w) float64 `views` (the fields `names`, then the stage `arrays`) from their
-        sources, wall after wall, each by its kind (`mirror_kind`, `STAGE_KIND`)."""
+        sources, wall after wall, each by its rule (`mirror_kind`, the arrays' `Shape.mirror`)."""
         key = (names, tuple(kind for _, _, kind in arrays))
         kind_arr = self._kinds.get(key)
         if kind_arr is None:
-            kinds = [mirror_kind(k) for k in names] + [STAGE_KIND[kind] for _, _, kind in arrays]
+            kinds = [mirror_kind(k) for k in names] + [kind.mirror for _, _, kind in arrays]
             kind_arr = self._kinds[key] = np.array(kinds, dtype=np.int64)
         for k, (start, src) in enumerate(self.stages):
             if len(src):
@@ -139,13 +139,9 @@ class Walls:
                 p.v[rows, a] = -p.v[rows, a]
             else:
                 p.v[rows] = -p.v[rows]
-        for name in names:  # the other vectors and the tensors by their declared shape (`mirror_kind`)
-            kind = mirror_kind(name)
-            if kind == VECTOR:
-                p.arrays[name][rows, a] *= -1.0
-            elif kind == STRESS:
-                p.arrays[name][rows, a, :] *= -1.0
-                p.arrays[name][rows, :, a] *= -1.0
+        for name in names:  # the other vectors and the tensors by their declared shape (`Shape.reflect`)
+            if name not in ("x", "v") and name in FIELDS:
+                FIELDS[name].shape.reflect(p.arrays[name], rows, a)
         if "gid" in names:
             p.gid[rows] += 1 << (GID_BIT + k)
 
@@ -162,10 +158,10 @@ def _reflect_crossed(x, v, n, axis, c, below):
     return count
 
 
-COPY, POSITION, VELOCITY, STRESS, VECTOR = 0, 1, 2, 3, 4
-#: how a mirror row of an array follows its source, by the array's shape: a scalar is copied, a vector and a
-#: tensor reflect as true ones (the stage arrays by their kind, the fields by their FieldSpec's shape)
-STAGE_KIND = {"scalar": COPY, "vector": VECTOR, "tensor": STRESS}
+#: how a mirror row follows its source (`_mirror_rows`): the position and the velocity by the wall's own rules;
+#: any other array by its shape (`mpisph.fieldspec.Shape.mirror`: a scalar copied, a vector and a tensor reflected
+#: as true ones), the stage arrays by their declared shape, the fields by their FieldSpec's
+COPY, POSITION, VELOCITY, STRESS, VECTOR = MIRROR_COPY, 1, 2, MIRROR_TENSOR, MIRROR_VECTOR
 
 
 def mirror_kind(name: str) -> int:
@@ -176,7 +172,7 @@ def mirror_kind(name: str) -> int:
         return POSITION
     if name == "v":
         return VELOCITY
-    return STAGE_KIND[FIELDS[name].shape] if name in FIELDS else COPY
+    return FIELDS[name].shape.mirror if name in FIELDS else COPY
 
 
 @njit(cache=True)

@@ -73,3 +73,28 @@ def test_stage_arrays_mirror_as_their_kind_and_as_the_fields():
         assert np.array_equal(vec[o], vec[src] * flip)  # a vector reflects also at the no-slip wall
     with pytest.raises(ValueError, match="'p'"):
         walls.refresh(q, (), (("p", scal[:-1], "scalar"),))  # not one row per particle row
+
+
+def test_stage_arrays_given_as_shape_objects_mirror_as_given_by_name():
+    """`refresh` asks each array's `mpisph.fieldspec.Shape`: the objects and their names give the same bits; a kind
+    that is no shape is refused with its name."""
+    from mpisph.fieldspec import SCALAR, TENSOR, VECTOR
+    walls = Walls([{"axis": "z", "position": 0.0, "side": "below", "slip": True},
+                   {"axis": "x", "position": 2e-3, "side": "above", "slip": False}], 3)
+    q = walls.add(corner_particles(seed=4), reach=4e-4)
+    n_src = walls.stages[0][0]
+    out = []
+    for kinds in (("scalar", "vector", "tensor"), (SCALAR, VECTOR, TENSOR)):
+        arrays = [np.full((len(q),) + tail, np.nan) for tail in ((), (3,), (3, 3))]
+        for a in arrays:
+            a[:n_src] = np.random.default_rng(6).standard_normal(a[:n_src].shape)
+        walls.refresh(q, (), tuple(zip(("p", "g", "Slim"), arrays, kinds)))
+        out.append(arrays)
+    for a, b in zip(*out):
+        assert np.isfinite(a).all() and np.array_equal(a, b)
+    start, src = walls.stages[0]  # the floor (z): the vector's z reversed, the tensor's xz too, the scalar copied
+    g, t = out[1][1], out[1][2]
+    assert np.array_equal(g[start:start + len(src), 2], -g[src, 2]) and np.array_equal(g[start, :2], g[src[0], :2])
+    assert t[start, 0, 2] == -t[src[0], 0, 2] and t[start, 2, 2] == t[src[0], 2, 2]
+    with pytest.raises(ValueError, match=r"walls: array 'g': kind = 'matrix': allowed scalar, vector, tensor"):
+        walls.refresh(q, (), (("g", out[0][1], "matrix"),))
