@@ -14,8 +14,12 @@ attributes. Three layouts, all read the same way:
 
 Nothing is published half-written: every file is written under a temporary name, fsynced and renamed, and
 the master is renamed (os.replace, atomic) LAST; its attribute `complete` = 1 is set only once all data is
-in. A run killed by SIGKILL mid-write therefore leaves every earlier snapshot intact; SIGTERM and SIGINT
-are held back until the write is published, then delivered (`write_snapshot`). Rewriting an existing
+in. Every file but the `mpio` layout's is built in memory and then written with plain writes, so a full disk
+raises one `NoSpaceError` (what the snapshot needed and what was free, in MB; before a byte is written when the
+free space already falls short) and HDF5 never fails mid-file (`mpisph.io.atomic`); the `mpio` layout checks
+its size estimate against the free space first. A run killed by SIGKILL mid-write therefore leaves every
+earlier snapshot intact; SIGTERM and SIGINT are held back until the write is published, then delivered
+(`write_snapshot`). Rewriting an existing
 index replaces it atomically (single, mpio) or first removes it (virtual). Readers check the format, the
 required attributes, `complete`, row counts, and (virtual layout) that every rank file exists and belongs
 to the same write (a random token), because HDF5 silently reads a missing source as fill values.
@@ -32,6 +36,7 @@ import numpy as np
 from mpisph.errors import one_line
 from mpisph.particles import FIELDS, Particles, field_shape
 
+from .atomic import NoSpaceError  # noqa: F401 (raised by the writers: part of this API)
 from .signals import signals_deferred
 from .snapshot_format import (FORMAT, FORMAT_VERSION, HIDDEN, LAYOUT_GROUP, LAYOUTS, NAME_RE, REQUIRED_META,
                               RESERVED, SnapshotError, rank_file_name, snapshot_index, snapshot_name)
@@ -52,7 +57,10 @@ def write_snapshot(out_dir: str | os.PathLike, index: int, particles: Particles,
     communicator has several ranks, else 'virtual' in parallel and 'single' in serial.
     Returns the path of the master file on every rank. Input errors raise ValueError on every rank; an
     I/O error on one rank is gathered and raised as SnapshotError on all, except inside the collective
-    HDF5 calls of the 'mpio' layout, where the MPI library decides (the caller's abort handler applies).
+    HDF5 calls of the 'mpio' layout, where the MPI library decides (the caller's abort handler applies). A
+    snapshot that does not fit in the free space raises `NoSpaceError` (an OSError: the MB it needed and the MB
+    free) on every rank, before a byte is written ('single': also when the disk fills meanwhile; in parallel a
+    rank file that meets a full disk is gathered as SnapshotError with the same text).
 
     A SIGTERM or SIGINT arriving during the write is held back until the snapshot is published (or the write
     failed) and then re-raised, so a batch system's SIGTERM ends the run with a finished snapshot; a second
@@ -378,15 +386,13 @@ def run_state_path(snapshot: str | os.PathLike) -> Path:
 
 def write_run_state(snapshot: str | os.PathLike, state: dict) -> Path:
     """Publish `state` (JSON values; its 'step' and 'time' name the snapshot it belongs to) atomically beside
-    snapshot path `snapshot`, before the snapshot itself is written (one process: rank 0)."""
-    from .atomic import fsync, tmp_name
+    snapshot path `snapshot`, before the snapshot itself is written (one process: rank 0). A full disk raises
+    `NoSpaceError` (the MB needed and free) and leaves no temporary."""
+    from .atomic import publish, tmp_name
     path = run_state_path(snapshot)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(tmp_name(path.name, os.urandom(4).hex()))
-    tmp.write_text(json.dumps(state, allow_nan=True))
-    fsync(tmp)
-    os.replace(tmp, path)
-    fsync(path.parent)
+    publish(json.dumps(state, allow_nan=True).encode(), tmp, path, "the run state")
     return path
 
 

@@ -8,6 +8,7 @@ write), json_attrs (the metadata keys stored as JSON text). The group `_layout` 
 """
 from __future__ import annotations
 
+import math
 import os
 import re
 from pathlib import Path
@@ -35,6 +36,12 @@ LAYOUTS = ("single", "virtual", "mpio")
 
 class SnapshotError(ValueError):
     """A snapshot that cannot be used: the one-line message names the file and what is wrong."""
+
+
+def collective(e: BaseException) -> BaseException:
+    """`e`, marked as raised by every rank alike (the command line then prints it once, from rank 0)."""
+    e.collective = True
+    return e
 
 
 def snapshot_name(index: int) -> str:
@@ -70,6 +77,13 @@ def put_header(f: h5py.File, index: int, dim: int, names, n_total: int, layout: 
     f.attrs["json_attrs"] = ",".join(json_keys)
     for k, v in attrs.items():
         f.attrs[k] = v
+
+
+def size_estimate(p, n_total: int, attrs: dict) -> int:
+    """Bytes of a snapshot file of `n_total` rows of the fields of `p` (particles): the data, plus 4 KiB per
+    dataset for HDF5's metadata and the attributes' text (an upper bound for the files mpisph writes)."""
+    data = sum(n_total * p.arrays[k].itemsize * math.prod(p.arrays[k].shape[1:]) for k in p.names)
+    return int(data + 4096 * (len(p.names) + 2) + sum(len(str(v)) for v in attrs.values()) + 65536)
 
 
 def describe(dset: h5py.Dataset, name: str) -> None:

@@ -1,5 +1,7 @@
 """The `mpio` snapshot layout (h5py built with MPI): one file written collectively, each rank at the offset given
-by an exscan of the owned counts."""
+by an exscan of the owned counts. HDF5 writes it to disk itself (a collective file cannot be built in memory), so
+rank 0 first checks the folder's free space against the file's size estimate (`size_estimate`): a snapshot that
+does not fit raises NoSpaceError on every rank before a byte is written."""
 from __future__ import annotations
 
 import os
@@ -12,8 +14,9 @@ import numpy as np
 from mpisph.errors import one_line
 from mpisph.particles import Particles
 
-from .atomic import fsync, prepare_out_dir, remove, tmp_name
-from .snapshot_format import LAYOUT_GROUP, SnapshotError, describe, put_header, snapshot_name
+from .atomic import NoSpaceError, check_space, fsync, prepare_out_dir, remove, tmp_name
+from .snapshot_format import (LAYOUT_GROUP, SnapshotError, collective, describe, put_header, size_estimate,
+                              snapshot_name)
 
 
 def write_mpio(out_dir: Path, index: int, p: Particles, attrs: dict, json_keys: list[str],
@@ -21,16 +24,21 @@ def write_mpio(out_dir: Path, index: int, p: Particles, attrs: dict, json_keys: 
     """One file, written collectively; ranks with no rows still take part in every collective call."""
     rank = comm.Get_rank()
     final = out_dir / snapshot_name(index)
-    err, token = None, None
+    err, token, short = None, None, None
     if rank == 0:
         token = uuid.uuid4().hex
         try:
             prepare_out_dir(out_dir, index, drop_old=False)
+            check_space(out_dir, size_estimate(p, int(sum(counts)), attrs), final, f"snapshot {index} (estimated)")
+        except NoSpaceError as e:
+            short = (e.need, e.free)
         except Exception as e:
             err = one_line(e)
-    token, err = comm.bcast((token, err), root=0)
+    token, err, short = comm.bcast((token, err, short), root=0)
     if err:
-        raise SnapshotError(f"{final}: rank 0 could not prepare {out_dir}: {err}")
+        raise collective(SnapshotError(f"{final}: rank 0 could not prepare {out_dir}: {err}"))
+    if short:
+        raise collective(NoSpaceError(final, *short, what=f"snapshot {index} (estimated)"))
     n = int(p.n_local)
     offset = comm.exscan(n)
     offset = 0 if rank == 0 or offset is None else int(offset)
@@ -66,5 +74,5 @@ def write_mpio(out_dir: Path, index: int, p: Particles, attrs: dict, json_keys: 
             err = one_line(e)
     err = comm.bcast(err, root=0)
     if err:
-        raise SnapshotError(f"{final}: rank 0 could not publish the file: {err}")
+        raise collective(SnapshotError(f"{final}: rank 0 could not publish the file: {err}"))
     return final

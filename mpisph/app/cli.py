@@ -188,8 +188,10 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _is_collective(e: BaseException) -> bool:
-    """Errors that every rank raises together (bad input, global checks): printed by rank 0 only."""
+    """Errors that every rank raises together (bad input, global checks, an error marked `collective`, as the
+    snapshot writers' gathered ones): printed by rank 0 only."""
     from ..errors import ConfigError
     from ..simulation import NonFiniteError
     from ..timestep import StepCollapse
-    return isinstance(e, (ConfigError, NonFiniteError, StepCollapse, FileNotFoundError))
+    marked = getattr(e, "collective", False) is True
+    return marked or isinstance(e, (ConfigError, NonFiniteError, StepCollapse, FileNotFoundError))
