@@ -5,8 +5,8 @@ wall, m/s), from exact sums rounded once (rank independent). Contact: some parti
 feels its mirror image, pair distance < 2 h).
 Two bodies (`[diagnostics] target` names a body; needs effects.contact): v_n(t) is the relative centre-of-mass
 velocity (v_projectile - v_target) along the axis on which their centres lie farthest apart at t = 0, positive
-when they separate. Contact: some pair of particles of the two bodies within the kernel support 2 h (the contact
-effect's `contact_pairs`, counted in the step's last evaluation); separated once no such pair is left.
+when they separate. Contact: some pair of particles of the two bodies within the kernel support 2 h (the exported
+quantity `interface_pairs`, counted in the step's last evaluation); separated once no such pair is left.
 Coefficient of restitution e = v_n(t_end) / |v_n(0)|: the lab's definition once `separated` (contact ended before
 t_end); an aggregate that sticks oscillates about v_n = 0, and `max_rebound_velocity_m_s` (largest v_n) says how
 far it came from bouncing. Compaction: largest filling factor reached, mass-mean and minimum filling factor at the
@@ -18,11 +18,16 @@ import numpy as np
 from numba import njit
 
 from .. import kernels
-from ..materials import EOS, EOS_KINDS, MU_RATIO
+from ..effects import exports
+from ..materials import EOS, EOS_KINDS
+from ..physics import elastic_energy
+from ..physics.strength import shear_modulus
 from .bodies import Body
 from .resumable import Resumable
 
 
+#: the exported quantity (`mpisph.effects.exports`) that says when two bodies touch: a row's interface pairs
+CONTACT = "interface_pairs"
 FLUSH_STEPS = 32  # steps whose sums travel in one reduction (`Domain.exact_totals`); the results are the same
 
 
@@ -48,9 +53,10 @@ class Bounce(Resumable):
             if self.partner.index == self.body.index:
                 raise ConfigError(f"diagnostics.target = {cfg['target']!r}: the projectile itself; allowed another "
                                   f"body of the scene")
-            if "contact_pairs" not in sim.pl.stage_arrays:  # the contact effect's count of contact pairs
+            if CONTACT not in exports.available(sim.pl):  # the count of interface pairs
                 raise ConfigError(f"diagnostics.target = {cfg['target']!r}: a two-body bounce needs "
-                                  f"effects.contact = true (its contact pairs say when the bodies touch)")
+                                  f"effects.{exports.provider(CONTACT)} = true (its {CONTACT} say when the bodies "
+                                  f"touch)")
             sep = self.body.state(sim)[0] - self.partner.state(sim)[0]
             self.axis = int(np.argmax(np.abs(sep)))
             self.sign = 1.0 if sep[self.axis] >= 0.0 else -1.0
@@ -136,11 +142,11 @@ class Bounce(Resumable):
         energy = self.track_energy
         touch = empty
         if self.partner is not None:
-            last = sim.solver.last
-            touch = last.arrays["contact_pairs"][:n] if last is not None else np.zeros(n)
+            touch = exports.values(CONTACT, sim.pl, sim.solver.last, n)
+            touch = np.zeros(n) if touch is None else touch
         args = (p.x[:n], p.v[:n], p.m[:n], p.rho[:n], p.mat[:n], table[:, 1], self.axis, self.plane, self.sign,
                 self.reach, touch, energy, p.K[:n] if energy else empty, p.rho0p[:n] if energy else empty,
-                table[:, MU_RATIO], p.S[:n] if "S" in p else np.zeros((0, p.dim, p.dim)))
+                table, p.S[:n] if "S" in p else np.zeros((0, p.dim, p.dim)))
         cols, phi_max = _sample(p.gid[:n], self.body.first_gid, self.body.stop_gid, *args)
         if self.partner is not None:  # one block of columns per body, zeros elsewhere: still one exact sum
             cols_b, phi_b = _sample(p.gid[:n], self.partner.first_gid, self.partner.stop_gid, *args)
@@ -285,13 +291,14 @@ def compare_runs(run_dirs, png, labels=None) -> None:
 
 
 @njit(cache=True)
-def _sample(gid, first, stop, x, v, m, rho, mat, rho_s, axis, plane, sign, reach, touch, energy, K, rho0p, mu_ratio,
+def _sample(gid, first, stop, x, v, m, rho, mat, rho_s, axis, plane, sign, reach, touch, energy, K, rho0p, table,
             S):
     """The projectile's rows (first <= gid < stop) for one exact sum: m, m v (kg, kg m/s), touching
-    (1 within `reach` of the plane; with a `touch` array, 1 where touch > 0: the row's contact pairs), then with `energy` the recoverable elastic energy
-    V_i (p_i^2 / (2 K_i) + S_i:S_i / (4 mu_i)), p_i = K_i (rho_i / rho0'_i - 1) the elastic pressure of the Sirono
-    state (seed eq. 7), mu_i = MU_RATIO K_i, and the kinetic energy m v^2 / 2 (J); and the largest filling factor
-    rho / rho_s of these rows (0 for none). The bound e^2 <= max E_el / E_kin(0) follows from the energy sums."""
+    (1 within `reach` of the plane; with a `touch` array, 1 where touch > 0: the row's interface pairs), then with
+    `energy` the recoverable elastic energy V_i w(p_i, K_i, S_i, mu_i) of `mpisph.physics.elastic_energy`, with
+    p_i = K_i (rho_i / rho0'_i - 1) the elastic pressure of the Sirono state (seed eq. 7) and mu_i the material's
+    shear modulus, and the kinetic energy m v^2 / 2 (J); and the largest filling factor rho / rho_s of these rows
+    (0 for none). The bound e^2 <= max E_el / E_kin(0) follows from the energy sums."""
     n, dim = x.shape
     k = 2 + dim + (2 if energy else 0)
     count = 0
@@ -299,6 +306,7 @@ def _sample(gid, first, stop, x, v, m, rho, mat, rho_s, axis, plane, sign, reach
         if first <= gid[i] < stop:
             count += 1
     out = np.zeros((count, k))
+    no_stress = np.zeros((0, 0))
     phi_max = 0.0
     r = 0
     for i in range(n):
@@ -317,14 +325,8 @@ def _sample(gid, first, stop, x, v, m, rho, mat, rho_s, axis, plane, sign, reach
         phi_max = max(phi_max, rho[i] / rho_s[mat[i]])
         if energy:
             pel = K[i] * (rho[i] / rho0p[i] - 1.0)
-            mu = mu_ratio[mat[i]] * K[i]
-            e = pel * pel / (2.0 * K[i])
-            if mu > 0.0 and S.shape[0] > 0:
-                ss = 0.0
-                for a in range(dim):
-                    for b in range(dim):
-                        ss += S[i, a, b] * S[i, a, b]
-                e += ss / (4.0 * mu)
+            mu = shear_modulus(K[i], table[mat[i]])
+            e = elastic_energy.density(pel, K[i], S[i] if S.shape[0] > 0 else no_stress, mu)
             out[r, 2 + dim] = mi / rho[i] * e
             out[r, 3 + dim] = 0.5 * mi * v2
         r += 1

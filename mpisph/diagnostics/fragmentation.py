@@ -5,39 +5,52 @@ import math
 
 import numpy as np
 
-from .. import kernels, neighbours
+from . import fragments
 from .bodies import Body
 from .resumable import Resumable
 
 
 class Fragmentation(Resumable):
-    """At the end of the run: projectile particles are grouped into fragments (connected sets of particles within
-    kernel support 2 h of each other). A fragment is stuck when one of its particles is within 2 h of the target
-    (the wall plane, or the top of the other bodies) and its centre of mass moves slower than `RECEDE_FRACTION`
-    of the impact speed in every direction (|v_cm| < 0.05 v0: a piece sliding along the target is not stuck);
-    the rest are ejecta, with their ejection angle above the target plane. The cumulative mass distribution of
-    the ejected fragments of two or more particles is fitted by a power law N(> m) ~ m^-k (least squares in
-    log-log; the lab reports a power law, Blum & Muench 1993).
+    """At the end of the run: projectile particles are grouped into fragments and each is stuck or not on the
+    target by the one finder and target rule of `fragments.py` (connected sets of particles within kernel support
+    2 h_ij of each other; stuck: a particle within 2 h of the target (the wall plane, or a particle of the target
+    body: `fragments.choose_target`) and the centre of mass slower than `RECEDE_FRACTION` of the impact speed in
+    every direction relative to the target (|v_cm| < 0.05 v0: a piece sliding along the target is not stuck));
+    the rest are ejecta, with their ejection angle above the target plane (the normal: the wall's, or against the
+    initial relative velocity of a body target). The cumulative mass distribution of the ejected fragments of two
+    or more particles is fitted by a power law N(> m) ~ m^-k (least squares in log-log; the lab reports a power
+    law, Blum & Muench 1993).
     """
 
-    RECEDE_FRACTION = 0.05
+    RECEDE_FRACTION = fragments.STUCK_SPEED
     #: the observable a study plots by default (its summary key)
     PRIMARY = "sticking_mass_fraction"
-    RESUMED = ("v0",)  # the impact speed of t = 0 (the rest is measured at the end)
+    RESUMED = ("v0", "normal")  # the impact speed and direction of t = 0 (the rest is measured at the end)
 
     def __init__(self, sim):
         cfg = sim.scene["diagnostics"]
         self.body = Body(sim, cfg["projectile"])
-        if sim.scene["walls"]:
-            w = sim.scene["walls"][0]
-            self.axis, self.plane = "xyz".index(w["axis"]), w["position"]
-            self.sign = 1.0 if w["side"] == "below" else -1.0
+        self.wall, ti = fragments.choose_target(sim.scene, self.body.index)
+        v = self.body.state(sim)[1]
+        if self.wall is not None:
+            self.target = None
+            self.normal = self.wall.normal(sim.p.dim)
+            self.v0 = abs(float(v[self.wall.axis]))
         else:
-            self.axis, self.plane, self.sign = sim.p.dim - 1, None, 1.0
-        self.v0 = abs(float(self.body.state(sim)[1][self.axis]))
+            self.target = Body(sim, sim.scene["bodies"][ti]["name"])
+            vrel = v - self.target.state(sim)[1]
+            speed = float(np.linalg.norm(vrel))
+            self.normal = -vrel / speed if speed > 0 else vrel
+            self.v0 = speed
         self.fragments = np.zeros(0)
         self.angles = []
         self.power_law = None  # (k, log-intercept) of N(> m) ~ m^-k, set by `result`
+
+    def restore(self, state: dict) -> None:
+        if "normal" not in state and self.wall is not None:  # a snapshot of before the normal was kept
+            state = {**state, "normal": self.normal}
+        super().restore(state)
+        self.normal = np.asarray(self.normal, dtype=float)
 
     def update(self, sim):
         return None
@@ -47,24 +60,18 @@ class Fragmentation(Resumable):
         if g is None:
             return sim.domain.bcast(None)
         sel = (g.gid >= self.body.first_gid) & (g.gid < self.body.stop_gid)
-        x, m, h, v = g.x[sel], g.m[sel], g.h[sel], g.v[sel]
-        off, idx = neighbours.build(x, h, g.gid[sel], len(x))
-        labels = _components(len(x), off, idx)
-        frags = np.bincount(labels, weights=m)
-        mom = np.stack([np.bincount(labels, weights=m * v[:, a]) for a in range(g.dim)], axis=1)
-        vcm = mom / frags[:, None]
-        if self.plane is not None:
-            dist = (x[:, self.axis] - self.plane) * self.sign
+        if self.wall is not None:
+            target = self.wall
         else:
-            other = ~sel
-            top = g.x[other, self.axis].max() if other.any() else -np.inf
-            dist = x[:, self.axis] - top
-        touching = np.zeros(len(frags), dtype=bool)
-        touching[np.unique(labels[dist < kernels.SUPPORT * h])] = True
-        receding = vcm[:, self.axis] * self.sign
-        speed_cm = np.sqrt(np.einsum("ij,ij->i", vcm, vcm))
-        stuck = touching & (speed_cm < self.RECEDE_FRACTION * self.v0)
-        total = m.sum()
+            t = (g.gid >= self.target.first_gid) & (g.gid < self.target.stop_gid)
+            target = fragments.BodyTarget(g.x[t], g.h[t], g.v[t], g.m[t])
+        pc = fragments.pieces(g.x[sel], g.v[sel], g.m[sel], g.h[sel], target, self.v0)
+        frags, vcm, touching, stuck = pc.mass, pc.vcm, pc.touching, pc.stuck
+        if self.wall is not None:
+            receding = vcm[:, self.wall.axis] * self.wall.sign
+        else:
+            receding = vcm @ self.normal
+        total = g.m[sel].sum()
         ejecta = np.flatnonzero(~stuck)
         angles = []
         for lab in ejecta:
@@ -74,7 +81,7 @@ class Fragmentation(Resumable):
         fm = np.sort(frags)[::-1] / total
         self.fragments = np.sort(frags[ejecta])[::-1] / total
         self.angles = angles
-        counts = np.bincount(labels)
+        counts = pc.count
         multi = np.sort(frags[ejecta][counts[ejecta] > 1])[::-1] / total
         self.power_law = None
         if len(multi) >= 3 and multi[0] > multi[-1]:
@@ -83,7 +90,7 @@ class Fragmentation(Resumable):
         res = {"impact_velocity_m_s": self.v0,
                "sticking_mass_fraction": float(frags[stuck].sum() / total), "n_fragments": int(len(frags)),
                "n_ejected_fragments": int(len(ejecta)),
-               "ejected_single_particles": int(np.sum(np.bincount(labels)[ejecta] == 1)),
+               "ejected_single_particles": int(np.sum(counts[ejecta] == 1)),
                "largest_fragment_mass_fraction": float(fm[0]),
                "largest_ejected_mass_fraction": float(self.fragments[0]) if len(ejecta) else 0.0,
                "fragment_mass_fractions": [float(f) for f in fm[:50]],
@@ -132,21 +139,3 @@ class Fragmentation(Resumable):
         fig.savefig(out / "fragmentation.png", dpi=110)
         plt.close(fig)
 
-
-def _components(n, off, idx):
-    parent = np.arange(n)
-
-    def find(a):
-        while parent[a] != a:
-            parent[a] = parent[parent[a]]
-            a = parent[a]
-        return a
-
-    for i in range(n):
-        for j in idx[off[i]:off[i + 1]]:
-            ri, rj = find(i), find(int(j))
-            if ri != rj:
-                parent[max(ri, rj)] = min(ri, rj)
-    roots = np.array([find(i) for i in range(n)])
-    _, labels = np.unique(roots, return_inverse=True)
-    return labels

@@ -1,7 +1,8 @@
 """Collision outcome of a projectile on a target (a wall, a plate or a second aggregate): one classifier for every
 scene, the criteria of `docs/COLLISION_MAP.md`.
 
-The definitions are those of the bounce and fragmentation diagnostics (`bounce.py`, `fragmentation.py`):
+Fragments, the target and what touches and sticks on it are `fragments.py`'s, the one finder and target rule
+that the fragmentation diagnostic uses too:
 
 - a **fragment** is a connected set of projectile particles within kernel support (2 h_ij) of each other;
 - a fragment **touches** the target when one of its particles is within 2 h of it: of the wall plane, or of a
@@ -9,9 +10,9 @@ The definitions are those of the bounce and fragmentation diagnostics (`bounce.p
 - velocities are relative to the target (a wall is at rest; a body target moves with its centre of mass), the
   normal n points from the target to the projectile's side, v0 = |v_rel . n| at the start (impact speed);
 - a fragment is **stuck** when it touches the target and its centre of mass moves slower than
-  `Fragmentation.RECEDE_FRACTION` = 5 % of v0 in every direction (fragmentation.py's definition);
+  `fragments.STUCK_SPEED` = 5 % of v0 in every direction;
 - it is **sliding** when it touches, moves faster, but its normal speed is below 5 % of v0 (it moves along the
-  target: counted with the ejecta, as in fragmentation.py, a flat-angle ejection);
+  target: counted with the ejecta, a flat-angle ejection);
 - it is **receding** when it is not stuck, moves away (v_rel . n > 0) and no longer interacts with the target:
   no particle within h of the wall plane (it no longer feels its mirror image: bounce.py's `separated`), or no
   particle within 2 h_ij of a target particle;
@@ -45,10 +46,9 @@ import math
 
 import numpy as np
 
-from .. import kernels, neighbours
-from .fragmentation import Fragmentation
+from . import fragments
+from .fragments import STUCK_SPEED, BodyTarget, Wall  # noqa: F401  (the target rule's home; imported from here)
 
-STUCK_SPEED = Fragmentation.RECEDE_FRACTION  # stuck / sliding threshold, in units of v0
 COLLIDED = 0.1
 UNSETTLED_TOLERANCE = 0.02
 STICK_FRACTION = 0.95
@@ -57,80 +57,21 @@ TRANSFER_FRACTION = 0.05
 STABLE = 0.02
 
 
-class Wall:
-    """A planar target: `axis` (0, 1, 2), `plane` position (m), `sign` +1 when the body is above it."""
-
-    def __init__(self, axis: int, plane: float, sign: float = 1.0):
-        self.axis, self.plane, self.sign = int(axis), float(plane), float(sign)
-
-    def normal(self, dim: int) -> np.ndarray:
-        n = np.zeros(dim)
-        n[self.axis] = self.sign
-        return n
-
-    def touching(self, x, h) -> np.ndarray:
-        return (x[:, self.axis] - self.plane) * self.sign < kernels.SUPPORT * h
-
-    def interacting(self, x, h) -> np.ndarray:
-        """Within h of the plane: the particle feels its mirror image (pair distance < 2 h), bounce.py's contact."""
-        return (x[:, self.axis] - self.plane) * self.sign < 0.5 * kernels.SUPPORT * h
-
-    def velocity(self, dim: int) -> np.ndarray:
-        return np.zeros(dim)
-
-
-class BodyTarget:
-    """A target made of particles (a plate or a second aggregate): positions (m), smoothing lengths (m),
-    velocities (m/s) and masses (kg) of its particles."""
-
-    def __init__(self, x, h, v, m):
-        self.x, self.h, self.v, self.m = (np.asarray(a, dtype=float) for a in (x, h, v, m))
-
-    def touching(self, x, h) -> np.ndarray:
-        """Projectile particles with a target particle within 2 h_ij (pair mean h, as the solver's pairs)."""
-        n = len(x)
-        if n == 0 or len(self.x) == 0:
-            return np.zeros(n, dtype=bool)
-        xa = np.concatenate([x, self.x])
-        ha = np.concatenate([h, self.h])
-        off, idx = neighbours.build(xa, ha, np.arange(len(xa)), n)
-        rows = np.repeat(np.arange(n), np.diff(off))
-        hit = np.zeros(n, dtype=bool)
-        hit[rows[idx >= n]] = True
-        return hit
-
-    def interacting(self, x, h) -> np.ndarray:
-        return self.touching(x, h)
-
-    def velocity(self, dim: int) -> np.ndarray:
-        return (self.m[:, None] * self.v).sum(axis=0) / self.m.sum()
-
-
 def classify(x, v, m, h, target, normal, v0: float, collided: bool = True) -> dict:
     """The outcome of the projectile particles (x m, v m/s, m kg, h m) on `target` (Wall or BodyTarget); `normal`
     points from the target to the projectile's side, `v0` (m/s, > 0) is the impact speed, `collided` whether a
-    contact was seen before (a fragment touching now counts too)."""
+    contact was seen before (a fragment touching now counts too). Pieces, touching and stuck: `fragments`."""
     x, v, m, h = (np.asarray(a, dtype=float) for a in (x, v, m, h))
     normal = np.asarray(normal, dtype=float) / np.linalg.norm(normal)
     if not v0 > 0:
         raise ValueError(f"classify: impact speed v0 = {v0!r} must be > 0")
     dim = x.shape[1]
     vrel = v - target.velocity(dim)
-    off, idx = neighbours.build(x, h, np.arange(len(x)), len(x))
-    labels = components(len(x), off, idx)
-    nf = int(labels.max()) + 1 if len(labels) else 0
+    pc = fragments.pieces(x, v, m, h, target, v0)
+    nf, fm, vcm, touch, free, stuck = pc.n_pieces, pc.mass, pc.vcm, pc.touching, pc.free, pc.stuck
     total = float(m.sum())
-    fm = np.bincount(labels, weights=m, minlength=nf)
-    mom = np.stack([np.bincount(labels, weights=m * vrel[:, a], minlength=nf) for a in range(dim)], axis=1)
-    vcm = mom / fm[:, None]
-    touch = np.zeros(nf, dtype=bool)
-    touch[np.unique(labels[target.touching(x, h)])] = True
-    free = np.ones(nf, dtype=bool)
-    free[np.unique(labels[target.interacting(x, h)])] = False
     vn = vcm @ normal
-    speed = np.sqrt(np.einsum("ij,ij->i", vcm, vcm))
     slow = STUCK_SPEED * v0
-    stuck = touch & (speed < slow)
     receding = ~stuck & free & (vn > 0)
     sliding = touch & ~stuck & ~receding & (np.abs(vn) < slow)
     contact = touch & ~stuck & ~receding & ~sliding
@@ -147,7 +88,7 @@ def classify(x, v, m, h, target, normal, v0: float, collided: bool = True) -> di
     order = np.argsort(fm)[::-1]
     k_big = int(order[0]) if nf else 0
     ejected = ~stuck
-    counts = np.bincount(labels, minlength=nf)
+    counts = pc.count
     return {
         "outcome": outcome,
         "provisional": rules if collided else "undecided",
@@ -172,27 +113,9 @@ def classify(x, v, m, h, target, normal, v0: float, collided: bool = True) -> di
 
 
 def components(n: int, off, idx) -> np.ndarray:
-    """Connected components of the neighbour graph (CSR offsets, index), labelled 0.. in the order of their
-    smallest member: the labels of fragmentation.py's union-find, vectorised (minimum-label propagation with
-    pointer jumping), for checks during a run."""
-    lab = np.arange(n)
-    if n == 0:
-        return lab
-    rows = np.repeat(np.arange(n), np.diff(off))
-    cols = np.asarray(idx, dtype=np.int64)
-    while True:
-        new = lab.copy()
-        np.minimum.at(new, rows, lab[cols])
-        np.minimum.at(new, cols, lab[rows])
-        while True:  # pointer jumping: every label points at a smaller member of the same component
-            nxt = new[new]
-            if np.array_equal(nxt, new):
-                break
-            new = nxt
-        if np.array_equal(new, lab):
-            break
-        lab = new
-    return np.unique(lab, return_inverse=True)[1]
+    """Connected components of the neighbour graph of n rows (CSR offsets, index), labelled 0.. in the order of
+    their smallest member: `fragments.components` with every row of one body."""
+    return fragments.components(np.asarray(off, dtype=np.int64), np.asarray(idx), np.zeros(n, dtype=np.int64))
 
 
 def _rules(stuck: float, largest_receding: float) -> str:
@@ -266,26 +189,8 @@ class Monitor:
         from .bodies import Body, gid_range
         sc = sim.scene
         self.body = Body(sim, sc["diagnostics"].get("projectile", "") or "")
-        names = [b["name"] for b in sc["bodies"]]
-        target = target or sc["diagnostics"].get("target") or None
-        self.target_range = None
-        if sc["walls"] and target is None:
-            w = sc["walls"][0]
-            self.wall = Wall("xyz".index(w["axis"]), w["position"], 1.0 if w["side"] == "below" else -1.0)
-        else:
-            self.wall = None
-            others = [i for i in range(len(names)) if i != self.body.index]
-            if target is not None:
-                if target not in names or names.index(target) == self.body.index:
-                    from ..errors import ConfigError
-                    raise ConfigError(f"--target {target!r}: allowed {', '.join(names[i] for i in others)}")
-                ti = names.index(target)
-            elif others:
-                ti = max(others, key=lambda i: np.subtract(*gid_range(sc, i)[::-1]))
-            else:
-                from ..errors import ConfigError
-                raise ConfigError("outcome: the scene has no target (no [[walls]] and no second body)")
-            self.target_range = gid_range(sc, ti)
+        self.wall, ti = fragments.choose_target(sc, self.body.index, target)
+        self.target_range = gid_range(sc, ti) if ti is not None else None
         g = sim.gather()
         info = None
         if g is not None:

@@ -43,10 +43,16 @@ declares
   `initialise(p, table)` (its fields of new particles), `commit(sim, q)` (after a step), `dt_limit(p, rates,
   table, opts)` (its limit on the time step, taken with the core's by `mpisph.timestep`);
 - `counters`: the names of the event counts it reports (summary.json's safeguards); its hooks add to
-  `sim.counts[name]`.
+  `sim.counts[name]`;
+- `exports` (`Export`): the per-particle quantities the rest of the code may read of it, each a stage array or a
+  quantity derived from an evaluation, with its unit and description: diagnostics ask for them by exported name
+  and the snapshot writer takes them all (`mpisph.effects.exports`);
+- `after`: the effects whose stage data its terms need computed before them (e.g. a term reading the limited
+  deviator `Slim` after plasticity's `prepare` limited it); they must come earlier in `REGISTRY`, which
+  `check_order` checks when the loop is built (`enabled`).
 
-Nothing outside this package names an effect: the integrator, the wall mirrors, the time step and the summary read
-these declarations.
+Nothing outside this package names an effect: the integrator, the wall mirrors, the time step, the summary, the
+diagnostics and the output read these declarations.
 
 The pair loop (`mpisph.pair_loop`) is one skeleton that calls the composition of the enabled effects' terms in
 registry order; an effect that is off is not part of the composition (its code does not exist in the
@@ -64,7 +70,7 @@ from __future__ import annotations
 import contextlib
 
 from .base import (C, CORE, H, INDEX, IRHO, M, MAT, OFFSETS, P, PARAMS, RHO, TABLE, V, VOL,  # noqa: F401
-                   SEQ, UP_IDX, UP_OFF, WALL_OF, WALL_TAB, X, Build, Effect)
+                   SEQ, UP_IDX, UP_OFF, WALL_OF, WALL_TAB, X, Build, Effect, Export)
 
 
 def _registry():
@@ -77,6 +83,29 @@ def _registry():
 
 #: the effects, in the order their terms run (one line per effect)
 REGISTRY: list[Effect] = _registry()
+
+
+def check_order(registry=None) -> None:
+    """Raise ValueError (one line) where an effect of `registry` (default `REGISTRY`) comes before an effect it
+    names in `after`, or names one that is not in the registry."""
+    registry = REGISTRY if registry is None else list(registry)
+    place = {e.name: k for k, e in enumerate(registry)}
+    for k, e in enumerate(registry):
+        for name in e.after:
+            if name not in place:
+                raise ValueError(f"effect {e.name!r}: after = {e.after!r} names {name!r}, not in the registry "
+                                 f"(allowed: {', '.join(x.name for x in registry if x is not e)})")
+            if place[name] > k:
+                raise ValueError(f"effect {e.name!r} needs the stage data of {name!r} before it (after = "
+                                 f"{e.after!r}) but comes before it in the registry: move {e.name!r} after "
+                                 f"{name!r}")
+
+
+def enabled(scene: dict) -> list:
+    """(Effect, options) of the effects `scene` enables, in registry order, once the order is checked against
+    the effects' `after` (`check_order`): what the loop is built from (`mpisph.pipeline.build`)."""
+    check_order()
+    return [(e, e.options(scene)) for e in REGISTRY if e.enabled(scene)]
 
 
 def by_name(name: str) -> Effect:
@@ -92,6 +121,10 @@ def registered(effect: Effect):
     `mpisph.particles.FIELDS` with it, as every registered effect's do."""
     REGISTRY.append(effect)
     try:
+        check_order()
         yield effect
     finally:
         REGISTRY.remove(effect)
+
+
+check_order()  # the registry as it is written

@@ -84,4 +84,5 @@ EFFECT = ArtificialStress("artificial_stress", __doc__.splitlines()[0], params={
                           positive=("epsilon",), stage_arrays={"R": "tensor", "sigma": "matrix",
                                                                    "eigenvalues": "triple", "eigenvectors": "matrix3"},
                           reads=("Slim", "R", "sigma", "eigenvalues", "eigenvectors"), scratch=1,
-                          needs_w=True, ghost_arrays=("R",))
+                          needs_w=True, ghost_arrays=("R",),
+                          after=("solid_stress", "plasticity"))  # its prepare reads Slim, limited by plasticity

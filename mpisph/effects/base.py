@@ -37,6 +37,28 @@ class Build:
 
 
 @dataclass(frozen=True)
+class Export:
+    """A per-particle quantity an effect lets the rest of the code read, the one declaration that serves both
+    the diagnostics (which ask for it by `spec.name`, `mpisph.effects.exports.values`) and the output (the
+    snapshot's arrays of an evaluation, `mpisph.effects.exports.arrays`). `spec` (a FieldSpec: name, shape,
+    dtype, SI unit, description) joins `mpisph.particles.FIELDS` with the effect's own fields, so that the
+    snapshot and VTU writers know its unit; it is output, not state (`mpisph.effects.exports.names`).
+
+    The values are either one of the effect's stage arrays as it is (`array`, its owned rows), or derived from the
+    evaluation (`derive`: a Python function (arrays, n) -> the n owned rows' values, `arrays` the evaluation's
+    arrays by name: fields, the core's and the enabled effects' stage arrays)."""
+
+    spec: object  # mpisph.fieldspec.FieldSpec
+    array: str = ""
+    derive: object = None
+
+    def __post_init__(self):
+        if bool(self.array) == (self.derive is not None):
+            raise ValueError(f"export {self.spec.name!r}: give either the stage array it is (array) or how it is "
+                             f"derived (derive), not {'both' if self.array else 'neither'}")
+
+
+@dataclass(frozen=True)
 class Effect:
     """One physical effect; see the module docstring for what each attribute means."""
 
@@ -68,6 +90,18 @@ class Effect:
     needs_w: bool = False  # its pair term reads the kernel value wr (computed once per pair for all effects)
     reads_walls: bool = False  # its terms read wall_of / wall_tab (the loops then get them whenever a wall exists)
     bench: tuple = (True, {})  # how `bench effects` switches it on: (value of effects.<name>, material keys)
+    exports: tuple = ()  # Export: what the diagnostics may read and the output writes of it (by exported name)
+    after: tuple = ()  # names of the effects whose stage data its terms need computed before them: they must come
+    # earlier in the registry (checked when the loop is built, `mpisph.effects.check_order`)
+
+    def __post_init__(self):
+        for x in self.exports:
+            if x.array and x.array not in self.stage_arrays:
+                raise ValueError(f"effect {self.name!r}: export {x.spec.name!r} is stage array {x.array!r}, not one "
+                                 f"of its own (allowed: {', '.join(self.stage_arrays) or 'none'})")
+        specs = tuple(x.spec for x in self.exports if x.spec not in self.field_specs)
+        if specs:  # an export's unit and description are known where the fields' are (snapshot, VTU)
+            object.__setattr__(self, "field_specs", tuple(self.field_specs) + specs)
 
     # ---- scene side ---------------------------------------------------------------------------------------
     def enabled(self, scene: dict) -> bool:

@@ -24,7 +24,8 @@ rank count. A wall's images are the other body of their pairs: a free-slip wall 
 symmetry plane of a head-on collision of two equal bodies (seed 5.1.1), and equals that two-body run.
 
 `contact_pairs` (a stage array) counts, for each owned row, its interface pairs within the kernel support in the
-last evaluation: the two-body bounce diagnostic's contact.
+last evaluation. It is exported as `interface_pairs` (`Effect.exports`): the two-body bounce diagnostic's contact,
+and an output array of the snapshots.
 """
 from __future__ import annotations
 
@@ -37,7 +38,7 @@ from ..fieldspec import FieldSpec
 from ..errors import ConfigError
 from ..materials import EOS, EOS_KINDS
 from ..scene_checks import SceneWarning
-from .base import MAT, P, PARAMS, TABLE, WALL_OF, WALL_TAB, Build, Effect
+from .base import MAT, P, PARAMS, TABLE, WALL_OF, WALL_TAB, Build, Effect, Export
 from .compose import term
 
 SIRONO = EOS_KINDS["sirono"]
@@ -141,6 +142,13 @@ SPECS = (
     FieldSpec("p_peak", "scalar", "float64", "Pa", "largest pressure the particle has had (the weld record)"),
 )
 
+#: what the rest of the code may read of it (by exported name)
+EXPORTS = (
+    Export(FieldSpec("interface_pairs", "scalar", "float64", "1",
+                     "interface pairs of the particle within the kernel support in the step's last evaluation (a "
+                     "particle of another body, or a wall image; output only)"), array="contact_pairs"),
+)
+
 EFFECT = Contact("contact", __doc__.splitlines()[0], field_specs=SPECS, params={"weld_pressure": 3.0e3},
                  fields=("piece", "p_peak"), stage_arrays={"contact_pairs": "scalar"}, ghost_fields=("p_peak",),
-                 reads_walls=True)
+                 reads_walls=True, exports=EXPORTS)

@@ -45,4 +45,5 @@ class Plasticity(Effect):
         sim.counts[self.name][0] += plasticity.limit_all(q.n_local, q.mat, q.rho, q.S, sim.pl.table, q.dim)
 
 
-EFFECT = Plasticity("plasticity", __doc__.splitlines()[0], reads=("Slim",), counters=("von_mises_limited",))
+EFFECT = Plasticity("plasticity", __doc__.splitlines()[0], reads=("Slim",), counters=("von_mises_limited",),
+                    after=("solid_stress",))  # its prepare limits the Slim that solid_stress's copied from S

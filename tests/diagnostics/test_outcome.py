@@ -128,17 +128,6 @@ def test_a_body_target_counts_velocities_relative_to_it_and_the_joined_mass_as_t
     assert r_wall["stuck_mass_fraction"] == 0.0 and r_wall["outcome"] == "bouncing"
 
 
-def test_components_are_the_fragmentation_diagnostics_ones():
-    from mpisph import neighbours
-    from mpisph.diagnostics.fragmentation import _components
-    from mpisph.diagnostics.outcome import components
-    rng = np.random.default_rng(7)
-    x = rng.uniform(0, 2e-3, (600, 3))  # sparse enough for many pieces, dense enough for large ones
-    off, idx = neighbours.build(x, np.full(600, H), np.arange(600), 600)
-    ours, theirs = components(600, off, idx), _components(600, off, idx)
-    assert 10 < ours.max() < 590 and np.array_equal(ours, theirs)
-
-
 def test_mass_distribution_counts_per_decade():
     assert mass_distribution([0.5, 0.05, 0.04, 0.003, 1.0]) == {"1e-3..1e-2": 1, "1e-2..1e-1": 2, "1e-1..1e0": 2}
     assert mass_distribution([]) == {}

@@ -1,9 +1,9 @@
 """Energies of the integrator benchmark, in J.
 
-Elastic energy of a linear-EOS solid (p = K0 (rho/rho0 - 1), S = 2 mu dev(eps)):
-    E_el = sum_i m_i (K0/rho0) (ln(rho_i/rho0) + rho0/rho_i - 1)  +  sum_i (m_i/rho_i) S_i:S_i / (4 mu)
-(the first term is the integral of p/rho^2 drho; leapfrog's rho and S lead its x and v by half a step, so its
-total is time-centred, see `EnergyLog`).
+Elastic energy of a linear-EOS solid (p = K0 (rho/rho0 - 1), S = 2 mu dev(eps)): `mpisph.physics.elastic_energy`,
+    E_el = sum_i (m_i/rho_i) [K0 ((1 + x_i) ln(1 + x_i) - x_i) + S_i:S_i / (4 mu)],   x_i = p_i / K0,
+which is sum_i m_i (K0/rho0) (ln(rho_i/rho0) + rho0/rho_i - 1) + ...: the integral of p/rho^2 drho (leapfrog's rho
+and S lead its x and v by half a step, so its total is time-centred, see `EnergyLog`).
 """
 from __future__ import annotations
 
@@ -12,6 +12,7 @@ import time
 import numpy as np
 
 from ... import materials as M
+from ...physics.elastic_energy import particle_energies
 
 
 def kinetic_energy(sim) -> float:
@@ -26,13 +27,10 @@ def elastic_energy(sim) -> float:
     p = sim.p
     n = p.n_local
     row = sim.pl.table[p.mat[:n]]
-    m, rho = p.m[:n], p.rho[:n]
-    rho0, k0, mu = row[:, M.RHO0], row[:, M.K0], row[:, M.MU]
-    e = float(np.sum(m * k0 / rho0 * (np.log(rho / rho0) + rho0 / rho - 1.0)))
-    if "S" in p:
-        ss = np.einsum("iab,iab->i", p.S[:n], p.S[:n])
-        e += float(np.sum(np.where(mu > 0, m / rho * ss / (4.0 * np.where(mu > 0, mu, 1.0)), 0.0)))
-    return e
+    rho, k0 = p.rho[:n], np.ascontiguousarray(row[:, M.K0])
+    pressure = k0 * (rho / row[:, M.RHO0] - 1.0)
+    S = p.S[:n] if "S" in p else np.zeros((0, p.dim, p.dim))
+    return float(np.sum(particle_energies(p.m[:n], rho, pressure, k0, S, p.mat[:n], sim.pl.table)))
 
 
 class EnergyLog:
