@@ -106,3 +106,40 @@ def test_stuck_is_slower_than_the_threshold_relative_to_the_target(speed, stuck)
     riding = fragments.pieces(x, v + [0.4, 0.0, 0.0], np.ones(8), np.full(8, H), target, 1.0)
     assert wall.stuck.tolist() == riding.stuck.tolist() == [stuck]
     assert riding.vcm[0] == pytest.approx([speed, 0.0, 0.0])
+
+
+def two_blocks(diagnostics: dict, contact: bool = False):
+    """A 2D projectile block 0.5 spacing above a target block (no wall), moving down at 1 m/s: a Simulation."""
+    from mpisph import scene
+    from mpisph.simulation import Simulation
+    box = {"shape": "rectangle", "material": "gas", "size": [1.6e-3, 0.8e-3], "spacing": 2e-4}
+    raw = {"scene": {"name": "t", "dim": 2}, "effects": {"solid_stress": False, "contact": contact},
+           "materials": {"gas": {"eos": "linear", "K0": 1e4, "rho0": 1000.0}},
+           "bodies": [{**box, "name": "target", "center": [0.0, 0.0]},
+                      {**box, "name": "proj", "center": [0.0, 1.0e-3], "velocity": [0.0, -1.0]}],
+           "diagnostics": diagnostics}
+    return Simulation(scene.resolve(raw))
+
+
+def test_the_fragmentation_diagnostic_on_a_body_target_uses_the_one_rule():
+    """No wall: the target is the other body; the normal points from it to the projectile, v0 is the relative
+    speed, and the projectile touching it at 1 m/s (20 times the stuck speed) is not stuck: it counts as sliding."""
+    from mpisph.diagnostics.fragmentation import Fragmentation
+    sim = two_blocks({"kind": "fragmentation", "projectile": "proj"})
+    diag = Fragmentation(sim)
+    assert diag.wall is None and diag.target.name == "target"
+    assert diag.v0 == pytest.approx(1.0) and diag.normal == pytest.approx([0.0, 1.0])
+    res = diag.result(sim)
+    assert res["n_fragments"] == 1 and res["sticking_mass_fraction"] == 0.0
+    assert res["sliding_mass_fraction"] == pytest.approx(1.0)  # touching (within 2 h_ij of a target particle), not stuck
+    assert res["ejection_angles_deg"] == [pytest.approx(-90.0)]  # moving straight at the target
+    with pytest.raises(ValueError, match="lacks normal"):  # a body target's normal is history: it must be stored
+        diag.restore({"v0": 1.0})
+
+
+def test_a_two_body_bounce_without_the_exporting_effect_is_refused():
+    from mpisph.diagnostics.bounce import Bounce
+    from mpisph.errors import ConfigError
+    sim = two_blocks({"kind": "bounce", "projectile": "proj", "target": "target"})
+    with pytest.raises(ConfigError, match="a two-body bounce needs effects.contact = true \\(its interface_pairs"):
+        Bounce(sim)
