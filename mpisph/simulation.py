@@ -33,7 +33,7 @@ import numpy as np
 from numba import njit
 
 from . import geometry, kernels, pipeline
-from .effects import Effect
+from .effects import Effect, exports
 from .domain import SerialDomain
 from .integrators import INTEGRATORS
 from .neighbours import NeighbourError
@@ -128,7 +128,8 @@ class Simulation:
         self.numerics = scene["numerics"]
         if particles is None:
             particles = initial_particles(scene, self.pl, self.domain.rank, self.domain.size)
-        particles = Particles(particles.dim, {k: a for k, a in particles.arrays.items() if k not in OUTPUT_ONLY},
+        output_only = (*OUTPUT_ONLY, *exports.names())  # written out, never state
+        particles = Particles(particles.dim, {k: a for k, a in particles.arrays.items() if k not in output_only},
                               particles.n_local)
         self.p = self.domain.decompose(particles)  # a resumed run's x_build travels with its rows
         self._resume_x_build = self.p.arrays.pop("x_build", None)  # positions of the stored run's last build (m)
@@ -292,6 +293,8 @@ class Simulation:
         last = self.solver.last
         if last is not None and "pressure" in last.arrays and len(last.arrays["pressure"]) >= n:
             arrays["p"] = np.ascontiguousarray(last.arrays["pressure"][:n])
+        if last is not None:
+            arrays.update(exports.arrays(self.pl, last, n))  # the enabled effects' exports (output only)
         if self._q is not None and self._x_build is not None and len(self._x_build) == n:
             arrays["x_build"] = self._x_build
         return Particles(self.p.dim, arrays, n)
