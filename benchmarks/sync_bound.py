@@ -23,11 +23,11 @@ from pathlib import Path
 import numpy as np
 from mpi4py import MPI
 
-from mpisph import scene as scene_mod
+from mpisph.scene import reader as scene_mod
 from mpisph.app.run import make_domain
 from mpisph.diagnostics import for_scene
 from mpisph.jobs import scene_file
-from mpisph.simulation import Simulation
+from mpisph.solver.simulation import Simulation
 
 REBUILD_EVERY = 18  # steps between the forced rebuilds of 'nosync'
 

@@ -1,6 +1,6 @@
 """MPI domain decomposition for mpisph: ORB or slab boxes, particle migration, halos and global reductions.
 
-The only part of mpisph that imports mpi4py. `MPIDomain` (domain.py) implements the `mpisph.domain` contract;
+The only part of mpisph that imports mpi4py. `MPIDomain` (domain.py) implements the `mpisph.solver.domain` contract;
 the box logic (orb.py, slab.py, ghosts.py) is pure numpy and importing it does not start MPI: `MPIDomain` is loaded on
 first access, `run_guarded` (errors.py) imports mpi4py only when called without a communicator.
 """

@@ -1,4 +1,4 @@
-"""`MPIDomain`: the `mpisph.domain` contract on many MPI ranks (ORB or slab boxes, migration, halo, reductions).
+"""`MPIDomain`: the `mpisph.solver.domain` contract on many MPI ranks (ORB or slab boxes, migration, halo, reductions).
 
 Each rank owns the particles inside its box [lo, hi) (m). `decompose` recomputes the boxes on the first call and
 whenever the work imbalance max(work) / mean(work) exceeds `rebalance_threshold`, then migrates every particle
@@ -20,9 +20,9 @@ import numpy as np
 from mpi4py import MPI
 
 from mpisph import exact_sum as exact
-from mpisph.domain import split_totals
+from mpisph.solver.domain import split_totals
 from mpisph.errors import error_line  # re-exported
-from mpisph.particles import Particles, row_views
+from mpisph.solver.particles import Particles, row_views
 
 from . import exchange
 from .errors import run_guarded  # re-exported
@@ -68,7 +68,7 @@ class HaloPlan:
 
 
 class MPIDomain:
-    """Domain decomposition over `comm` (see `mpisph.domain` for the contract). `decompose` also sets the
+    """Domain decomposition over `comm` (see `mpisph.solver.domain` for the contract). `decompose` also sets the
     'rank' field, when allocated, to the owner rank.
 
     Attributes: `boxes` (lo, hi) each (size, dim) or None before the first `decompose`; `last_imbalance`

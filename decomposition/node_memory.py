@@ -1,9 +1,9 @@
-"""What each node of an MPI run has in memory: the input of mpisph.memory_estimate.check_memory."""
+"""What each node of an MPI run has in memory: the input of mpisph.solver.memory_estimate.check_memory."""
 from __future__ import annotations
 
 from mpi4py import MPI
 
-from ..memory_estimate import mem_available
+from ..solver.memory_estimate import mem_available
 
 
 def node_memory(comm) -> list[tuple[int, float | None]]:

@@ -1,7 +1,7 @@
 """HDF5 snapshots of the owned particles: crash-safe writing and checked reading (the public API).
 
 A snapshot `snap_NNNNNN.h5` holds one dataset per particle field (first axis the particle; vectors (N, d),
-tensors (N, d, d)) with the SI `unit` and `description` of `mpisph.particles.FIELDS`, and the run's metadata
+tensors (N, d, d)) with the SI `unit` and `description` of `mpisph.solver.particles.FIELDS`, and the run's metadata
 (time in s, step, dt in s, n_ranks, decomposition, the resolved scene TOML, code version, ...) as file
 attributes. Three layouts, all read the same way:
 
@@ -34,7 +34,7 @@ import h5py
 import numpy as np
 
 from mpisph.errors import one_line
-from mpisph.particles import FIELDS, Particles, field_shape
+from mpisph.solver.particles import FIELDS, Particles, field_shape
 
 from .atomic import NoSpaceError  # noqa: F401 (raised by the writers: part of this API)
 from .signals import signals_deferred
@@ -129,7 +129,7 @@ def _check_particles(p: Particles) -> str | None:
     n = p.n_local
     for k in p.names:
         if k not in FIELDS:
-            return f"field {k!r} is not in mpisph.particles.FIELDS (allowed: {', '.join(FIELDS)})"
+            return f"field {k!r} is not in mpisph.solver.particles.FIELDS (allowed: {', '.join(FIELDS)})"
         a = p.arrays[k]
         want = field_shape(k, len(a), p.dim)
         if a.shape != want:

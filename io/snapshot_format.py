@@ -1,7 +1,7 @@
 """The snapshot format: names, attributes and constants every writer and the reader share.
 
 A snapshot `snap_NNNNNN.h5` holds one dataset per particle field (first axis the particle; vectors (N, d),
-tensors (N, d, d)) with the SI `unit` and `description` of `mpisph.particles.FIELDS` (`describe`), and as file
+tensors (N, d, d)) with the SI `unit` and `description` of `mpisph.solver.particles.FIELDS` (`describe`), and as file
 attributes the run's metadata plus the writer's own (`put_header`): format, format_version, complete (0 until
 every row is in, then 1), layout, index, dim, n_total, fields, token (random, the same in every file of one
 write), json_attrs (the metadata keys stored as JSON text). The group `_layout` holds the rows per rank.
@@ -15,7 +15,7 @@ from pathlib import Path
 
 import h5py
 
-from mpisph.particles import FIELDS
+from mpisph.solver.particles import FIELDS
 
 FORMAT = "mpisph-snapshot"
 FORMAT_VERSION = 1

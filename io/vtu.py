@@ -31,7 +31,7 @@ import numpy as np
 
 from mpisph.errors import one_line
 from mpisph.fieldspec import TENSOR, VECTOR, of_rank
-from mpisph.particles import FIELDS
+from mpisph.solver.particles import FIELDS
 
 from .snapshot import SnapshotError, list_snapshots, read_snapshot, scan_snapshots
 

@@ -12,7 +12,7 @@ import h5py
 import numpy as np
 
 from mpisph.errors import one_line
-from mpisph.particles import Particles
+from mpisph.solver.particles import Particles
 
 from .atomic import NoSpaceError, check_space, fsync, prepare_out_dir, remove, tmp_name
 from .snapshot_format import (LAYOUT_GROUP, SnapshotError, collective, describe, put_header, size_estimate,

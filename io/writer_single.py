@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mpisph.particles import Particles
+from mpisph.solver.particles import Particles
 
 from .atomic import h5_image, prepare_out_dir, publish, remove, tmp_name
 from .snapshot_format import LAYOUT_GROUP, describe, put_header, snapshot_name

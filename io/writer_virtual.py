@@ -10,7 +10,7 @@ import h5py
 import numpy as np
 
 from mpisph.errors import one_line
-from mpisph.particles import Particles
+from mpisph.solver.particles import Particles
 
 from .atomic import (NoSpaceError, check_space, fsync, h5_image, prepare_out_dir, publish, remove,
                      tmp_name)

@@ -1,7 +1,7 @@
 """mpisph: MPI-parallel solid-body SPH with the modified Sirono porosity model (Guettler et al. 2009).
 
 The Python API (`mpisph.app.api`, README "Scenes in Python"): `mpisph.Scene` builds a scene, `mpisph.run` runs it on
-one rank or under `mpirun -n N`, `mpisph.stop` holds the stop rules, `mpisph.read_snapshot` reads a snapshot as
+one rank or under `mpirun -n N`, `mpisph.stop` holds the stop rules (`mpisph.solver.stop`), `mpisph.read_snapshot` reads a snapshot as
 arrays. These names load `mpisph.app.api` (a driver, above the solver) at their first use, so `import mpisph` alone loads neither MPI nor h5py.
 
 The local solver (this package's core modules) uses numpy and numba only; the domain decomposition lives in
@@ -46,5 +46,5 @@ def __getattr__(name: str):
     if name in API:
         return getattr(importlib.import_module("mpisph.app.api"), name)
     if name == "stop":  # the stop rules' module (core: no MPI)
-        return importlib.import_module("mpisph.stop")
+        return importlib.import_module("mpisph.solver.stop")
     raise AttributeError(f"module 'mpisph' has no attribute {name!r}")

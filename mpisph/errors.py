@@ -39,3 +39,7 @@ def error_line(exc: BaseException, rank: int | None = None) -> str:
     """'mpisph: error: <one_line(exc)>', or 'mpisph: error (rank R): ...' for an error of one rank only."""
     where = "" if rank is None else f" (rank {rank})"
     return f"mpisph: error{where}: {one_line(exc)}"
+
+
+class SceneWarning(UserWarning):
+    """A scene that may not be what the user meant (one line, naming the bodies)."""

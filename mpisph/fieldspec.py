@@ -1,4 +1,4 @@
-"""What a per-particle field is (`FieldSpec`): declared by the core (`mpisph.particles`) and by each effect
+"""What a per-particle field is (`FieldSpec`): declared by the core (`mpisph.solver.particles`) and by each effect
 (`mpisph.effects.Effect.field_specs`), and what its shape is (`Shape`: SCALAR, VECTOR, TENSOR).
 
 A shape is a tensor of order `rank` over the d space axes (d = 2 or 3). It says everything that depends on it:
@@ -16,8 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-#: the codes of the wall-mirror rules of the shapes (`Shape.mirror`), as `mpisph.walls._mirror_rows` reads them;
-#: the walls' own rules for the position and the velocity are codes 1 and 2 (`mpisph.walls`)
+#: the codes of the wall-mirror rules of the shapes (`Shape.mirror`), as `mpisph.solver.walls._mirror_rows` reads them;
+#: the walls' own rules for the position and the velocity are codes 1 and 2 (`mpisph.solver.walls`)
 MIRROR_COPY, MIRROR_TENSOR, MIRROR_VECTOR = 0, 3, 4
 
 

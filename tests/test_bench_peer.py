@@ -6,7 +6,7 @@ import numpy as np
 from mpi_helpers import run_mpisph
 
 from mpisph.app.bench import peer
-from mpisph.geometry import build_bodies
+from mpisph.scene.geometry import build_bodies
 
 
 def pysph_rings() -> np.ndarray:

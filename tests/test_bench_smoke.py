@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 from mpi_helpers import checked, run_mpisph
 
-from mpisph import pipeline
+from mpisph.solver import pipeline
 from mpisph.app.bench import STAGES, block_scene
-from mpisph.particles import FIELDS, field_shape
+from mpisph.solver.particles import FIELDS, field_shape
 
 N = 2000  # requested; the block is the nearest odd cube, 13^3 = 2197
 SIDE = 13

@@ -6,7 +6,8 @@ import json
 import numpy as np
 import pytest
 
-from mpisph import jobs, scene
+from mpisph import jobs
+from mpisph.scene import reader as scene
 from mpisph.app.collision_map import compare_statements, expand, main, parse_grid
 from mpisph.errors import ConfigError
 

@@ -11,7 +11,7 @@ from mpisph.decomposition.errors import run_guarded
 from mpisph.errors import MAX_CHARS, error_line, one_line
 from mpisph.io.snapshot import SnapshotError
 from mpisph.errors import ConfigError
-from mpisph.timestep import StepCollapse
+from mpisph.solver.timestep import StepCollapse
 
 
 @pytest.mark.parametrize("exc, line", [

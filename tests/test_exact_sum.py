@@ -61,7 +61,7 @@ def test_too_many_rows_is_a_clear_error():
 def test_serial_domain_batches_give_the_single_sums():
     """SerialDomain.exact_totals of several partials: each one's exact_sum, bit for bit (the MPI domain's is
     checked by tests/decomposition/mpi_scripts/mpi_exact_sum.py)."""
-    from mpisph.domain import SerialDomain
+    from mpisph.solver.domain import SerialDomain
     rng = np.random.default_rng(11)
     dom = SerialDomain()
     blocks = [rng.normal(size=(n, k)) * 10.0 ** rng.uniform(-6, 6, size=(n, k)) for n, k in ((40, 3), (1, 1), (0, 2))]

@@ -5,11 +5,13 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from mpisph import effects, pipeline, scene, walls
+from mpisph import effects
+from mpisph.solver import pipeline, walls
+from mpisph.scene import reader as scene
 from mpisph.effects.base import Effect
 from mpisph.fieldspec import SCALAR, SHAPES, TENSOR, VECTOR, FieldSpec, Shape, is_shape, of_rank, shape_of
-from mpisph.particles import FIELDS, field_shape
-from mpisph.solver import field_shape_of
+from mpisph.solver.particles import FIELDS, field_shape
+from mpisph.solver.local_solver import field_shape_of
 
 
 def test_names_resolve_to_the_three_shapes():

@@ -113,18 +113,55 @@ def _raw_imports(path: Path) -> set[str]:
     return names
 
 
+#: the layers, bottom first: a module imports only modules of its own layer or of the layers below (by the
+#: longest matching name prefix). The ground is what every layer stands on; the scene asks the effects for their
+#: keys (the registry), the solver builds the scene's particles; diagnostics, calibration, I/O and the MPI layer
+#: run on a simulation; the drivers (the command line, the Python API, benchmarks, the study scripts) use all.
+LAYERS = (
+    ("ground", ("mpisph", "mpisph.errors", "mpisph.fieldspec", "mpisph.materials", "mpisph.exact_sum",
+                "mpisph.csv_table", "mpisph.plotting", "mpisph.jobs")),
+    ("physics", ("mpisph.physics",)),
+    ("effects", ("mpisph.effects",)),
+    ("scene", ("mpisph.scene",)),
+    ("solver", ("mpisph.solver",)),
+    ("run outputs", ("mpisph.diagnostics", "mpisph.calibration", "mpisph.io", "mpisph.decomposition")),
+    ("drivers", ("mpisph.app", "mpisph.__main__", "mpisph.jobs.studies")),
+)
+
+
+def layer_of(mod: str) -> int:
+    best = None
+    for k, (_, prefixes) in enumerate(LAYERS):
+        for pre in prefixes:
+            if (mod == pre or mod.startswith(pre + ".")) and (best is None or len(pre) > best[1]):
+                best = (k, len(pre))
+    assert best is not None, f"{mod}: in no layer of LAYERS"
+    return best[0]
+
+
+def upward(graph: dict[str, set[str]]) -> list[str]:
+    """'a (layer) -> b (layer)' for every import of a higher layer."""
+    return sorted(f"{m} ({LAYERS[layer_of(m)][0]}) -> {t} ({LAYERS[layer_of(t)][0]})"
+                  for m, targets in graph.items() for t in targets if layer_of(t) > layer_of(m))
+
+
 def test_the_folders_show_the_layers():
-    """The core (mpisph/ outside app/) imports neither the drivers (mpisph.app), the MPI layer
-    (mpisph.decomposition, mpi4py) nor the I/O (mpisph.io, h5py, meshio); the drivers are all under mpisph.app
-    (`python -m mpisph`, mpisph/__main__.py, only hands over to mpisph.app.cli)."""
+    """Each layer imports only itself and the layers below it (LAYERS); the folders are the layers. Below the
+    drivers, I/O and the MPI layer, nothing imports mpi4py, h5py, meshio or pyvista."""
     mods = modules(PACKAGES)
     graph = import_graph(mods)
-    outer = ("mpisph.app", "mpisph.io", "mpisph.decomposition", "mpisph.jobs")
-    core = [m for m in mods if m.startswith("mpisph") and not m.startswith(outer) and m != "mpisph.__main__"]
-    assert {"mpisph.pair_loop", "mpisph.solver", "mpisph.effects", "mpisph.simulation"} <= set(core)
-    assert {"mpisph.app.cli", "mpisph.app.run", "mpisph.app.study", "mpisph.app.bench"} <= set(mods)
-    bad = {m: sorted(t for t in graph[m] if t.startswith(("mpisph.app", "mpisph.io", "mpisph.decomposition")))
-           for m in core}
-    assert not {m: t for m, t in bad.items() if t}, bad
-    third = {m: _raw_imports(mods[m][0]) & {"mpi4py", "h5py", "meshio", "pyvista"} for m in core}
+    assert {"mpisph.solver.pair_loop", "mpisph.solver.simulation", "mpisph.scene.reader", "mpisph.effects",
+            "mpisph.physics.kernels", "mpisph.app.api"} <= set(mods)
+    assert not upward(graph), "imports of a higher layer: " + "; ".join(upward(graph))
+    flat = sorted(m for m in mods if m.count(".") == 1 and not mods[m][1] and layer_of(m) != 0
+                  and m != "mpisph.__main__")
+    assert not flat, f"modules outside the layers' folders: {flat}"
+    low = [m for m in mods if layer_of(m) <= 4 or m.startswith(("mpisph.diagnostics", "mpisph.calibration"))]
+    third = {m: _raw_imports(mods[m][0]) & {"mpi4py", "h5py", "meshio", "pyvista"} for m in low}
     assert not {m: t for m, t in third.items() if t}, third
+
+
+def test_an_upward_import_is_found():
+    graph = {"mpisph.effects.x": {"mpisph.scene.reader"}, "mpisph.scene.reader": {"mpisph.effects"},
+             "mpisph.app.cli": {"mpisph.solver.simulation"}}
+    assert upward(graph) == ["mpisph.effects.x (effects) -> mpisph.scene.reader (scene)"]

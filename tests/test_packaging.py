@@ -21,7 +21,8 @@ def test_imports_and_module_entry(where, tmp_path):
 
 
 def test_solver_core_does_not_import_mpi(tmp_path):
-    code = ("import sys, mpisph.simulation, mpisph.solver, mpisph.pair_loop, mpisph.app.cli;"
+    code = ("import sys, mpisph.solver.simulation, mpisph.solver.local_solver, mpisph.solver.pair_loop, "
+            "mpisph.app.cli;"
             "print('mpi4py' in sys.modules, 'h5py' in sys.modules)")
     r = run(["-c", code], tmp_path)
     assert r.returncode == 0, r.stderr

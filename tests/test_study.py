@@ -46,7 +46,8 @@ def test_study_runs_the_grid_and_reports_deviation_and_cost(tmp_path):
 
 
 def test_default_metric_is_the_lab_one_else_the_diagnostics_primary():
-    from mpisph import jobs, scene
+    from mpisph import jobs
+    from mpisph.scene import reader as scene
     from mpisph.app.study import default_metric
     sc = scene.load(jobs.path("default"))
     ref = {"impact_velocity_m_s": -0.2, "coefficient_of_restitution": 0.21}

@@ -10,7 +10,7 @@
 
 The same script runs on one rank or under `mpirun -n N python script.py`: `run` takes MPI.COMM_WORLD when the
 script was started by an MPI launcher with several ranks. A scene built here goes through the same validation as
-a TOML file (`mpisph.scene.resolve`: the same one-line errors naming the key), converts to TOML and back
+a TOML file (`mpisph.scene.reader.resolve`: the same one-line errors naming the key), converts to TOML and back
 (`to_toml`, `Scene.from_toml`), and every run writes its resolved `scene.toml` beside its output.
 
 Which ranks get what: `Result.summary` and `Result.series` on every rank (the same values); `Result.particles()`
@@ -27,8 +27,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import scene as scene_mod
-from .. import stop  # noqa: F401  (mpisph.stop: the stop rules, re-exported as mpisph.stop)
+from ..scene import reader as scene_mod
+from ..solver import stop
 from ..errors import ConfigError
 
 #: the sections of a scene that hold one table of keys (`Scene.section`)
@@ -149,12 +149,12 @@ class Scene:
         (center, radius or size, spacing, velocity, angular_velocity, ...; m, m/s, rad/s). The initial filling
         factor of a porous body may vary: `phi_std`, `phi_correlation_length` (m), `phi_seed` give a Gaussian
         random field around the material's phi0; `phi_field = GridField(values, origin, spacing)` (or
-        `GridField.load(file)`) a measured map (`mpisph.initial_fields`)."""
+        `GridField.load(file)`) a measured map (`mpisph.scene.initial_fields`)."""
         if phi_field is not None:
-            from ..initial_fields import GridField
+            from ..scene.initial_fields import GridField
             if not isinstance(phi_field, GridField):
                 raise ConfigError(f"bodies.{name}.phi_field = {type(phi_field).__name__}: allowed a "
-                                  f"mpisph.initial_fields.GridField (a random field: phi_std, "
+                                  f"mpisph.scene.initial_fields.GridField (a random field: phi_std, "
                                   f"phi_correlation_length, phi_seed)")
             self.grids[name] = phi_field
         self.raw.setdefault("bodies", []).append({"name": name, "shape": shape, "material": material,
@@ -216,7 +216,7 @@ class Result:
     series: dict  #: the scene diagnostic's time series as numpy arrays, column name -> array (every rank)
     out: Path  #: the run's folder (scene.toml, summary.json, snapshots)
     stopped_by: str  #: 't_end', 'max_steps' or the stop rule's name
-    simulation: object  #: this rank's `mpisph.simulation.Simulation` (its own particles: `simulation.p`)
+    simulation: object  #: this rank's `mpisph.solver.simulation.Simulation` (its own particles: `simulation.p`)
 
     @property
     def is_root(self) -> bool:

@@ -4,7 +4,7 @@
 Works alone or under `mpirun -n N`. Every error becomes one line `mpisph: error: ...` printed once, and on
 several ranks the communicator is aborted so that no rank is left hanging. Before a run allocates anything, its
 memory is estimated per rank and refused in one line when it exceeds the available memory
-(`mpisph.memory_estimate`).
+(`mpisph.solver.memory_estimate`).
 """
 from __future__ import annotations
 
@@ -73,7 +73,7 @@ def _comm():
 
 
 def cmd_run(argv: list[str], comm) -> int:
-    from .. import scene as scene_mod
+    from ..scene import reader as scene_mod
     from .run import default_out_dir, run_scene
     args = _run_parser().parse_args(argv)
     from ..errors import ConfigError
@@ -91,7 +91,7 @@ def cmd_run(argv: list[str], comm) -> int:
                   resume=args.resume)
         return 0
     from ..jobs import scene_file
-    from ..memory_estimate import check_memory
+    from ..solver.memory_estimate import check_memory
     sc = scene_mod.load(scene_file(args.job), args.overrides)
     if comm is not None:  # every node's answer on every rank: they refuse together
         from ..decomposition.node_memory import node_memory
@@ -139,7 +139,7 @@ def _show_scene_warnings(comm) -> None:
     """Print scene warnings as one line `mpisph: warning: ...`, once (rank 0: every rank resolves the scene)."""
     import warnings
 
-    from ..scene_checks import SceneWarning
+    from ..errors import SceneWarning
     default = warnings.showwarning
 
     def show(message, category, filename, lineno, file=None, line=None):
@@ -191,7 +191,7 @@ def _is_collective(e: BaseException) -> bool:
     """Errors that every rank raises together (bad input, global checks, an error marked `collective`, as the
     snapshot writers' gathered ones): printed by rank 0 only."""
     from ..errors import ConfigError
-    from ..simulation import NonFiniteError
-    from ..timestep import StepCollapse
+    from ..solver.simulation import NonFiniteError
+    from ..solver.timestep import StepCollapse
     marked = getattr(e, "collective", False) is True
     return marked or isinstance(e, (ConfigError, NonFiniteError, StepCollapse, FileNotFoundError))

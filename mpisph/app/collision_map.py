@@ -28,9 +28,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import shapes
+from ..scene import shapes
 from ..errors import ConfigError
-from ..stop import Stop
+from ..solver.stop import Stop
 from .study import cases, parse_vary
 
 DERIVED = ("impact_speed", "projectile_radius")
@@ -175,8 +175,8 @@ def run_case(scene: dict, comm=None, check: float = 0.025, cap: float = 12.0, t_
     cost (collective)."""
     from ..diagnostics.outcome import Monitor, StopRule
     from .run import make_domain
-    from ..simulation import NonFiniteError, Simulation
-    from ..timestep import StepCollapse
+    from ..solver.simulation import NonFiniteError, Simulation
+    from ..solver.timestep import StepCollapse
     tau = crossing_time(scene)
     t_cap = cap * tau if t_max is None else min(t_max, cap * tau)
     max_steps = scene["scene"]["max_steps"] if max_steps is None else max_steps
@@ -255,7 +255,7 @@ def main(argv: list[str], comm=None) -> int:
                           ("--max-steps", args.max_steps, args.max_steps is None or args.max_steps >= 1)):
         if not ok:
             raise ConfigError(f"{name} = {val}: allowed " + (">= 1" if name in ("--persist", "--max-steps") else "> 0"))
-    from .. import scene as scene_mod
+    from ..scene import reader as scene_mod
     from ..jobs import scene_file
     from .run import default_out_dir
     path = scene_file(args.job)

@@ -47,7 +47,7 @@ def converged(prev: float | None, cur: float, tol: float) -> bool:
 
 
 def main(args, comm=None) -> int:
-    from .. import scene as scene_mod
+    from ..scene import reader as scene_mod
     from ..diagnostics import for_scene
     from ..jobs import scene_file
     from .run import default_out_dir, run_scene

@@ -21,16 +21,16 @@ import numpy as np
 
 from .. import __version__
 from ..errors import ConfigError
-from ..scene import to_toml
-from ..neighbours import NeighbourError
-from ..simulation import NonFiniteError, Simulation, compile_scene
-from ..timestep import StepCollapse
+from ..scene.reader import to_toml
+from ..solver.neighbours import NeighbourError
+from ..solver.simulation import NonFiniteError, Simulation, compile_scene
+from ..solver.timestep import StepCollapse
 
 
 def make_domain(scene: dict, comm=None):
     """SerialDomain on one rank, MPIDomain (decomposition package) on several."""
     if comm is None or comm.size == 1:
-        from ..domain import SerialDomain
+        from ..solver.domain import SerialDomain
         return SerialDomain()
     from ..decomposition.domain import MPIDomain
     dec = scene["decomposition"]
@@ -101,8 +101,8 @@ def resume_state(resume_dir: str | Path, comm=None):
     import tomllib
 
     from ..io.snapshot import SnapshotError, latest_snapshot, read_run_state, read_snapshot_rows
-    from ..particles import Particles
-    from ..scene import resolve
+    from ..solver.particles import Particles
+    from ..scene.reader import resolve
     choice = None
     if comm is None or comm.rank == 0:
         skipped = []
@@ -190,7 +190,7 @@ def run_scene(scene: dict | None, out_dir: str | Path, comm=None, max_steps: int
               observe=None, every: int = 1) -> Run:
     """Run `scene` (or continue the run in folder `resume`) into `out_dir`. `max_steps` counts from the start of
     the original run. A new run refuses an `out_dir` holding an earlier run unless `overwrite` (then that run's
-    files are removed first). `stop`: a stop rule (`mpisph.stop`); `observe(sim)`: called after every `every`-th
+    files are removed first). `stop`: a stop rule (`mpisph.solver.stop`); `observe(sim)`: called after every `every`-th
     step on every rank. Collective: every rank calls it and gets the same summary."""
     scene, particles, meta, state, notes = _load(scene, resume, comm)
     t_end = scene["scene"]["t_end"]
@@ -380,7 +380,7 @@ def _summary(sim: Simulation, clock: dict, meta) -> dict:
         "imbalance": getattr(domain, "last_imbalance", None),
         "rebalances": getattr(domain, "n_rebalances", None),
         "ghosts_per_rank": domain.sum(sim.n_ghost_rows / max(sim.n_halo_builds, 1)) / domain.size,
-        "neighbour_rebuilds": sim.n_halo_builds,  # Verlet rebuilds of halo, mirrors and lists (mpisph.simulation)
+        "neighbour_rebuilds": sim.n_halo_builds,  # Verlet rebuilds of halo, mirrors and lists (mpisph.solver.simulation)
     }
 
 

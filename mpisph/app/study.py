@@ -56,11 +56,11 @@ def main(argv: list[str], comm=None) -> int:
     if not args.vary:
         raise ConfigError("study: give --vary KEY=V1,V2,... (a grid of cases) or --converge KEY=V1,V2,... (a "
                           "resolution ladder)")
-    from .. import scene as scene_mod
+    from ..scene import reader as scene_mod
     from ..jobs import scene_file
     from .run import default_out_dir, run_scene
-    from ..simulation import NonFiniteError
-    from ..timestep import StepCollapse
+    from ..solver.simulation import NonFiniteError
+    from ..solver.timestep import StepCollapse
     path = scene_file(args.job)
     vary = parse_vary(args.vary)
     grid = cases(vary)

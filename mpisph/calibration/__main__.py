@@ -123,7 +123,7 @@ def _tension(args, scene, out: Path) -> dict:
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     from ..errors import ConfigError
-    from ..scene import load, to_toml
+    from ..scene.reader import load, to_toml
     try:
         from ..jobs import scene_file  # a file, or the name of a shipped scene, as for `mpisph run`
         scene = load(scene_file(args.job), args.overrides)

@@ -24,13 +24,14 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
-from .. import REFERENCE_DATA, kernels
+from .. import REFERENCE_DATA
+from ..physics import kernels
 from ..errors import ConfigError
 from ..materials import RHO0
 from ..physics.eos import p_wave_speed, pressure
 from ..physics.strength import compressive_strength, shear_strength
-from ..simulation import Simulation
-from ..stop import When
+from ..solver.simulation import Simulation
+from ..solver.stop import When
 
 MODES = ("isotropic", "uniaxial")
 #: default location of the seed Table 1 parameters (curve, phi1, phi2, pm_kPa, Delta_dex)

@@ -24,11 +24,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .. import kernels
+from ..physics import kernels
 from ..errors import ConfigError
 from ..physics.strength import shear_strength, tensile_strength
-from ..simulation import Simulation
-from ..stop import When
+from ..solver.simulation import Simulation
+from ..solver.stop import When
 from .compression import check_box_scene, particle_state, sirono_counts
 
 

@@ -33,7 +33,7 @@ class Body:
 
 
 def gid_range(scene: dict, index: int) -> tuple[int, int]:
-    from ..geometry import lattice_points
+    from ..scene.geometry import lattice_points
     start = 0
     for i, b in enumerate(scene["bodies"]):
         n = len(lattice_points(b, scene["scene"]["dim"])[0])

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .. import kernels
+from ..physics import kernels
 from ..effects import exports
 from ..materials import EOS, EOS_KINDS
 from ..physics import elastic_energy

@@ -4,7 +4,7 @@ target, used by the fragmentation diagnostic (`fragmentation.py`) and the collis
 
 **The linking length: the kernel support.** A piece (fragment) is a connected component of the graph whose edges
 join two particles of the same body closer than the kernel support, |x_i - x_j| < 2 h_ij with h_ij = (h_i + h_j)/2
-(the pairs of `mpisph.neighbours.build`). That is the distance within which two particles exert forces on each
+(the pairs of `mpisph.solver.neighbours.build`). That is the distance within which two particles exert forces on each
 other in the SPH sums: a set of particles with no such pair to the rest has no pair term coupling it to them and
 moves on its own, a separate body. A shorter length (the lattice spacing) would split a stretched piece that
 still holds together through its pair forces; a longer one would join pieces that no longer interact.
@@ -48,7 +48,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from .. import kernels, neighbours
+from ..physics import kernels
+from ..solver import neighbours
 
 #: stuck / sliding threshold: a piece's centre-of-mass speed relative to the target, in units of v0
 STUCK_SPEED = 0.05

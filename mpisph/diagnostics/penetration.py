@@ -29,7 +29,7 @@ import math
 
 import numpy as np
 
-from .. import shapes
+from ..scene import shapes
 from ..materials import RHO0
 from .bodies import Body
 from .resumable import Resumable

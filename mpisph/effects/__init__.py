@@ -7,7 +7,7 @@ declares
   defaults (`params`), which the scene schema is derived from;
 - `options(scene)`: its compile-time constants (hashable), which become part of the pipeline's `Options`;
 - `field_specs`: the fields it introduces (`mpisph.fieldspec.FieldSpec`: shape, dtype, unit), which join
-  `mpisph.particles.FIELDS`; a field's shape also sets its wall-mirror rule (a scalar is copied, a vector and a
+  `mpisph.solver.particles.FIELDS`; a field's shape also sets its wall-mirror rule (a scalar is copied, a vector and a
   tensor are reflected);
 - `fields` (per-particle, allocated and migrated), `integrated` (advanced by the integrator, each with its rate:
   the core's for x, v, rho and S, else the stage array named in `rates`), `stage_arrays`
@@ -26,7 +26,7 @@ declares
                                                    strain pass)
     `pair(i, j, sk, r, r2, hij, wr, inv_rr, dx, dv, gw, st, sci, sc, accsi, accs)`   momentum and other pair terms
                                                    (rates); wr = W(r, h_ij) where an effect `needs_w`, else 0
-  The pair terms see each pair once (i the lower id; `mpisph.pair_loop`) and add to both particles: to i's own
+  The pair terms see each pair once (i the lower id; `mpisph.solver.pair_loop`) and add to both particles: to i's own
   sums, sink ck / sk of Gsi (sinks, d, d) and accsi (sinks, d), and its scratch row sci (slots), and to sink 0 of
   j's rows of the per-row sums Gs (n, sinks, d, d), accs (n, sinks, d) and scratch sc (n, slots): a momentum term
   with opposite signs and the partner's mass, a kinematic one with the partner's volume. (i's sums are its rows,
@@ -41,7 +41,7 @@ declares
   each compiled with `compiled(b, fn)`, which derives its numba cache id from the effect, the term and the build;
 - Python hooks: `resolve(table, dim)` (its parameter table, completed), `check(scene)` (combinations it needs),
   `initialise(p, table)` (its fields of new particles), `commit(sim, q)` (after a step), `dt_limit(p, rates,
-  table, opts)` (its limit on the time step, taken with the core's by `mpisph.timestep`);
+  table, opts)` (its limit on the time step, taken with the core's by `mpisph.solver.timestep`);
 - `counters`: the names of the event counts it reports (summary.json's safeguards); its hooks add to
   `sim.counts[name]`;
 - `exports` (`Export`): the per-particle quantities the rest of the code may read of it, each a stage array or a
@@ -54,7 +54,7 @@ declares
 Nothing outside this package names an effect: the integrator, the wall mirrors, the time step, the summary, the
 diagnostics and the output read these declarations.
 
-The pair loop (`mpisph.pair_loop`) is one skeleton that calls the composition of the enabled effects' terms in
+The pair loop (`mpisph.solver.pair_loop`) is one skeleton that calls the composition of the enabled effects' terms in
 registry order; an effect that is off is not part of the composition (its code does not exist in the
 compiled loop, and its fields are not allocated). `st` is the tuple of arrays the loop reads: the core arrays
 at the fixed indices `CORE` below, then the arrays the enabled effects name in `reads`, at the indices
@@ -103,7 +103,7 @@ def check_order(registry=None) -> None:
 
 def enabled(scene: dict) -> list:
     """(Effect, options) of the effects `scene` enables, in registry order, once the order is checked against
-    the effects' `after` (`check_order`): what the loop is built from (`mpisph.pipeline.build`)."""
+    the effects' `after` (`check_order`): what the loop is built from (`mpisph.solver.pipeline.build`)."""
     check_order()
     return [(e, e.options(scene)) for e in REGISTRY if e.enabled(scene)]
 
@@ -118,7 +118,7 @@ def by_name(name: str) -> Effect:
 @contextlib.contextmanager
 def registered(effect: Effect):
     """Add `effect` to the end of the registry for the duration of a `with` block (tests); its fields join
-    `mpisph.particles.FIELDS` with it, as every registered effect's do."""
+    `mpisph.solver.particles.FIELDS` with it, as every registered effect's do."""
     REGISTRY.append(effect)
     try:
         check_order()
@@ -128,3 +128,12 @@ def registered(effect: Effect):
 
 
 check_order()  # the registry as it is written
+
+
+def check_effects(scene: dict) -> None:
+    """Each effect's combination checks: `check` when it is on, `check_off` when it is off."""
+    for e in REGISTRY:
+        if e.enabled(scene):
+            e.check(scene)
+        else:
+            e.check_off(scene)

@@ -8,7 +8,7 @@ the exponent n from the scene's [artificial_stress] table, dp the smallest initi
 from __future__ import annotations
 
 
-from ..kernels import w
+from ..physics.kernels import w
 from ..errors import ConfigError
 from ..physics.artificial_stress import artificial_stress_tensor_into
 from .base import H, P, PARAMS, Build, Effect

@@ -6,7 +6,7 @@ import contextlib
 from dataclasses import dataclass, field
 
 #: indices of the core arrays in the loop's state tuple `st`
-#: (offsets, index: the owned rows' full lists; seq, up_off, up_idx: each pair once, `mpisph.neighbours.half_lists`)
+#: (offsets, index: the owned rows' full lists; seq, up_off, up_idx: each pair once, `mpisph.solver.neighbours.half_lists`)
 CORE = ("x", "v", "m", "h", "rho", "mat", "table", "pressure", "c", "irho", "vol", "params", "offsets", "index",
         "wall_of", "wall_tab", "seq", "up_off", "up_idx")
 (X, V, M, H, RHO, MAT, TABLE, P, C, IRHO, VOL, PARAMS, OFFSETS, INDEX, WALL_OF, WALL_TAB, SEQ, UP_OFF,
@@ -41,7 +41,7 @@ class Export:
     """A per-particle quantity an effect lets the rest of the code read, the one declaration that serves both
     the diagnostics (which ask for it by `spec.name`, `mpisph.effects.exports.values`) and the output (the
     snapshot's arrays of an evaluation, `mpisph.effects.exports.arrays`). `spec` (a FieldSpec: name, shape,
-    dtype, SI unit, description) joins `mpisph.particles.FIELDS` with the effect's own fields, so that the
+    dtype, SI unit, description) joins `mpisph.solver.particles.FIELDS` with the effect's own fields, so that the
     snapshot and VTU writers know its unit; it is output, not state (`mpisph.effects.exports.names`).
 
     The values are either one of the effect's stage arrays as it is (`array`, its owned rows), or derived from the
@@ -145,8 +145,8 @@ class Effect:
 
     def dt_limit(self, p, rates, table, opts: tuple):
         """This effect's limit on the time step, (dt in s, row of the limiting owned particle) over the owned rows
-        of `p` with the evaluation `rates` (`mpisph.solver.Derivatives`), or None for no limit (the default).
-        `mpisph.timestep` takes the smallest of the core's and the enabled effects' limits."""
+        of `p` with the evaluation `rates` (`mpisph.solver.local_solver.Derivatives`), or None for no limit (the default).
+        `mpisph.solver.timestep` takes the smallest of the core's and the enabled effects' limits."""
         return None
 
     def initialise(self, p, table) -> None:

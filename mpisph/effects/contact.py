@@ -37,7 +37,7 @@ from numba import njit
 from ..fieldspec import FieldSpec
 from ..errors import ConfigError
 from ..materials import EOS, EOS_KINDS
-from ..scene_checks import SceneWarning
+from ..errors import SceneWarning
 from .base import MAT, P, PARAMS, TABLE, WALL_OF, WALL_TAB, Build, Effect, Export
 from .compose import term
 

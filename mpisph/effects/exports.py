@@ -42,7 +42,7 @@ def provider(name: str) -> str:
 
 
 def values(name: str, pl, ev, n: int):
-    """The exported quantity `name` of the evaluation `ev` (`mpisph.solver.Evaluation`, its `arrays` by name) for
+    """The exported quantity `name` of the evaluation `ev` (`mpisph.solver.local_solver.Evaluation`, its `arrays` by name) for
     the first `n` (owned) rows, as the spec's dtype; None when there is no evaluation yet. Raises KeyError with a
     one-line message when no enabled effect of `pl` exports `name`."""
     x = available(pl).get(name)

@@ -1,7 +1,7 @@
 """Solid stress: the deviatoric stress S with Hooke's law and the Jaumann rate (seed eq. 2-6).
 
   momentum      dv_i/dt += sum_j m_j (S_i + S_j)/(rho_i rho_j) . grad W_ij                  (seed eq. 2, 3)
-                (each pair once: j gets -m_i times i's term over m_j, `mpisph.pair_loop`)
+                (each pair once: j gets -m_i times i's term over m_j, `mpisph.solver.pair_loop`)
   velocity gradient G_i^ab = -sum_j V_j v_ij^a (C_i grad W_ij)^b
   Hooke/Jaumann dS_i/dt = 2 mu (eps - tr(eps)/d I) + Omega S - S Omega, eps = sym G, Omega = skew G (seed eq. 4-6)
 

@@ -15,7 +15,7 @@ from numba import njit
 
 from .. import materials as MT
 from ..fieldspec import FieldSpec
-from ..kernels import SUPPORT
+from ..physics.kernels import SUPPORT
 from ..errors import ConfigError
 from .base import C, H, MAT, RHO, TABLE, X, Build, Effect
 from .base import M as MASS

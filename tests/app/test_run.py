@@ -15,7 +15,7 @@ from mpisph.jobs import path as job_path
 from mpisph.app.run import resume_state, run_scene
 from mpisph.io.snapshot import list_snapshots, read_snapshot
 from mpisph.errors import ConfigError
-from mpisph.scene import load
+from mpisph.scene.reader import load
 
 
 def _default():

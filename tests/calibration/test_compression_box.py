@@ -10,7 +10,8 @@ Eq. 10 is evaluated here with numpy (`fermi_sigma`), independently of the solver
 import numpy as np
 import pytest
 
-from mpisph import jobs, scene
+from mpisph import jobs
+from mpisph.scene import reader as scene
 from mpisph.calibration.compression import (REFERENCE_CURVES, fermi_phi, fermi_sigma, max_phi_deviation,
                                             read_table1, run_compression)
 from mpisph.materials import SIGMA_CURVES

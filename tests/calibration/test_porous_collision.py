@@ -9,8 +9,9 @@ Checks at every step: total mass exact, linear momentum to round-off, filling fa
 import pytest
 import numpy as np
 
-from mpisph import jobs, scene
-from mpisph.simulation import Simulation
+from mpisph import jobs
+from mpisph.scene import reader as scene
+from mpisph.solver.simulation import Simulation
 
 DX = 0.25e-3 / 3  # m: 3 spacings per radius
 OVERRIDES = [f"bodies.left.spacing={DX}", f"bodies.right.spacing={DX}",

@@ -14,7 +14,8 @@ free face (kernel deficiency of the surface). First-order Richardson extrapolati
 import numpy as np
 import pytest
 
-from mpisph import jobs, scene
+from mpisph import jobs
+from mpisph.scene import reader as scene
 from mpisph.calibration.tension import run_tension
 
 DX = 7.5e-5  # m: 5 particles across the 0.3 mm bar, 21 along 1.5 mm (525 particles)

@@ -15,7 +15,8 @@ import json
 
 import pytest
 
-from mpisph import jobs, scene
+from mpisph import jobs
+from mpisph.scene import reader as scene
 from mpisph.app.run import run_scene
 
 pytestmark = pytest.mark.slow  # the module fixtures run whole bounces (6 ms of simulated time)

@@ -16,7 +16,8 @@ import json
 import numpy as np
 import pytest
 
-from mpisph import jobs, scene
+from mpisph import jobs
+from mpisph.scene import reader as scene
 from mpisph.app.run import run_scene
 
 pytestmark = pytest.mark.slow  # every test reads a module fixture that runs a whole impact

@@ -48,7 +48,7 @@ def test_the_finder_links_the_pairs_within_the_kernel_support():
 
 
 def test_the_outcome_classifiers_components_are_the_finders():
-    from mpisph import neighbours
+    from mpisph.solver import neighbours
     from mpisph.diagnostics.outcome import components
     rng = np.random.default_rng(7)
     x = rng.uniform(0, 2e-3, (600, 3))
@@ -110,8 +110,8 @@ def test_stuck_is_slower_than_the_threshold_relative_to_the_target(speed, stuck)
 
 def two_blocks(diagnostics: dict, contact: bool = False):
     """A 2D projectile block 0.5 spacing above a target block (no wall), moving down at 1 m/s: a Simulation."""
-    from mpisph import scene
-    from mpisph.simulation import Simulation
+    from mpisph.scene import reader as scene
+    from mpisph.solver.simulation import Simulation
     box = {"shape": "rectangle", "material": "gas", "size": [1.6e-3, 0.8e-3], "spacing": 2e-4}
     raw = {"scene": {"name": "t", "dim": 2}, "effects": {"solid_stress": False, "contact": contact},
            "materials": {"gas": {"eos": "linear", "K0": 1e4, "rho0": 1000.0}},

@@ -9,12 +9,13 @@ import math
 import numpy as np
 import pytest
 
-from mpisph import jobs, scene
+from mpisph import jobs
+from mpisph.scene import reader as scene
 from mpisph.diagnostics.penetration import (Penetration, constant_deceleration_rms, momentum_per_area_3d,
                                             sine_law_rms)
 from mpisph.diagnostics.penetration_plots import table2
-from mpisph.geometry import lattice_points
-from mpisph.simulation import Simulation
+from mpisph.scene.geometry import lattice_points
+from mpisph.solver.simulation import Simulation
 
 DX = 160.8e-6  # m: 6x the seed's spacing
 H = 1.3 * DX  # m: smoothing length (h_over_dx of the job)

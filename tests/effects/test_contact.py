@@ -17,10 +17,11 @@ import numpy as np
 import pytest
 from solver.solver_helpers import elastic, make_sim, rates_now
 
-from mpisph import jobs, scene
+from mpisph import jobs
+from mpisph.scene import reader as scene
 from mpisph.app.run import run_scene
 from mpisph.errors import ConfigError
-from mpisph.scene_checks import SceneWarning
+from mpisph.errors import SceneWarning
 
 DX = 1.0e-3  # m
 

@@ -13,7 +13,7 @@ from solver.solver_helpers import elastic, make_sim, rates_now
 from mpisph import effects
 from mpisph.effects import Effect, Export, exports
 from mpisph.fieldspec import FieldSpec
-from mpisph.particles import FIELDS, Particles
+from mpisph.solver.particles import FIELDS, Particles
 
 DX = 1.0e-3  # m
 

@@ -3,7 +3,9 @@ before its own terms names it in `after`; a registry that puts it earlier is ref
 is built (`pipeline.build`) or when a test registers an effect."""
 import pytest
 
-from mpisph import effects, pipeline, scene
+from mpisph import effects
+from mpisph.solver import pipeline
+from mpisph.scene import reader as scene
 from mpisph.effects import Effect
 
 

@@ -8,12 +8,15 @@ import numpy as np
 import pytest
 from numba import njit
 
-from mpisph import effects, kernels, pipeline, scene
+from mpisph import effects
+from mpisph.physics import kernels
+from mpisph.solver import pipeline
+from mpisph.scene import reader as scene
 from mpisph.effects import PARAMS, Build, Effect
 from mpisph.effects.compose import stable
 from mpisph.errors import ConfigError
-from mpisph.particles import FieldSpec
-from mpisph.simulation import Simulation
+from mpisph.solver.particles import FieldSpec
+from mpisph.solver.simulation import Simulation
 
 KIND = kernels.KERNELS["cubic"]
 
@@ -232,7 +235,7 @@ def test_tracer_owns_its_field_integration_limit_and_counter(tmp_path):
     """Serial: the declared vector field is allocated, reflected on the wall's mirrors, integrated with the rate
     its terms fill, limits the step, and its counter reaches summary.json."""
     from mpisph.app.run import run_scene
-    from mpisph.walls import VECTOR, mirror_kind
+    from mpisph.solver.walls import VECTOR, mirror_kind
     with effects.registered(TRACER):
         sc = scene.resolve(tomllib.loads(TRACER_SCENE))
         assert mirror_kind("tracer_q") == VECTOR
@@ -249,7 +252,7 @@ def test_tracer_owns_its_field_integration_limit_and_counter(tmp_path):
         np.testing.assert_array_equal(hq.tracer_q[start:start + len(src), 1], -hq.tracer_q[src, 1])
         fast = s["safeguards"]["tracer_fast"]
         assert 0 < fast <= 60 * len(sim.p)
-    assert "tracer_q" not in __import__("mpisph.particles", fromlist=["FIELDS"]).FIELDS  # gone with the effect
+    assert "tracer_q" not in __import__("mpisph.solver.particles", fromlist=["FIELDS"]).FIELDS  # gone with the effect
 
 
 @pytest.mark.slow

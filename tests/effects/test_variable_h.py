@@ -3,9 +3,9 @@ never grows past its start, keeps momentum exact and gives the same bits on any 
 import numpy as np
 import pytest
 
-from mpisph import scene as scene_mod
+from mpisph.scene import reader as scene_mod
 from mpisph.effects.variable_h import smoothing_length
-from mpisph.simulation import Simulation
+from mpisph.solver.simulation import Simulation
 
 DX = 5.0e-5  # m
 R = 0.3e-3  # m

@@ -9,7 +9,7 @@ import pytest
 from mpisph.io import write_snapshot
 from mpisph.io.render import (RenderUnavailable, impact_axis, label_format, main_render, make_movie, render,
                               slab_mask, view_plane)
-from mpisph.particles import CORE_FIELDS, Particles
+from mpisph.solver.particles import CORE_FIELDS, Particles
 
 
 def lattice_snapshot(out, dim: int, index: int = 0, dx: float = 1e-4, scene_toml: str = "") -> Particles:

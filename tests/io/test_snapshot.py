@@ -15,7 +15,7 @@ import pytest
 
 from mpisph.io import (SnapshotError, latest_snapshot, list_snapshots, read_snapshot, read_snapshot_rows,
                        write_snapshot)
-from mpisph.particles import CORE_FIELDS, FIELDS, Particles
+from mpisph.solver.particles import CORE_FIELDS, FIELDS, Particles
 
 SCRIPTS = Path(__file__).parent / "mpi_scripts"
 META = dict(time=1.25e-3, step=42, dt=1.0e-7, n_ranks=1, decomposition="serial",
@@ -105,11 +105,13 @@ def test_bad_input_is_a_one_line_value_error(tmp_path):
 
 
 def test_io_layer_leaves_mpi_and_the_solver_out():
-    # of the core, only the particle container (with the field declaration) and the error formatter; the effects'
-    # field declarations are looked up when a field is first asked for, not on import
+    # of the core, only the particle container (with the field declaration; its package's __init__ is a
+    # docstring) and the error formatter; the effects' field declarations are looked up when a field is first
+    # asked for, not on import
     code = ("import sys, mpisph.io, mpisph.io.vtu, mpisph.io.render; "
             "bad = [m for m in sys.modules if m == 'mpi4py' or m == 'pyvista' or (m.startswith('mpisph.') and not "
-            "m.startswith('mpisph.io') and m not in ('mpisph.particles', 'mpisph.fieldspec', 'mpisph.errors'))]; "
+            "m.startswith('mpisph.io') and m not in ('mpisph.solver', 'mpisph.solver.particles', 'mpisph.fieldspec', "
+            "'mpisph.errors'))]; "
             "print(bad)")
     r = mpi_helpers.run_python("-c", code, timeout=120)
     assert r.returncode == 0 and r.stdout.strip() == "[]", r.stdout + r.stderr

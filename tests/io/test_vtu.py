@@ -9,7 +9,7 @@ import pytest
 
 from mpisph.io import write_snapshot
 from mpisph.io.vtu import convert, filling_factor, main_convert, point_data
-from mpisph.particles import CORE_FIELDS, Particles
+from mpisph.solver.particles import CORE_FIELDS, Particles
 
 RHO_S = 2000.0
 

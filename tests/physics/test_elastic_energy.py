@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from mpisph.materials import material_table, resolve_material
-from mpisph.particles import Particles
+from mpisph.solver.particles import Particles
 from mpisph.physics import elastic_energy as ee
 
 K = 1.0e5  # Pa

@@ -3,10 +3,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from mpisph import kernels
-from mpisph import scene as scene_mod
+from mpisph.physics import kernels
+from mpisph.scene import reader as scene_mod
 from mpisph.physics.correction import safeguarded_inverse_transpose
-from mpisph.simulation import Simulation
+from mpisph.solver.simulation import Simulation
 
 RHO0 = 1000.0  # kg/m^3
 K0 = 1.0e6  # Pa

@@ -1,13 +1,13 @@
 """`prepare` runs on the owned rows only; the wall images get their stage values (p, 1/rho, V, the limited
-deviator) by reflection of their sources' (`mpisph.solver`). They must be the bits the image would compute itself
+deviator) by reflection of their sources' (`mpisph.solver.local_solver`). They must be the bits the image would compute itself
 from its own mirrored fields, in the default scene during the contact (Sirono clipping and von Mises limiting
 active). Ghosts of other ranks get their owners' values: the rank-independence tests compare whole runs."""
 import numpy as np
 import pytest
 
-from mpisph import scene as scene_mod
+from mpisph.scene import reader as scene_mod
 from mpisph.jobs import scene_file
-from mpisph.simulation import Simulation
+from mpisph.solver.simulation import Simulation
 
 RAW = ("rho", "S", "rho0p", "K")  # what the EOS and the effects' prepare terms read
 

@@ -1,11 +1,12 @@
-"""Verlet lists (mpisph.simulation): the halo, the wall mirrors and the padded neighbour lists live for many
+"""Verlet lists (mpisph.solver.simulation): the halo, the wall mirrors and the padded neighbour lists live for many
 steps, and every pair closer than 2 h_ij is in the lists at every evaluation (both stages of every step)."""
 import numpy as np
 import pytest
 
-from mpisph import jobs, scene
-from mpisph.kernels import SUPPORT
-from mpisph.simulation import Simulation
+from mpisph import jobs
+from mpisph.scene import reader as scene
+from mpisph.physics.kernels import SUPPORT
+from mpisph.solver.simulation import Simulation
 
 from solver_helpers import elastic, make_sim
 

@@ -1,4 +1,4 @@
-"""Contact with a rigid wall (mpisph.walls): a non-adhesive target pushes and never pulls; Coulomb friction
+"""Contact with a rigid wall (mpisph.solver.walls): a non-adhesive target pushes and never pulls; Coulomb friction
 takes mu_f times the normal impulse from the sliding momentum."""
 import numpy as np
 import pytest

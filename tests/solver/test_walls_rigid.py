@@ -1,5 +1,5 @@
 """Rigid boundaries: an elastic ball bouncing on a mirror wall (docs/PHYSICS.md, check 6) and a rigid body hitting an elastic
-block (rigid materials, `mpisph.rigid`)."""
+block (rigid materials, `mpisph.solver.rigid`)."""
 import numpy as np
 import pytest
 from solver_helpers import K0, MU, RHO0, elastic, make_sim, momentum
@@ -85,7 +85,7 @@ def test_rigid_body_keeps_its_shape_and_momentum(dim, integrator):
         if sim.step % 10 == 0:
             worst_d = max(worst_d, np.abs(pair_distances(sim.p.x[rigid]) / d0 - 1.0).max())
             touched |= sim.p.x[rigid, up].min() - sim.p.x[~rigid, up].max() < SUPPORT
-    # each step ends with an exact isometry of the body (mpisph.rigid.rigidify): round-off only, measured 5e-14
+    # each step ends with an exact isometry of the body (mpisph.solver.rigid.rigidify): round-off only, measured 5e-14
     assert worst_d < 1e-9
     # pair terms antisymmetric, the rigid projection keeps the body's momentum: measured 4e-15 - 7e-15
     assert worst_p < 1e-13

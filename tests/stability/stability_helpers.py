@@ -9,8 +9,8 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "solver"))
 from solver_helpers import angular_momentum, min_pair_distance, momentum  # noqa: E402,F401
 
-from mpisph import scene as scene_mod  # noqa: E402
-from mpisph.simulation import Simulation  # noqa: E402
+from mpisph.scene import reader as scene_mod  # noqa: E402
+from mpisph.solver.simulation import Simulation  # noqa: E402
 
 DX = 5.0e-5  # m: lattice spacing of every stability scene (h = 1.3 DX)
 RHO_S = 2000.0  # kg/m^3: solid density of the dust (materials.DEFAULTS["sirono"])

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 from stability_helpers import DX, RHO_S, all_finite, dust_sim, kinetic
 
-from mpisph import scene as scene_mod
+from mpisph.scene import reader as scene_mod
 from mpisph.app.run import run_scene
-from mpisph.timestep import StepCollapse
+from mpisph.solver.timestep import StepCollapse
 
 R = 0.5e-3  # m
 V0 = 25.0  # m/s
@@ -40,7 +40,7 @@ def courant_limit(p) -> float:
 
 @pytest.fixture(scope="module")
 def impact():
-    from mpisph.simulation import Simulation
+    from mpisph.solver.simulation import Simulation
     sim = Simulation(scene_mod.resolve(raw_scene()))
     h = sim.p.h[0]
     e0 = kinetic(sim.p)

@@ -17,7 +17,7 @@ def test_clusters_fly_away_and_a_rank_empties(mpi, tmp_path):
     mpi.scene_dumps([runs[:1], runs[1:]], tmp_path, ranks=3, timeout=600)  # serial first: it compiles
     one, three = (dict(np.load(r["out"])) for r in runs)
     # the middle slab of 3 starts with 6 of the 18 particles and ends empty (found a bug: check_finite reshaped
-    # an empty rank's fields with -1 and crashed; fixed in mpisph/simulation.py)
+    # an empty rank's fields with -1 and crashed; fixed in mpisph/solver/simulation.py)
     assert three["fewest_owned"][1] == 0 and one["fewest_owned"][0] == 18
     for k in one:
         if k != "fewest_owned":

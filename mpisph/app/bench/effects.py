@@ -47,7 +47,7 @@ def _effect_scenes(isolated: bool):
 
 def _cost(sc: dict, steps: int) -> dict:
     """One Simulation of `sc`: a warm-up step, then `steps` timed steps; cost per particle-step."""
-    from ...simulation import Simulation
+    from ...solver.simulation import Simulation
     sim = Simulation(sc)
     clock = StageClock(sim.solver)
     sim.run(t_end=math.inf, max_steps=sim.step + 1)  # warm-up
@@ -66,7 +66,7 @@ def _cost(sc: dict, steps: int) -> dict:
 
 def bench_effects(n: int = 5000, steps: int = 5, isolated: bool = False, quiet: bool = False) -> dict:
     from ... import effects
-    from ...pair_loop import make_loops
+    from ...solver.pair_loop import make_loops
     say = (lambda *a: None) if quiet else (lambda *a: print(*a, flush=True))
     dx, speed = 1.0e-3, 0.5
     mode = "isolated (each on top of the porous baseline)" if isolated else "cumulative (one after the other)"
@@ -113,7 +113,7 @@ def bench_effects(n: int = 5000, steps: int = 5, isolated: bool = False, quiet: 
 
 
 def _pipeline_options(sc: dict):
-    from ... import pipeline
+    from ...solver import pipeline
     return pipeline.build(sc).options
 
 

@@ -19,7 +19,7 @@ from .scenes import two_spheres
 
 def _collision(integrator: str, courant: float, n: int, t_end: float) -> dict:
     """Run the elastic collision to t_end; cost, energies and the end positions (for the C vs C/2 comparison)."""
-    from ...simulation import Simulation
+    from ...solver.simulation import Simulation
     rubber = {"eos": "linear", "rho0": 1000.0, "K0": 1.0e6, "mu": 5.0e5}
     sc = two_spheres(n, rubber, {"solid_stress": True}, "bench_integrators", 1.0, 1.0e-4,
                      {"integrator": integrator, "courant": courant}, t_end, surface_gap=2.8)

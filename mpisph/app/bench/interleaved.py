@@ -34,12 +34,12 @@ from pathlib import Path
 
 from mpi4py import MPI
 
-from mpisph import scene as scene_mod
+from mpisph.scene import reader as scene_mod
 from mpisph.app.run import make_domain
 from mpisph.diagnostics import for_scene
-from mpisph.domain import SerialDomain
+from mpisph.solver.domain import SerialDomain
 from mpisph.jobs import scene_file
-from mpisph.simulation import Simulation
+from mpisph.solver.simulation import Simulation
 
 WARM_STEPS = 20  # untimed steps of each simulation: compiled code loaded, first builds done
 

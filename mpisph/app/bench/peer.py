@@ -85,7 +85,7 @@ PYSPH_STEPS = 5000  # the example's tf / dt
 def rings_scene(max_steps: int = 10_000_000) -> dict:
     """The resolved mpisph scene of PySPH's rings example (ring centres at -+0.041 m; PySPH puts them at 0 and
     0.082 m). t_end = PySPH's tf = 5e-5 s."""
-    from ... import scene as scene_mod
+    from ...scene import reader as scene_mod
     radius = R_OUT * (1.0 - 1.0e-6)  # exclude the lattice points on the outer circle (PySPH's d < ro^2)
     bodies = [{"name": name, "shape": "ring", "material": "rings", "spacing": DX, "radius": radius,
                "inner_radius": R_IN, "center": [s * SPACING, 0.0], "velocity": [-s * V0, 0.0]}
@@ -106,7 +106,7 @@ def mpisph_worker(short: int, long: int) -> None:
     one MARK line of JSON."""
     import numpy as np
 
-    from ...simulation import Simulation
+    from ...solver.simulation import Simulation
     sim = Simulation(rings_scene())
     p = sim.p
     n = p.n_local

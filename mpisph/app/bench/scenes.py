@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import math
 
-from ... import scene as scene_mod
-from ... import shapes
+from ...scene import reader as scene_mod
+from ...scene import shapes
 
 
 def block_scene(n: int, integrator: str = "predictor_corrector") -> dict:

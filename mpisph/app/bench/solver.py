@@ -18,8 +18,8 @@ import tracemalloc
 import numpy as np
 from numba import njit
 
-from ...kernels import dw_dr
-from ...pipeline import CORE_STAGE_ARRAYS
+from ...physics.kernels import dw_dr
+from ...solver.pipeline import CORE_STAGE_ARRAYS
 from .clock import StageClock, repeat, timed_steps
 from .scenes import block_scene
 
@@ -27,7 +27,7 @@ from .scenes import block_scene
 def held_bytes(sim) -> dict:
     """Bytes a run holds between steps (by part): the particle rows (the kept build with its ghosts and wall mirrors,
     or the owned rows), the positions at the last build, the neighbour lists and the kept evaluation's work
-    arrays (`mpisph.solver.Evaluation`: its stage arrays and the pair loops' per-row sums)."""
+    arrays (`mpisph.solver.local_solver.Evaluation`: its stage arrays and the pair loops' per-row sums)."""
     q = sim._q if sim._q is not None else sim.p
     rows = sum(a.nbytes for a in q.arrays.values())
     if sim._x_build is not None:
@@ -80,7 +80,7 @@ def make_reference_loops(dim: int, kind: int):
 
 def bench_solver(n: int = 30000, steps: int = 40, repeats: int = 5, integrator: str = "predictor_corrector",
                  quiet: bool = False) -> dict:
-    from ...simulation import Simulation
+    from ...solver.simulation import Simulation
     say = (lambda *a: None) if quiet else (lambda *a: print(*a, flush=True))
     n_req = n
     sc = block_scene(n, integrator)

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 from mpi4py import MPI
 
-from mpisph.particles import Particles
+from mpisph.solver.particles import Particles
 
 NAMES = ("gid", "mat", "x", "v", "m", "h", "rho", "S", "boundary", "body")
 

@@ -12,7 +12,7 @@ from mpisph.decomposition import MPIDomain, run_guarded
 from mpisph.decomposition.domain import CommReduce
 from mpisph.decomposition.orb import bisect_boxes, quantize_weights, serial_boxes
 from mpisph.decomposition.slab import serial_slab_boxes, slab_boxes
-from mpisph.particles import Particles
+from mpisph.solver.particles import Particles
 
 
 def same_everywhere(comm, a: np.ndarray) -> bool:

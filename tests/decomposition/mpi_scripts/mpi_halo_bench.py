@@ -10,7 +10,7 @@ import numpy as np
 from mpi4py import MPI
 
 from mpisph.decomposition import MPIDomain, run_guarded
-from mpisph.particles import CORE_FIELDS, Particles
+from mpisph.solver.particles import CORE_FIELDS, Particles
 
 
 def main() -> None:

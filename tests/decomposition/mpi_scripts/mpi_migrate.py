@@ -11,7 +11,7 @@ from mpi_common import allgather_rows, check, make_particles, my_share
 from mpisph.decomposition import MPIDomain, run_guarded
 from mpisph.decomposition.ghosts import owner_of
 from mpisph.exact_sum import exact_sum_local
-from mpisph.particles import Particles
+from mpisph.solver.particles import Particles
 
 
 def same_particles(a: Particles, b: Particles) -> bool:

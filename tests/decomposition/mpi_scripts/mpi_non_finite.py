@@ -14,10 +14,10 @@ from mpisph.decomposition import run_guarded
 def main() -> None:
     from mpi4py import MPI
 
-    from mpisph import scene as scene_mod
+    from mpisph.scene import reader as scene_mod
     from mpisph.app.run import make_domain
     from mpisph.jobs import scene_file
-    from mpisph.simulation import NonFiniteError, Simulation
+    from mpisph.solver.simulation import NonFiniteError, Simulation
 
     gid, step, last = int(sys.argv[1]), int(sys.argv[2]), sys.argv[3] == "1"
     comm = MPI.COMM_WORLD

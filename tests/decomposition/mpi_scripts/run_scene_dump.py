@@ -21,10 +21,10 @@ import time
 
 import numpy as np
 
-from mpisph import scene
+from mpisph.scene import reader as scene
 from mpisph.decomposition import run_guarded
 from mpisph.app.run import make_domain
-from mpisph.simulation import Simulation
+from mpisph.solver.simulation import Simulation
 
 
 def dump(path: str, steps: int, out: str, sets: list[str], comm) -> None:

@@ -13,7 +13,7 @@ import numpy as np
 from mpi4py import MPI
 
 from mpisph.io import write_snapshot
-from mpisph.particles import CORE_FIELDS, Particles
+from mpisph.solver.particles import CORE_FIELDS, Particles
 
 signal.signal(signal.SIGTERM, lambda signum, frame: sys.exit(143))
 comm = MPI.COMM_WORLD

@@ -11,7 +11,7 @@ import numpy as np
 from mpi4py import MPI
 
 from mpisph.io import write_snapshot
-from mpisph.particles import CORE_FIELDS, Particles
+from mpisph.solver.particles import CORE_FIELDS, Particles
 
 comm = MPI.COMM_WORLD
 rank, size = comm.Get_rank(), comm.Get_size()

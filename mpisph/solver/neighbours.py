@@ -13,7 +13,7 @@ import functools
 import numpy as np
 from numba import njit
 
-from .kernels import SUPPORT
+from ..physics.kernels import SUPPORT
 
 
 class NeighbourError(RuntimeError):
@@ -185,7 +185,7 @@ def half_lists(offsets: np.ndarray, index: np.ndarray, gid: np.ndarray, n_own: i
     partners sit near it in memory; turns in Morton order of the cells, with the rows still in gid order, cost
     1.1-1.2x more: benchmarks/README.md). At its turn t,
     row seq[t] meets its partners of later turns, up_idx[up_off[t]:up_off[t+1]], and computes each pair's terms
-    for both of its particles (`mpisph.pair_loop`). An owned row's partners are its full list's of later turns,
+    for both of its particles (`mpisph.solver.pair_loop`). An owned row's partners are its full list's of later turns,
     in that list's order (the wall images, which come after every particle, among them); a ghost's are the owned
     rows whose lists hold it; ghost-ghost pairs are not met. The lists are symmetric (the search radius 2 h_ij +
     pad is), so every pair with an owned particle is met exactly once, at the earlier turn. The order of the

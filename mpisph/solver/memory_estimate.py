@@ -1,21 +1,21 @@
 """How much memory a scene needs per rank, estimated from its specs before any particle is built.
 
-Particle count: `mpisph.shapes.estimated_count`, no lattice built: each body's volume (area in 2D) over the volume
+Particle count: `mpisph.scene.shapes.estimated_count`, no lattice built: each body's volume (area in 2D) over the volume
 per lattice point (dx^d on the cubic lattice, sqrt(3)/2 dx^2 on the triangular one); a box or rectangle is
 counted exactly, lattice row by row.
 
 Bytes (measured on the default scene, 106,431 particles, 3 steps on one rank: peak RSS 389 MB against 208 MB
 after a 251-particle run in the same process, i.e. 1,701 B per particle):
 
-- run state, `STATE_FACTOR` x the bytes of every field of `mpisph.particles.FIELDS` (257 B per particle in 3D,
+- run state, `STATE_FACTOR` x the bytes of every field of `mpisph.solver.particles.FIELDS` (257 B per particle in 3D,
   193 B in 2D) per owned or ghost row: the fields, the integrator's start-of-step copies and rates, and an
   evaluation's stage arrays (pressure, sound speed, 1/rho, volume, correction matrices);
 - neighbour lists, `LIST_FACTOR` x 8 B per neighbour per owned row: the CSR index (int64) and its exact-size copy
-  coexist at the end of a build (`mpisph.neighbours`); the neighbours are the lattice points within the padded
+  coexist at the end of a build (`mpisph.solver.neighbours`); the neighbours are the lattice points within the padded
   search radius (2 h_over_dx + skin h_over_dx dx_max / dx spacings): 80 in the 3D interior at h/dx = 1.3 (75.9
   on average in the measured sphere, whose lists then hold 2 x 8 x 75.9 = 1,214 B per particle, which leaves
   487 B = 1.9 x 257 B for the state: `STATE_FACTOR`; the estimate of the measured run is 402 MB, +3 %);
-- the initial set, which every rank builds whole before keeping its share (`mpisph.simulation`): the built fields
+- the initial set, which every rank builds whole before keeping its share (`mpisph.solver.simulation`): the built fields
   twice (per-body pieces and their concatenation) plus one body's positions: 194 B per particle in 3D, 138 B in
   2D (numpy's peak under tracemalloc);
 - ghosts (halo and wall mirrors): a layer of the search reach on each face of a rank's domain that borders
@@ -32,8 +32,8 @@ import math
 
 import numpy as np
 
-from . import shapes
-from .errors import ConfigError
+from ..scene import shapes
+from ..errors import ConfigError
 from .particles import FIELDS, shape_of
 
 #: run state per row as a multiple of the bytes of every field (see the module docstring)
@@ -60,7 +60,7 @@ def _row_bytes(names, dim: int) -> int:
 
 def neighbours_per_particle(body: dict, scene: dict) -> float:
     """Neighbours of an interior particle of `body`: its lattice points within the padded search radius,
-    2 h + skin h_max (`mpisph.neighbours`), at most numerics.max_neighbours."""
+    2 h + skin h_max (`mpisph.solver.neighbours`), at most numerics.max_neighbours."""
     num = scene["numerics"]
     dx_max = max(b["spacing"] for b in scene["bodies"])
     radius = (2.0 + num["skin"] * dx_max / body["spacing"]) * num["h_over_dx"]  # spacings
@@ -129,5 +129,5 @@ def check_memory(scene: dict, n_ranks: int, nodes: list | None = None, available
         raise ConfigError(f"scene {scene['scene']['name']!r}: about {est['particles']:.3g} particles need about "
                           f"{need / GIB:.3g} GiB per rank on {n_ranks} rank(s){on_node}, but "
                           f"{avail / GIB:.3g} GiB is available (MemAvailable): use a coarser spacing, or more "
-                          "nodes (mpisph.memory_estimate)")
+                          "nodes (mpisph.solver.memory_estimate)")
     return est

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from mpisph import neighbours
+from mpisph.solver import neighbours
 
 
 def brute(x, h, n_query):

@@ -2,8 +2,10 @@
 the compiled options exactly as if the scene had never named it."""
 import tomllib
 
-from mpisph import jobs, pipeline, scene
-from mpisph.simulation import initial_particles
+from mpisph import jobs
+from mpisph.solver import pipeline
+from mpisph.scene import reader as scene
+from mpisph.solver.simulation import initial_particles
 
 
 def elastic(**effects):

@@ -11,7 +11,7 @@ The solver never imports mpi4py. It talks to a `Domain`:
   (the owned rows must not have been reordered since `build_halo`). Fields not named stay as they were.
   `arrays`: (name, array) pairs of further C-contiguous float64 arrays with one row per row of `p` (the solver's
   stage arrays), whose ghost rows are overwritten alike, in the same message.
-  Rows appended after the halo (wall mirrors, see `mpisph.walls`) are left to their owner, the solver.
+  Rows appended after the halo (wall mirrors, see `mpisph.solver.walls`) are left to their owner, the solver.
 - `min(x)`, `max(x)`: global reductions of a float (exact, hence rank-count independent); `maxima(xs)`: the
   element-wise global maxima of a few floats in one reduction.
 - `sum(x)`: global sum of a number or an array, for diagnostics and counts only (a float sum's order of
@@ -33,8 +33,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import exact_sum as exact
-from .exact_sum import exact_sum_local
+from .. import exact_sum as exact
+from ..exact_sum import exact_sum_local
 from .particles import Particles
 
 

@@ -13,9 +13,9 @@ import tomllib
 from pathlib import Path
 
 from . import shapes
-from .errors import ConfigError
-from .materials import resolve_material
-from .scene_checks import check_scene
+from ..errors import ConfigError
+from ..materials import resolve_material
+from .checks import check_scene
 
 INF = math.inf
 
@@ -32,11 +32,11 @@ SCHEMA: dict[str, dict] = {
 BODY_SCHEMA = {"name": "", "shape": "", "material": "", "center": None, **shapes.KEYS, "spacing": 0.0,
                "lattice": "cubic", "velocity": None, "angular_velocity": 0.0, "boundary_bottom": 0.0,
                "boundary_sides": 0.0, "n_particles": 0,
-               # the initial filling factor as a field of position (`mpisph.initial_fields`; 0 / "": homogeneous)
+               # the initial filling factor as a field of position (`mpisph.scene.initial_fields`; 0 / "": homogeneous)
                "phi_std": 0.0, "phi_correlation_length": 0.0, "phi_seed": 0, "phi_file": ""}
 WALL_SCHEMA = {"axis": "z", "position": 0.0, "side": "below", "slip": True, "adhesion": False, "friction": 0.0,
                "alpha": 0.0}
-#: body shapes and lattice kinds allowed in each dimension (`mpisph.shapes`)
+#: body shapes and lattice kinds allowed in each dimension (`mpisph.scene.shapes`)
 SHAPES = {d: shapes.names(d) for d in (2, 3)}
 LATTICES = {d: shapes.lattice_names(d) for d in (2, 3)}
 CHOICES = {
@@ -64,7 +64,7 @@ RANGES = {
 def schema() -> tuple[dict, dict, set]:
     """(sections, choices, positive keys) of a scene: the fixed ones above, and from the effect registry
     (`mpisph.effects`) the [effects] switches and each effect's own parameter table."""
-    from . import effects
+    from .. import effects
     sections: dict = {}
     choices, positive = dict(CHOICES), set(POSITIVE)
     for sec, keys in SCHEMA.items():
@@ -147,7 +147,7 @@ def resolve(raw: dict, source: str = "<scene>") -> dict:
     dim = out["scene"]["dim"]
     if dim not in (2, 3):
         raise ConfigError(f"scene.dim = {dim!r}: allowed 2 or 3")
-    from . import effects
+    from .. import effects
     for e in effects.REGISTRY:  # each effect completes its own table (defaults that depend on the dimension)
         if e.name in out:
             out[e.name] = e.resolve(out[e.name], dim)
@@ -288,7 +288,7 @@ def _resolve_wall(i: int, spec: dict, dim: int) -> dict:
 
 def check_effects(s: dict) -> None:
     """Reject effect combinations that need something the scene lacks: each effect's own checks."""
-    from .pipeline import check_effects as by_effect
+    from ..effects import check_effects as by_effect
     by_effect(s)
 
 

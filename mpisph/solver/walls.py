@@ -12,7 +12,7 @@ on the particles' side, the mirrors a rank needs are images of particles it alre
 
 Contact (default `adhesion = false`): a rigid target pushes and never pulls. The solver sums each wall's mirror
 terms apart and keeps them only for a particle the wall pushes (normal acceleration a_n > 0, see
-`mpisph.pair_loop`); `adhesion = true` keeps every mirror term, so the target holds the body with the body's own
+`mpisph.solver.pair_loop`); `adhesion = true` keeps every mirror term, so the target holds the body with the body's own
 tensile strength (the symmetric two-body collision of seed 5.1.1). Optional Coulomb friction (`friction` = mu_f)
 acts after each step on particles in contact: |dv_t| = min(|v_t|, mu_f a_n dt) against the sliding velocity.
 A wall's `alpha` puts Monaghan-Gingold viscosity on the particles within reach of its mirrors (`viscosity =
@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .fieldspec import MIRROR_COPY, MIRROR_TENSOR, MIRROR_VECTOR, shape_of
+from ..fieldspec import MIRROR_COPY, MIRROR_TENSOR, MIRROR_VECTOR, shape_of
 from .particles import FIELDS, Particles, row_views
 
 GID_BIT = 40  # mirror ids: gid | 2^(GID_BIT + k) for wall k (global ids stay below 2^40)
@@ -166,7 +166,7 @@ COPY, POSITION, VELOCITY, STRESS, VECTOR = MIRROR_COPY, 1, 2, MIRROR_TENSOR, MIR
 
 def mirror_kind(name: str) -> int:
     """How the mirror row of field `name` follows its source: the position and the velocity by the wall's rules,
-    any other field by its declared shape (`mpisph.particles.FIELDS`); `_transform` spells out the same rules in
+    any other field by its declared shape (`mpisph.solver.particles.FIELDS`); `_transform` spells out the same rules in
     numpy."""
     if name == "x":
         return POSITION

@@ -125,7 +125,7 @@ class Separated(Stop):
 
     def start(self, sim, diagnostic=None) -> None:
         if diagnostic is None or not hasattr(diagnostic, "contact_times"):
-            from .errors import ConfigError
+            from ..errors import ConfigError
             raise ConfigError("stop rule 'separated': needs diagnostics.kind = 'bounce' (its contact times say "
                               "when the bodies separate)")
         self._diag = diagnostic

@@ -14,11 +14,11 @@ Three compiled loops per frozen `Options` (`make_loops`, cached in memory and by
 All three are compiled without numba's reference counting (they allocate nothing; see `work_arrays`).
 - `prepare(n_own, st)`: the owned rows: p (Pa) and c (m/s) from the EOS, 1/rho and V = m/rho, then the
   effects' `prepare` terms (stage deviator, von Mises, artificial stress tensor); the ghosts get theirs from
-  their owners (`mpisph.solver`);
+  their owners (`mpisph.solver.local_solver`);
 - `rates(n_own, st, ...)`: the owned rows' rates, each pair once;
 - `strain_rates(n_own, st, ...)`: continuity and the velocity-gradient terms alone (leapfrog's second half).
 
-Each pair once (`mpisph.neighbours.half_lists`): the rows (owned and halo ghosts) take turns in ascending global
+Each pair once (`mpisph.solver.neighbours.half_lists`): the rows (owned and halo ghosts) take turns in ascending global
 id, and at its turn a row meets its partners of higher id. A pair's terms are computed once, in that canonical
 orientation (i the lower id, dx = x_i - x_j, dv = v_i - v_j, grad W_ij = f dx), and added to both particles'
 sums: the momentum terms with opposite signs and the partner's mass (i gets m_j F, j gets -m_i F), the continuity
@@ -59,12 +59,12 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from .effects import (IRHO, MAT, P, RHO, SEQ, TABLE, UP_IDX, UP_OFF, VOL, WALL_OF, WALL_TAB, Build, C, H, M, V,
-                      X, by_name)
-from .effects.compose import compose, stable, term
+from ..effects import (IRHO, MAT, P, RHO, SEQ, TABLE, UP_IDX, UP_OFF, VOL, WALL_OF, WALL_TAB, Build, C, H, M, V, X,
+                       by_name)
+from ..effects.compose import compose, stable, term
 from .loop_compiler import NoAliasCompiler
-from .kernels import SUPPORT, dw_dr, dw_shape, norm, w, w_shape
-from .physics.eos import p_wave_speed, pressure
+from ..physics.kernels import SUPPORT, dw_dr, dw_shape, norm, w, w_shape
+from ..physics.eos import p_wave_speed, pressure
 
 #: LLVM flags for the pair loop: fused multiply-add and reciprocal multiplication only (no NaN/inf
 #: assumptions: Sigma is +inf at phi2 and non-finite values must stay detectable). The code is the same on

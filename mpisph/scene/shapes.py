@@ -3,7 +3,7 @@
 For each shape (sphere and box in 3D; circle, rectangle and ring in 2D) a `Shape` in `SHAPES` gives its scene
 keys and their checks, its lattice points, volume (area in 2D, m^d), material extent, the region the gap to
 another body is measured on, and its particle count estimated without building the lattice. Module functions take
-a resolved body spec (`mpisph.scene`) and ask the body's shape.
+a resolved body spec (`mpisph.scene.reader`) and ask the body's shape.
 
 Lattices (`LATTICES`): 'cubic' (square in 2D, simple cubic in 3D; cell volume dx^d) and 'triangular' (2D: rows
 sqrt(3)/2 dx apart, odd rows shifted by dx / 2; cell area sqrt(3)/2 dx^2). On both the nearest neighbours lie one
@@ -25,11 +25,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import ConfigError
+from ..errors import ConfigError
 
 #: round-off (relative, in spacings) allowed where a lattice point meets a length
 EPS = 1e-9
-#: the scene keys (with their defaults) that the shapes read; every body has them (`mpisph.scene.BODY_SCHEMA`)
+#: the scene keys (with their defaults) that the shapes read; every body has them (`mpisph.scene.reader.BODY_SCHEMA`)
 KEYS = {"radius": 0.0, "inner_radius": 0.0, "size": None}
 #: those of KEYS that are lengths (m) on every body, whatever its shape
 LENGTH_KEYS = ("radius", "inner_radius")

@@ -4,7 +4,7 @@ A `Particles` object holds one numpy array per field; the first axis is the part
 rows are the particles this rank owns; rows `n_local:` are ghosts (halo copies from other ranks or mirror
 images at walls), whose contents are valid only for the fields the domain layer last refreshed.
 
-Which fields exist is decided by the scene's effects (`mpisph.pipeline`): a switched-off effect allocates
+Which fields exist is decided by the scene's effects (`mpisph.solver.pipeline`): a switched-off effect allocates
 nothing. Each effect declares its own fields (`Effect.field_specs`); this module declares the core's. Units are
 SI. In 2D, mass is per unit length (kg/m) and density stays kg/m^3.
 """
@@ -15,8 +15,8 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from .fieldspec import SCALAR, VECTOR, FieldSpec, Shape
-from .fieldspec import shape_of as _shape
+from ..fieldspec import SCALAR, VECTOR, FieldSpec, Shape
+from ..fieldspec import shape_of as _shape
 
 #: the core's fields (every effect's own are in its module)
 _SPECS = [
@@ -50,7 +50,7 @@ class _Fields(Mapping):
         self._cache = (None, CORE_SPECS)
 
     def _all(self) -> dict:
-        from .effects import REGISTRY
+        from ..effects import REGISTRY
         key = tuple(id(e) for e in REGISTRY)
         if self._cache[0] != key:
             specs = dict(CORE_SPECS)

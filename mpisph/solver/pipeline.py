@@ -2,7 +2,7 @@
 the compiled options, the fields to allocate, the fields the integrator advances, the fields and stage arrays the
 pair terms read on ghost rows, where each effect's arrays, scratch and parameters sit, and the scalar parameters
 themselves. (The halo fields of an effect's own stage travel with its compiled stage:
-`mpisph.pair_loop.make_loops`.)
+`mpisph.solver.pair_loop.make_loops`.)
 
 Only what the scene enables is built: an effect that is off is absent from `Options` (its code is not compiled
 in), allocates no field and adds nothing to the halo exchange.
@@ -13,14 +13,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import effects, kernels
-from .fieldspec import SCALAR, is_shape, shape_of
-from .effects import CORE
-from .materials import material_table
+from .. import effects
+from ..physics import kernels
+from ..fieldspec import SCALAR, is_shape, shape_of
+from ..effects import CORE
+from ..materials import material_table
 from .pair_loop import Options
 from .particles import CORE_FIELDS, FIELDS
 
-#: the integrated fields whose rates the core's loops compute (`mpisph.solver.Derivatives`)
+#: the integrated fields whose rates the core's loops compute (`mpisph.solver.local_solver.Derivatives`)
 CORE_RATES = ("x", "v", "rho", "S")
 #: the core's stage arrays (one row per particle, computed by `prepare`): p (Pa), c (m/s), 1/rho (m^3/kg), V (m^3)
 CORE_STAGE_ARRAYS = {"pressure": SCALAR, "c": SCALAR, "irho": SCALAR, "vol": SCALAR}
@@ -120,10 +121,3 @@ def build(scene: dict) -> Pipeline:
                     tuple(stages))
 
 
-def check_effects(scene: dict) -> None:
-    """Each effect's combination checks: `check` when it is on, `check_off` when it is off."""
-    for e in effects.REGISTRY:
-        if e.enabled(scene):
-            e.check(scene)
-        else:
-            e.check_off(scene)

@@ -1,10 +1,10 @@
-"""Wall mirrors (mpisph.walls): the compiled refresh of float fields follows the same reflection rules as the
+"""Wall mirrors (mpisph.solver.walls): the compiled refresh of float fields follows the same reflection rules as the
 numpy path that builds the mirrors, bit for bit, for walls that also mirror each other's images."""
 import numpy as np
 import pytest
 
-from mpisph.particles import Particles
-from mpisph.walls import Walls
+from mpisph.solver.particles import Particles
+from mpisph.solver.walls import Walls
 
 FIELDS = ("gid", "mat", "x", "v", "m", "h", "rho", "S")
 

@@ -9,11 +9,11 @@ rows, then one refresh that sends the ghosts what the pair terms read there (`Pi
 v, and the prepared `Pipeline.ghost_arrays`, e.g. p, 1/rho, V and the limited deviator) and mirrors them on the
 walls' images; the effects' stages before the pair loop (e.g. `contact_alpha`), each followed by the refresh on
 ghosts and wall mirrors of the fields it declares; the pair loop; and the rigid-body projection. Which stages
-exist is decided once, from the scene (`mpisph.pipeline`, from `mpisph.effects`).
+exist is decided once, from the scene (`mpisph.solver.pipeline`, from `mpisph.effects`).
 
 A ghost's prepared values are its owner's: the same function of the same row, so the same bits as if the ghost
 had computed them, and no rank evaluates the EOS of a particle it does not own. A wall image's are its source's,
-reflected as the stage array's kind says (`mpisph.walls`). Stage-array rows that no refresh writes stay NaN.
+reflected as the stage array's kind says (`mpisph.solver.walls`). Stage-array rows that no refresh writes stay NaN.
 """
 from __future__ import annotations
 
@@ -23,15 +23,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import neighbours
-from .materials import RIGID as _RIGID
+from ..materials import RIGID as _RIGID
 from .pair_loop import make_loops, state, work_arrays
-from .fieldspec import is_shape, shape_of
+from ..fieldspec import is_shape, shape_of
 from .particles import row_views
 from .pipeline import CORE_STAGE_ARRAYS
 from .rigid import rigid_accelerations
 from .walls import GID_BIT
 
-MIRROR_GID = 1 << GID_BIT  # a wall image's id is at least this (`mpisph.walls`)
+MIRROR_GID = 1 << GID_BIT  # a wall image's id is at least this (`mpisph.solver.walls`)
 
 
 @dataclass
@@ -206,7 +206,7 @@ class Step:
 
 
 class LocalSolver:
-    """Evaluates the right-hand side for one frozen set of effects (see `mpisph.pipeline.Pipeline`)."""
+    """Evaluates the right-hand side for one frozen set of effects (see `mpisph.solver.pipeline.Pipeline`)."""
 
     def __init__(self, pipeline, table: np.ndarray):
         self.pl = pipeline

@@ -1,4 +1,4 @@
-"""The pair loops compiled with `noalias` (mpisph.loop_compiler): the promise holds, and the results are those of
+"""The pair loops compiled with `noalias` (mpisph.solver.loop_compiler): the promise holds, and the results are those of
 numba's default pipeline to rounding.
 
 `noalias` tells LLVM that no argument's memory overlaps another's. Where that were false the compiled loop could
@@ -15,10 +15,10 @@ import numpy as np
 import pytest
 from numba import njit
 
-from mpisph import scene as scene_mod
+from mpisph.scene import reader as scene_mod
 from mpisph.jobs import scene_file
-from mpisph.pair_loop import FAST, work_arrays
-from mpisph.simulation import Simulation
+from mpisph.solver.pair_loop import FAST, work_arrays
+from mpisph.solver.simulation import Simulation
 
 
 def _evaluated(job: str, steps: int = 1, overrides=()):

@@ -1,11 +1,11 @@
-"""Initial filling-factor fields (mpisph.initial_fields): a function of position only; the Gaussian field has the
+"""Initial filling-factor fields (mpisph.scene.initial_fields): a function of position only; the Gaussian field has the
 stated mean, spread and correlation; the grid field interpolates a measured map exactly where it is linear."""
 import math
 
 import numpy as np
 import pytest
 
-from mpisph.initial_fields import GaussianField, GridField, clip
+from mpisph.scene.initial_fields import GaussianField, GridField, clip
 
 
 def grid(n, step, dim=2):

@@ -15,7 +15,7 @@ leapfrog (drift-kick-drift, 1 full rate evaluation and 1 strain-rate pass per st
   The time step comes from the previous evaluation. An effect's integrated fields (`Effect.rates`) are advanced
   with their rates at x*, as v is.
 
-Both finish a step of every rigid body with an exact rigid motion (`mpisph.rigid.rigidify`).
+Both finish a step of every rigid body with an exact rigid motion (`mpisph.solver.rigid.rigidify`).
 """
 from __future__ import annotations
 

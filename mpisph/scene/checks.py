@@ -2,7 +2,7 @@
 at bodies that exist, a projectile that approaches its target, a kernel that reaches its neighbours, a time step
 and materials that do what they say.
 
-Extents, regions and their bands come from the body specs (`mpisph.shapes`; no particles are built): a box's
+Extents, regions and their bands come from the body specs (`mpisph.scene.shapes`; no particles are built): a box's
 material extent is exact, a round body's material surface lies within half a spacing (its band) of its radii.
 Hence:
 
@@ -24,8 +24,8 @@ import warnings
 
 import numpy as np
 
-from .errors import ConfigError
-from .kernels import SUPPORT
+from ..errors import ConfigError, SceneWarning
+from ..physics.kernels import SUPPORT
 from .shapes import band, body_gap, extent, lattice_of
 
 #: relative round-off allowed on every distance comparison
@@ -34,10 +34,6 @@ TOL = 1e-9
 COURANT_TESTED = 0.5
 #: smallest and largest h/dx of the accuracy studies (docs/ACCURACY.md, "Smoothing length h/dx": 1.2, 1.3, 1.5)
 H_OVER_DX_TESTED = (1.2, 1.5)
-
-
-class SceneWarning(UserWarning):
-    """A scene that may not be what the user meant (one line, naming the bodies)."""
 
 
 def check_overlaps(bodies: list[dict]) -> None:
@@ -140,8 +136,8 @@ def check_kernel_reach(scene: dict) -> None:
     H_OVER_DX_TESTED.
 
     The bound: a particle of a body with spacing dx has h = h_over_dx dx, and its kernel (every kernel of
-    `mpisph.kernels`) is zero from r = SUPPORT h = 2 h on. Its nearest lattice neighbours lie `Lattice.nearest` dx
-    away (one spacing on the cubic and on the triangular lattice, `mpisph.shapes`). Unless SUPPORT h_over_dx >
+    `mpisph.physics.kernels`) is zero from r = SUPPORT h = 2 h on. Its nearest lattice neighbours lie `Lattice.nearest` dx
+    away (one spacing on the cubic and on the triangular lattice, `mpisph.scene.shapes`). Unless SUPPORT h_over_dx >
     nearest, they get neither kernel weight nor gradient: the particle has no neighbour in its own body and feels
     no pressure or stress from it. So h_over_dx must exceed nearest / SUPPORT = 0.5 (both lattices).
     """
@@ -188,7 +184,7 @@ PHI_CORRELATION_MIN_H = 2.0
 def check_phi_fields(scene: dict) -> None:
     """Warn where a body's random filling-factor field varies on a scale below PHI_CORRELATION_MIN_H h: the
     kernel averages over 2 h, so a finer field is smoothed away by the SPH sums and the aggregate changes with
-    resolution (`mpisph.initial_fields`)."""
+    resolution (`mpisph.scene.initial_fields`)."""
     hdx = scene["numerics"]["h_over_dx"]
     for b in scene["bodies"]:
         h = hdx * b["spacing"]

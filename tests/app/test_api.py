@@ -8,7 +8,9 @@ import numpy as np
 import pytest
 
 import mpisph
-from mpisph import jobs, scene, stop
+from mpisph import jobs
+from mpisph.scene import reader as scene
+from mpisph import stop  # the public name (mpisph.solver.stop)
 from mpisph.errors import ConfigError
 from mpi_helpers import ROOT, checked, run_python
 
@@ -123,7 +125,7 @@ def test_a_local_rule_stops_every_rank_on_the_same_step(mpi, tmp_path):
     script = tmp_path / "one_rank.py"
     script.write_text(
         "import sys, mpisph\nfrom mpisph import stop\n"
-        f"sys.path.insert(0, {str(ROOT / 'tests')!r})\n"
+        f"sys.path.insert(0, {str(ROOT / 'tests')!r}); sys.path.insert(0, {str(ROOT / 'tests' / 'app')!r})\n"
         "from test_api import _small\n"
         "r = mpisph.run(_small(), 'out', stop=stop.when(lambda sim: sim.domain.rank == 1 and sim.step >= 7))\n"
         "print('rank', r.simulation.domain.rank, 'step', r.simulation.step, r.stopped_by, flush=True)\n")
@@ -141,7 +143,7 @@ def test_import_mpisph_loads_no_mpi():
 def test_a_measured_map_travels_with_the_scene(tmp_path):
     """A body's filling factor given as arrays: saved as TOML plus the data file it names, read back the same,
     and the run's folder holds both (scene.toml names the copy beside it)."""
-    from mpisph.initial_fields import GridField
+    from mpisph.scene.initial_fields import GridField
     vals = np.linspace(0.14, 0.18, 5)[:, None, None] * np.ones((5, 5, 5))  # phi rising along x
     g = GridField(vals, (-0.6e-3, -0.6e-3, -0.05e-3), 0.3e-3)
     s = _small()
@@ -153,7 +155,7 @@ def test_a_measured_map_travels_with_the_scene(tmp_path):
     assert again["bodies"][0]["phi_file"] == str((tmp_path / "scene" / "default_aggregate_phi.npz").resolve())
     res = mpisph.run(s, tmp_path / "run", stop=stop.after_steps(2))
     x, rho = res.particles()["x"], res.particles()["rho"]
-    from mpisph.geometry import build_bodies
+    from mpisph.scene.geometry import build_bodies
     built = build_bodies(again)
     assert np.array_equal(built["rho"], g.value(built["x"]) * 2000.0)  # phi rho_s, from the map
     assert np.corrcoef(x[:, 0], rho)[0, 1] > 0.9  # denser where the map says (after 2 steps)
@@ -162,8 +164,8 @@ def test_a_measured_map_travels_with_the_scene(tmp_path):
 
 
 def test_random_field_keys(tmp_path):
-    from mpisph.geometry import build_bodies
-    from mpisph.scene_checks import SceneWarning
+    from mpisph.scene.geometry import build_bodies
+    from mpisph.errors import SceneWarning
     s = _small().set("bodies.aggregate.phi_std", 0.01).set("bodies.aggregate.phi_correlation_length", 3.0e-4)
     phi = build_bodies(s.resolve())["rho"] / 2000.0
     # one draw over a body ~3 correlation lengths across: its spread is below the field's, its mean near phi0

@@ -3,7 +3,7 @@
 dt = min_i ( C h_i / c_i,  f_a sqrt(h_i / |a_i|),  dt_max,  (skin h_max / 2 - d) / v_max,  the effects' limits )
 with c_i the P-wave speed (courant limit), the acceleration limit, and a term that keeps every particle within
 skin h_max / 2 of its position at the last build of the halo and the lists (d: the largest displacement since
-that build at the start of the step, 0 right after it; `mpisph.simulation`). An enabled effect adds its own
+that build at the start of the step, 0 right after it; `mpisph.solver.simulation`). An enabled effect adds its own
 limit through `Effect.dt_limit` (the viscosity's: h_i / (c_i + 1.2 (alpha_i c_i + beta_i max_j |mu_ij|))).
 A step below `dt_min` stops the run with a message naming the limiting particle (by gid) and what limited it.
 """

@@ -1,11 +1,12 @@
-"""The memory estimate (mpisph.memory_estimate): the particle count of each shape against the built lattice,
+"""The memory estimate (mpisph.solver.memory_estimate): the particle count of each shape against the built lattice,
 and a refusal in one line of what exceeds the available memory."""
 import pytest
 
-from mpisph import jobs, scene
-from mpisph.geometry import build_bodies
+from mpisph import jobs
+from mpisph.scene import reader as scene
+from mpisph.scene.geometry import build_bodies
 from mpisph.errors import ConfigError
-from mpisph.memory_estimate import GIB, check_memory, estimate, estimate_particles, neighbours_per_particle
+from mpisph.solver.memory_estimate import GIB, check_memory, estimate, estimate_particles, neighbours_per_particle
 
 
 @pytest.mark.parametrize("name", ["default", "bead_drop_2d_reduced", "fragmentation"])

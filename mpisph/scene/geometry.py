@@ -1,4 +1,4 @@
-"""Initial particle sets of the scene's bodies: each body's lattice (`mpisph.shapes`: points carved to its
+"""Initial particle sets of the scene's bodies: each body's lattice (`mpisph.scene.shapes`: points carved to its
 shape, and the volume per point) placed at its centre, with its velocity, mass, h, density and flags.
 
 Particle mass m = rho_init * cell volume (kg, or kg/m in 2D), h = h_over_dx * dx (m). Global ids are assigned
@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .materials import reference_density
+from ..materials import reference_density
 from .shapes import lattice_points
 
 
@@ -42,7 +42,7 @@ def initial_velocity(body: dict, rel: np.ndarray) -> np.ndarray:
 
 
 def phi_field(body: dict, mat: dict):
-    """The body's initial filling-factor field (`mpisph.initial_fields`), or None for a homogeneous body."""
+    """The body's initial filling-factor field (`mpisph.scene.initial_fields`), or None for a homogeneous body."""
     from .initial_fields import GaussianField, GridField
     if body["phi_std"] > 0:
         return GaussianField(mat["phi0"], body["phi_std"], body["phi_correlation_length"], body["phi_seed"])
@@ -67,7 +67,7 @@ def initial_density(body: dict, mat: dict, x: np.ndarray) -> np.ndarray:
     if n_clipped:
         import warnings
 
-        from .scene_checks import SceneWarning
+        from ..errors import SceneWarning
         warnings.warn(f"bodies.{body['name']}: {n_clipped} of {len(x)} particles' initial filling factor clipped to "
                       f"[phi1 = {mat['phi1']:g}, {PHI_MAX:g}]", SceneWarning, stacklevel=2)
     return phi * mat["rho_s"]

@@ -1,4 +1,4 @@
-"""Scene checks (mpisph.scene_checks): overlapping bodies, bodies in or beyond a wall, diagnostics that cannot see
+"""Scene checks (mpisph.scene.checks): overlapping bodies, bodies in or beyond a wall, diagnostics that cannot see
 an impact, a kernel too short for its lattice; every shipped and test scene still validates without a warning."""
 import re
 import tomllib
@@ -8,14 +8,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mpisph import diagnostics, jobs, scene
+from mpisph import diagnostics, jobs
+from mpisph.scene import reader as scene
 from mpisph.app import cli
 from mpisph.errors import ConfigError
-from mpisph.kernels import SUPPORT
-from mpisph.scene_checks import H_OVER_DX_TESTED, SceneWarning
-from mpisph.shapes import Region, gap
+from mpisph.physics.kernels import SUPPORT
+from mpisph.scene.checks import H_OVER_DX_TESTED, SceneWarning
+from mpisph.scene.shapes import Region, gap
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 DX = 1.0e-4  # m
 R = 5.0e-4  # m: 5 spacings
 

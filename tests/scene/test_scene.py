@@ -3,7 +3,8 @@ import tomllib
 
 import pytest
 
-from mpisph import jobs, scene
+from mpisph import jobs
+from mpisph.scene import reader as scene
 from mpisph.errors import ConfigError
 
 

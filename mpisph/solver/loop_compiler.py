@@ -5,7 +5,7 @@ that a store through one data pointer may change what another points to. In the 
 sum (dv_i/dt, the velocity gradient, the correction matrix) would then force x_i, v_i, S_i, p_i ... to be
 read again from memory for the next pair. The loops write only arrays that no other argument overlaps: the
 derivatives (allocated for each evaluation), the stage arrays and the work buffers (the evaluation's own, kept
-between list rebuilds: `mpisph.solver.Evaluation`); the particle fields are only read. Saying so to LLVM (the `noalias` attribute, which numba sets for its own
+between list rebuilds: `mpisph.solver.local_solver.Evaluation`); the particle fields are only read. Saying so to LLVM (the `noalias` attribute, which numba sets for its own
 parallel kernels but offers no `njit` option for) keeps those values in registers. LLVM then fuses some other
 multiply-adds (the loops' `contract` flag allows it), so results differ from an aliasing build in the last bits
 and only there (tests/test_loop_compiler.py); every rank runs the same code, so they stay identical on any rank

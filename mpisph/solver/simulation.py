@@ -13,9 +13,9 @@ d, and the largest speed, v_max, are reduced over all ranks (every rank decides 
 lists are rebuilt when the budget left, skin h_max / 2 - d, is below 1.25 v_max dt (dt of the previous step, or
 of this one where the integrator knows it already, as leapfrog does). Otherwise the same owned
 rows, ghosts, mirrors and lists serve, and the time step is held below (skin h_max / 2 - d) / v_max
-(`mpisph.timestep`), so the budget also covers the step's own motion. Between rebuilds the ghosts and mirrors
+(`mpisph.solver.timestep`), so the budget also covers the step's own motion. Between rebuilds the ghosts and mirrors
 change only where an evaluation sends them what its pair terms read (after `prepare` on the owned rows:
-`mpisph.solver`); constant fields (gid, m, h, mat, ...) travelled with the build, and fields read on owned rows
+`mpisph.solver.local_solver`); constant fields (gid, m, h, mat, ...) travelled with the build, and fields read on owned rows
 only (rho0', K, rho_c+-, S, work) stay home.
 Right after a build (d = 0) that limit is skin h_max / (2 v_max), the limit of a run that rebuilds every step
 (`numerics.verlet = false`). A snapshot stores the positions of the last build (`x_build`); a run resumed from
@@ -32,13 +32,15 @@ import time
 import numpy as np
 from numba import njit
 
-from . import geometry, kernels, pipeline
-from .effects import Effect, exports
+from ..scene import geometry
+from ..physics import kernels
+from . import pipeline
+from ..effects import Effect, exports
 from .domain import SerialDomain
 from .integrators import INTEGRATORS
 from .neighbours import NeighbourError
 from .particles import Particles
-from .solver import LocalSolver
+from .local_solver import LocalSolver
 from .timestep import global_step
 from .walls import Walls
 
@@ -84,7 +86,7 @@ class NonFiniteError(RuntimeError):
 
 def compile_scene(scene: dict):
     """The first stage of a `Simulation`: the scene's pipeline (its enabled effects, fields, stage arrays and the
-    composed loops, `mpisph.pipeline.build`)."""
+    composed loops, `mpisph.solver.pipeline.build`)."""
     return pipeline.build(scene)
 
 
@@ -144,7 +146,7 @@ class Simulation:
         #: the enabled effects' event counts (Effect.counters), by effect name: this rank's share
         self.counts = {e.name: np.zeros(len(e.counters), dtype=np.int64)
                        for e, _ in self.pl.effect_options() if e.counters}
-        #: the enabled effects' time-step limits (Effect.dt_limit), for mpisph.timestep
+        #: the enabled effects' time-step limits (Effect.dt_limit), for mpisph.solver.timestep
         self.dt_limits = tuple((e.name, functools.partial(e.dt_limit, table=self.pl.table, opts=o))
                                for e, o in self.pl.effect_options() if type(e).dt_limit is not Effect.dt_limit)
         self.n_reflected = 0  # particles put back across a wall plane (Walls.keep_inside)
@@ -176,7 +178,7 @@ class Simulation:
                 for name, arr in self.p.arrays.items():
                     q.arrays[name][:n] = arr
             self.timings["halo"] += time.perf_counter() - t0
-            return q  # each evaluation sends the ghosts and mirrors what its pair terms read (`mpisph.solver`)
+            return q  # each evaluation sends the ghosts and mirrors what its pair terms read (`mpisph.solver.local_solver`)
         self.moved = 0.0
         q = self._build()
         self.n_ghost_rows += len(q) - q.n_local
@@ -388,7 +390,7 @@ class Simulation:
     def run(self, t_end: float | None = None, max_steps: int | None = None, callback=None, stop=None,
             every: int = 1, diagnostic=None) -> str:
         """The one step loop: step until `t_end` (s; default the scene's), the step count `max_steps` (counted from
-        step 0 of the run; default the scene's) or the stop rule `stop` (`mpisph.stop`), whichever comes first.
+        step 0 of the run; default the scene's) or the stop rule `stop` (`mpisph.solver.stop`), whichever comes first.
         After every `every`-th step `callback(sim)` is called (an observer; `every` counts from where this call
         started). The stop rule is asked on the steps it asks for, on every rank alike, and its verdict is made
         the same on every rank (reduced unless the rule is collective), so all ranks leave on the same step.

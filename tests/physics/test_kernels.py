@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from mpisph.kernels import CUBIC, CUBIC_TC, WENDLAND_C2, dw_dr, dw_shape, norm, w
+from mpisph.physics.kernels import CUBIC, CUBIC_TC, WENDLAND_C2, dw_dr, dw_shape, norm, w
 
 
 @pytest.mark.parametrize("kind", [CUBIC, WENDLAND_C2])

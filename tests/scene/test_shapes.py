@@ -1,13 +1,13 @@
-"""Body shapes and lattices (mpisph.shapes): lattice points, counts with and without the lattice, volume, extent,
+"""Body shapes and lattices (mpisph.scene.shapes): lattice points, counts with and without the lattice, volume, extent,
 gaps, the nearest-neighbour distance the kernel check relies on, and the registry the scene reads."""
 import math
 
 import numpy as np
 import pytest
 
-from mpisph import scene, shapes
+from mpisph.scene import reader as scene, shapes
 from mpisph.errors import ConfigError
-from mpisph.kernels import SUPPORT
+from mpisph.physics.kernels import SUPPORT
 
 DX = 1.0e-4
 
