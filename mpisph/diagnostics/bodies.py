@@ -33,10 +33,11 @@ class Body:
 
 
 def gid_range(scene: dict, index: int) -> tuple[int, int]:
-    from ..scene.geometry import lattice_points
+    """[first, stop) of the global ids of body `index` (bodies are numbered in scene order, `scene.geometry`)."""
+    from ..scene import shapes
     start = 0
     for i, b in enumerate(scene["bodies"]):
-        n = len(lattice_points(b, scene["scene"]["dim"])[0])
+        n = shapes.count(b, scene["scene"]["dim"])
         if i == index:
             return start, start + n
         start += n
