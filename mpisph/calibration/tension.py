@@ -185,3 +185,228 @@ def run_tension(scene: dict, strain_rate: float = 100.0, grip_layers: int = 2, s
     res.steps = sim.step
     return res
 
+
+
+# ---- the notched bar: dissipated energy per crack area against the fracture energy G_f ---------------------
+@dataclass
+class NotchedResult:
+    """A notched bar pulled until its ligament has failed (SI units; in 2D energies per unit thickness, J/m)."""
+
+    n_ligament: int  # particles across the ligament
+    dx: float  # m
+    h: float  # m
+    ligament: float  # m (2D: its length; 3D: its area in m^2)
+    g_f: float  # J/m^2, the material's fracture energy
+    t_abs: float  # Pa, |T(phi0)|
+    young: float  # Pa, E of the initial moduli
+    l_ch: float  # m, E G_f / T^2
+    n_particles: int = 0
+    steps: int = 0
+    failed: bool = False  # every ligament column holds a failed particle (D = 1)
+    work: float = 0.0  # work done by the grips (J or J/m)
+    kinetic0: float = 0.0  # kinetic energy at the start (the imposed velocity field)
+    kinetic: float = 0.0  # at the end
+    elastic: float = 0.0  # elastic energy at the end
+    dissipated: float = 0.0  # work + kinetic0 - kinetic - elastic
+    g_measured: float = 0.0  # dissipated / ligament (J/m^2)
+    damage_energy: float = 0.0  # sum of V omega: the work the damage took (J or J/m)
+    g_damage: float = 0.0  # damage_energy / ligament (J/m^2); the rest of g_measured is compaction and shear
+    band_width: float = 0.0  # m: volume (area) of the particles with D >= 0.5 over the ligament
+    n_failed: int = 0
+    peak_stress: float = 0.0  # Pa, grip force over the ligament
+    safeguards: dict | None = None
+    columns: dict = field(default_factory=dict)
+
+
+def notched_particles(scene: dict, pl, n_ligament: int, ligament: float, notch_depth: float = 0.2,
+                      notch_height: float = 0.6, length: float = 3.0):
+    """The particles of a double-edge V-notched strip (2D) or plate (3D) on a square lattice: `length` ligaments
+    long along the last axis, n + 2 m columns wide along x (m = round(notch_depth n) notch columns on each side),
+    in 3D round(n / 2) deep along y. The layer count is odd: the middle layer is the symmetry plane. A particle e
+    columns from an edge (e < m) is removed where its distance from the middle layer is at most (notch_height n / 2)
+    (1 - e / m) layers: a V notch notch_height ligaments tall at the edge whose tip, the middle layer and one layer on
+    each side at the last notch column, points at the middle layer. The scene's body gives the material; its spacing and size are
+    replaced (dx = ligament / n). Built by removing particles from a lattice (the body shapes have no notch).
+    Returns (particles, dx, layer, column, ligament measure: m in 2D, m^2 in 3D)."""
+    from ..simulation import initial_particles
+    dim = scene["scene"]["dim"]
+    dx = ligament / n_ligament
+    m_notch = int(round(notch_depth * n_ligament))
+    nx = n_ligament + 2 * m_notch
+    nz = int(round(length * n_ligament))
+    nz += 1 - nz % 2  # odd: the middle plane is a lattice layer, the notches' tips point at it
+    half = 0.5 * notch_height * n_ligament  # the notch's half-height at the edge, in layers
+    ny = max(int(round(n_ligament / 2)), 1) if dim == 3 else 1
+    grid = np.meshgrid(*([np.arange(nx)] + ([np.arange(ny)] if dim == 3 else []) + [np.arange(nz)]),
+                       indexing="ij")
+    idx = np.column_stack([g.ravel() for g in grid])
+    col, lay = idx[:, 0], idx[:, -1]
+    edge = np.minimum(col, nx - 1 - col)  # columns from the nearer edge
+    notch = (edge < m_notch) & (np.abs(lay - (nz - 1) // 2) <= half * (1.0 - edge / max(m_notch, 1)))
+    idx, col, lay = idx[~notch], col[~notch], lay[~notch]
+    x = (idx - 0.5 * (np.array([nx] + ([ny] if dim == 3 else []) + [nz]) - 1)) * dx
+    body = scene["bodies"][0]
+    body["spacing"] = dx
+    body["size"] = [float(v) for v in (np.array([nx] + ([ny] if dim == 3 else []) + [nz]) + 2) * dx]
+    body["center"] = [0.0] * dim
+    body["velocity"] = [0.0] * dim
+    tmpl = initial_particles(scene, pl)
+    if len(tmpl) < len(x):
+        raise ValueError(f"template of {len(tmpl)} particles < {len(x)}")
+    p = tmpl.take(np.arange(len(x)))
+    p.x[:] = x
+    p.v[:] = 0.0
+    p.gid[:] = np.arange(len(x), dtype=np.int64)
+    measure = n_ligament * dx * (ny * dx if dim == 3 else 1.0)
+    return p, dx, lay, col, measure
+
+
+def elastic_energy(n, rho, rho0p, K, S, m, mu_ratio):
+    """Sum of V (p_el^2 / (2K) + S:S / (4 mu)) (J; J/m in 2D), p_el = K (rho/rho0' - 1) the elastic-line pressure,
+    mu = mu_ratio K (Sirono)."""
+    vol = m[:n] / rho[:n]
+    pel = K[:n] * (rho[:n] / rho0p[:n] - 1.0)
+    ss = np.einsum("iab,iab->i", S[:n], S[:n])
+    mu = mu_ratio * K[:n]
+    dev = np.where(mu > 0, ss / (4.0 * np.where(mu > 0, mu, 1.0)), 0.0)
+    return float(np.sum(vol * (pel * pel / (2.0 * K[:n]) + dev)))
+
+
+def run_notched(scene: dict, n_ligament: int, ligament: float = 4.0e-4, strain_rate: float = 20.0,
+                grip_layers: int = 2, strain_end: float = 0.2, max_steps: int = 200_000, notch_depth: float = 0.2,
+                notch_height: float = 0.6, length: float = 3.0) -> NotchedResult:
+    """Pull a double-edge-notched bar (`notched_particles`) at its grips (the `grip_layers` end layers, axial
+    velocity +-edot L0/2, from the homogeneous velocity field v_z = edot (z - z_c) at t = 0) until every column of
+    the ligament holds a failed particle (D = 1), or the grip strain reaches `strain_end`. Energy balance: the
+    grips' work W is what resetting their axial velocity after each step adds to the kinetic energy; the
+    dissipated energy is W + KE_0 - KE - E_el at the end, over the ligament (m in 2D, m^2 in 3D): G_measured."""
+    import copy
+
+    from ..effects.damage import EFFECT as DAMAGE
+    from ..physics.damage import characteristic_length, young_modulus
+    from ..simulation import compile_scene
+
+    _, mat = check_box_scene(scene)
+    if not DAMAGE.enabled(scene):
+        raise ConfigError("effects.damage = false: the notched bar measures the fracture energy; set "
+                          "effects.damage = true")
+    if not isinstance(n_ligament, int) or n_ligament < 2:
+        raise ValueError(f"n_ligament = {n_ligament!r}: must be an integer >= 2")
+    scene = copy.deepcopy(scene)
+    dim = scene["scene"]["dim"]
+    pl = compile_scene(scene)
+    p, dx, lay, col, measure = notched_particles(scene, pl, n_ligament, ligament, notch_depth, notch_height, length)
+    sim = Simulation(scene, particles=p, pl=pl)
+    p = sim.p
+    table = sim.pl.table
+    row = table[p.mat[0]]
+    phi0 = float(p.rho[0]) / mat["rho_s"]
+    t_abs = -float(tensile_strength(phi0, row))
+    K0 = float(p.K[0])
+    young = young_modulus(K0, mat["mu_ratio"] * K0)
+    g_f = float(mat["fracture_energy"])
+    res = NotchedResult(n_ligament, dx, float(p.h[0]), measure, g_f, t_abs, young,
+                        characteristic_length(young, g_f, t_abs), n_particles=len(p))
+    n_layers = int(lay.max()) + 1
+    lay_of = dict(zip(p.gid.tolist(), lay.tolist()))
+    lig_cols = sorted(set(col[lay == n_layers // 2].tolist()))  # the ligament's columns (the notch's layer)
+    col_of = dict(zip(p.gid.tolist(), col.tolist()))
+    length0 = float(np.mean(p.x[lay >= n_layers - grip_layers, -1]) - np.mean(p.x[lay < grip_layers, -1]))
+    v_grip = 0.5 * strain_rate * length0
+    x_c = 0.5 * (p.x.min(axis=0) + p.x.max(axis=0))
+    p.v[:, -1] = strain_rate * (p.x[:, -1] - x_c[-1])
+
+    def grips(q):
+        lay_q = np.fromiter((lay_of[g] for g in q.gid[:q.n_local].tolist()), dtype=np.int64, count=q.n_local)
+        return lay_q < grip_layers, lay_q >= n_layers - grip_layers
+
+    def impose(q) -> float:
+        """Set the grips' axial velocity; returns the kinetic energy that added (the grips' work)."""
+        bottom, top = grips(q)
+        before = float(np.sum(q.m[:q.n_local][bottom | top] * q.v[:q.n_local][bottom | top, -1] ** 2))
+        q.v[:q.n_local][bottom, -1] = -v_grip
+        q.v[:q.n_local][top, -1] = v_grip
+        after = float(np.sum(q.m[:q.n_local][bottom | top]) * v_grip ** 2)
+        return 0.5 * (after - before)
+
+    impose(p)
+    res.kinetic0 = 0.5 * float(np.sum(p.m * np.sum(p.v * p.v, axis=1)))
+
+    def failed(q) -> bool:
+        n = q.n_local
+        broken = q.gid[:n][q.damage[:n] >= 1.0]
+        cols = {col_of[g] for g in broken.tolist()}
+        return all(c in cols for c in lig_cols)
+
+    state = {"work": 0.0}
+
+    def step(s):
+        q = s.p
+        n = q.n_local
+        if s.last_rates is not None:
+            bottom, top = grips(q)
+            a = s.last_rates.dvdt[:n, -1]
+            f = 0.5 * (float(np.sum(q.m[:n][bottom] * a[bottom])) - float(np.sum(q.m[:n][top] * a[top])))
+            res.peak_stress = max(res.peak_stress, f / measure)
+            res.columns.setdefault("t", []).append(s.t)
+            res.columns.setdefault("stress", []).append(f / measure)
+            res.columns.setdefault("work", []).append(state["work"])
+        state["work"] += impose(q)
+
+    def ended(s) -> bool:
+        q = s.p
+        zb = float(np.mean(q.x[:q.n_local][grips(q)[0], -1]))
+        zt = float(np.mean(q.x[:q.n_local][grips(q)[1], -1]))
+        return failed(q) or (zt - zb) / length0 - 1.0 >= strain_end
+
+    sim.run(t_end=math.inf, max_steps=max_steps, callback=step, stop=When(ended, name="failed"))
+    q = sim.p
+    n = q.n_local
+    res.steps = sim.step
+    res.failed = failed(q)
+    res.work = state["work"]
+    res.kinetic = 0.5 * float(np.sum(q.m[:n] * np.sum(q.v[:n] * q.v[:n], axis=1)))
+    res.elastic = elastic_energy(n, q.rho, q.rho0p, q.K, q.S, q.m, mat["mu_ratio"])
+    res.dissipated = res.work + res.kinetic0 - res.kinetic - res.elastic
+    res.g_measured = res.dissipated / measure
+    vol = q.m[:n] / q.rho[:n]
+    res.damage_energy = float(np.sum(vol * q.damage_work[:n]))
+    res.g_damage = res.damage_energy / measure
+    res.band_width = float(np.sum(vol[q.damage[:n] >= 0.5])) / measure
+    res.n_failed = int(np.sum(q.damage[:n] >= 1.0))
+    res.safeguards = {**sirono_counts(sim), "damage_failed": sim.count("damage_failed"),
+                      "damage_snap_back_guarded": sim.count("damage_snap_back_guarded")}
+    return res
+
+
+def notched_table(scene: dict, resolutions=(5, 10, 20), **kw) -> list[NotchedResult]:
+    """`run_notched` at each resolution (particles across the ligament)."""
+    return [run_notched(scene, n, **kw) for n in resolutions]
+
+
+def main(argv=None) -> int:
+    """python -m mpisph.calibration.tension JOB [--n 5 10 20] [--set key=value ...]: the notched-bar table."""
+    import argparse
+
+    from .. import scene as scene_mod
+    ap = argparse.ArgumentParser(prog="python -m mpisph.calibration.tension", description=main.__doc__)
+    ap.add_argument("job")
+    ap.add_argument("--n", type=int, nargs="+", default=[5, 10, 20])
+    ap.add_argument("--strain-rate", type=float, default=20.0)
+    ap.add_argument("--ligament", type=float, default=4.0e-4)
+    ap.add_argument("--set", action="append", default=[])
+    a = ap.parse_args(argv)
+    sc = scene_mod.load(a.job, a.set)
+    print("n  dx_um  h_um  l_ch_mm  l_ch/h  G_f  G_meas  G_meas/G_f  G_damage/G_f  band/h  failed  n_failed  guarded  steps  "
+          "W  KE0  KE  E_el  peak_Pa")
+    for n in a.n:
+        r = run_notched(sc, n, ligament=a.ligament, strain_rate=a.strain_rate)
+        print(f"{n} {r.dx * 1e6:.1f} {r.h * 1e6:.1f} {r.l_ch * 1e3:.3f} {r.l_ch / r.h:.1f} {r.g_f:.4g} "
+              f"{r.g_measured:.4g} {r.g_measured / r.g_f:.3f} {r.g_damage / r.g_f:.3f} {r.band_width / r.h:.2f} {r.failed} {r.n_failed} "
+              f"{r.safeguards['damage_snap_back_guarded']} {r.steps} {r.work:.4g} {r.kinetic0:.4g} "
+              f"{r.kinetic:.4g} {r.elastic:.4g} {r.peak_stress:.4g}", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

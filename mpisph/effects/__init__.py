@@ -68,9 +68,11 @@ from .base import (C, CORE, H, INDEX, IRHO, M, MAT, OFFSETS, P, PARAMS, RHO, TAB
 
 
 def _registry():
-    from . import (artificial_stress, contact, gravity, plasticity, porosity, solid_stress, tensorial_correction,
-                   variable_h, viscosity, xsph)
-    return [porosity.EFFECT, solid_stress.EFFECT, plasticity.EFFECT, tensorial_correction.EFFECT,
+    from . import (artificial_stress, contact, damage, gravity, plasticity, porosity, solid_stress,
+                   tensorial_correction, variable_h, viscosity, xsph)
+    return [porosity.EFFECT, solid_stress.EFFECT, plasticity.EFFECT,
+            damage.EFFECT,  # after the porosity and plasticity commits, which add to its work
+            tensorial_correction.EFFECT,
             viscosity.EFFECT, artificial_stress.EFFECT, xsph.EFFECT, gravity.EFFECT, contact.EFFECT,
             variable_h.EFFECT]  # variable_h last: its commit reads the density the others committed
 

@@ -3,15 +3,31 @@
 Per particle it keeps the stress-free density rho0' (kg/m^3) and the stored bulk modulus K(rho0') (Pa), which the
 EOS reads (`eos_state`); after every step the committed update moves rho0' along Sigma(phi) in compressive flow
 and T(phi) in tensile flow (`mpisph.physics.sirono.commit_all`). rho_c+ / rho_c- record the extreme densities.
+
+With the damage effect on (compile-time option "damage", `options`), the Sirono tensile branch reads the strength
+factor f = 1 - D (`mpisph.effects.damage`): a `prepare` term puts p = clip(K (rho/rho0' - 1), f T, Sigma) into the
+stage pressure of Sirono rows (`sirono.stage_pressure_f`, after the core's undamaged value and before any other
+effect reads it) and the commit uses `sirono.commit_all_damaged`. Off, neither exists in the compiled loops.
 """
 from __future__ import annotations
 
 
+from .. import materials as MT
 from ..fieldspec import FieldSpec
 from ..errors import ConfigError
 from ..physics import sirono
-from .base import Build, Effect
+from ..physics.sirono import stage_pressure_f
+from .base import MAT, P, RHO, TABLE, Build, Effect
 from .compose import term
+
+
+def damaged(opts) -> bool:
+    """Whether the options tuple of porosity or plasticity carries the damage switch."""
+    return "damage" in tuple(opts)[1:]
+
+
+def damage_on(scene) -> bool:
+    return bool(scene["effects"].get("damage", False))
 
 
 class Porosity(Effect):
@@ -26,10 +42,26 @@ class Porosity(Effect):
             raise ConfigError(f"materials.{sir[0]}: eos = 'sirono' needs effects.porosity = true")
 
     def options(self, scene):
-        return (True,)
+        return (True, "damage") if damage_on(scene) else (True,)
 
     def stages(self, opts):
         return ("sirono",)
+
+    def reads_for(self, opts):
+        return self.reads + (("damage",) if damaged(opts) else ())
+
+    def prepare(self, b: Build):
+        if not damaged(b.options["porosity"]):
+            return None
+        R0P, KK, DMG = b.at["rho0p"], b.at["K"], b.at["damage"]
+
+        @term
+        def prepare(i, st):
+            table, mat, rho, pres = st[TABLE], st[MAT], st[RHO], st[P]
+            row = table[mat[i]]
+            if row[MT.EOS] == sirono.SIRONO:
+                pres[i] = stage_pressure_f(rho[i], st[R0P][i], st[KK][i], row, 1.0 - st[DMG][i])
+        return self.compiled(b, prepare)
 
     def eos_state(self, b: Build):
         R0P, KK = b.at["rho0p"], b.at["K"]
@@ -45,6 +77,10 @@ class Porosity(Effect):
 
     def commit(self, sim, q, opts):
         n = q.n_local
+        if damaged(opts):
+            sirono.commit_all_damaged(n, q.mat, q.rho, q.rho0p, q.K, q.rho_cp, q.rho_cm, q.damage, q.damage_work,
+                                      sim.pl.table, sim.counts[self.name])
+            return
         sirono.commit_all(n, q.mat, q.rho, q.rho0p, q.K, q.rho_cp, q.rho_cm, sim.pl.table, sim.counts[self.name])
 
 

@@ -4,14 +4,19 @@ J2 = S_ab S_ab / 2 over the d x d components; the von Mises stress is sqrt(3 J2)
 Limiter 0, Benz & Asphaug (default): S <- min(Y^2 / (3 J2), 1) S.
 Limiter 1, radial return:             S <- min(Y / sqrt(3 J2), 1) S  (puts sqrt(3 J2) exactly on Y).
 Y = +inf or J2 = 0 leave S unchanged. Y(phi) comes from mpisph.physics.strength.shear_strength.
+
+With tensile damage (docs/PHYSICS.md: tensile damage) `limit_all_damaged` limits by Y_eff = (1 - D) Y and adds the
+deviatoric elastic energy the limiting removes, (S:S_before - S:S_after) / (4 mu) (J/m^3), to the particle's
+damage work while its pressure is tensile (p < 0): inelastic work in tension is what opens a crack.
 """
 import math
 
 import numpy as np
 from numba import njit
 
-from mpisph.materials import LIMITER, RHO0, SHEAR_MODEL
-from mpisph.physics.strength import shear_strength
+from mpisph.materials import EOS, LIMITER, RHO0, SHEAR_MODEL
+from mpisph.physics.sirono import SIRONO, stage_pressure_f
+from mpisph.physics.strength import damaged_shear_strength, shear_modulus, shear_strength
 
 
 @njit(cache=True)
@@ -58,4 +63,26 @@ def limit_all(n, mat, rho, S, table, dim):
         y = shear_strength(rho[i] / row[RHO0], row)
         if limit_deviator(S, i, y, int(row[LIMITER]), dim) < 1.0:
             count += 1
+    return count
+
+
+@njit(cache=True)
+def limit_all_damaged(n, mat, rho, rho0p, K, S, damage, work, table, dim):
+    """`limit_all` with Y_eff = (1 - damage[i]) Y(phi); for Sirono particles whose pressure (with the damaged
+    tensile strength) is < 0, adds the removed deviatoric energy (S:S_before - S:S_after) / (4 mu) (J/m^3) to
+    work[i]. Returns the number of particles whose S was scaled."""
+    count = 0
+    for i in range(n):
+        row = table[mat[i]]
+        if row[SHEAR_MODEL] == -1.0:
+            continue
+        f = 1.0 - damage[i]
+        y = damaged_shear_strength(rho[i] / row[RHO0], row, f)
+        before = 2.0 * j2(S, i, dim)
+        if limit_deviator(S, i, y, int(row[LIMITER]), dim) < 1.0:
+            count += 1
+            if row[EOS] == SIRONO and stage_pressure_f(rho[i], rho0p[i], K[i], row, f) < 0.0:
+                mu = shear_modulus(K[i], row)
+                if mu > 0.0:
+                    work[i] += (before - 2.0 * j2(S, i, dim)) / (4.0 * mu)
     return count

@@ -14,7 +14,15 @@ rho = rho0' (permanent filling factor rho0'/rho_s). At phi >= phi2 Sigma = +inf,
 further compaction: the particle is elastic in compression); tensile flow stays possible there.
 Predictor stages use p = clip(K (rho/rho0' - 1), T, Sigma) and leave the state alone. After a commit that
 clipping returns the committed pressure, so the solver can take p from `stage_pressure` at any time.
+
+Strength factor (tensile damage, docs/PHYSICS.md: tensile damage): the `_f` variants take a per-particle factor
+f = 1 - D in [0, 1] and use T_eff = f T(phi) in place of T; compression (Sigma) is untouched, a closed crack carries
+it. f = 1 gives the undamaged model bit for bit (f T with f = 1.0 is T exactly); the undamaged entry points call
+them with the constant 1.0. `commit_all_damaged` also accumulates each particle's volumetric work in tensile flow,
+-p d eps_t with d eps_t = ln(rho0'_old / rho0'_new) the tensile plastic volumetric strain of the step (J/m^3).
 """
+import math
+
 import numpy as np
 from numba import njit
 
@@ -26,17 +34,24 @@ ELASTIC, COMPRESSIVE_FLOW, TENSILE_FLOW = 0, 1, 2
 
 
 @njit(cache=True)
-def stage_pressure(rho, rho0p, K, row):
-    """p = clip(K (rho/rho0' - 1), T(phi), Sigma(phi)) in Pa, phi = rho/rho_s; no state change."""
+def stage_pressure_f(rho, rho0p, K, row, f):
+    """p = clip(K (rho/rho0' - 1), f T(phi), Sigma(phi)) in Pa, phi = rho/rho_s, f the strength factor; no state
+    change."""
     phi = rho / row[RHO0]
     p = K * (rho / rho0p - 1.0)
     sig = compressive_strength(phi, row)
     if p > sig:
         return sig
-    t = tensile_strength(phi, row)
+    t = f * tensile_strength(phi, row)
     if p < t:
         return t
     return p
+
+
+@njit(cache=True)
+def stage_pressure(rho, rho0p, K, row):
+    """p = clip(K (rho/rho0' - 1), T(phi), Sigma(phi)) in Pa, phi = rho/rho_s; no state change."""
+    return stage_pressure_f(rho, rho0p, K, row, 1.0)
 
 
 @njit(cache=True)
@@ -46,13 +61,19 @@ def commit_particle(rho, rho0p, K, rho_cp, rho_cm, row):
     Returns (p, rho0p_new, K_new, rho_cp_new, rho_cm_new, regime), regime 0 elastic, 1 compressive flow,
     2 tensile flow.
     """
+    return commit_particle_f(rho, rho0p, K, rho_cp, rho_cm, row, 1.0)
+
+
+@njit(cache=True)
+def commit_particle_f(rho, rho0p, K, rho_cp, rho_cm, row, f):
+    """`commit_particle` with the tensile strength f T(phi) (f the strength factor)."""
     phi = rho / row[RHO0]
     p_tr = K * (rho / rho0p - 1.0)
     sig = compressive_strength(phi, row)  # +inf at phi >= phi2: never compressive flow there
     if p_tr >= sig:
         k_new = bulk_modulus(rho, row)
         return sig, rho / (1.0 + sig / k_new), k_new, max(rho_cp, rho), rho_cm, COMPRESSIVE_FLOW
-    t = tensile_strength(phi, row)
+    t = f * tensile_strength(phi, row)
     if p_tr <= t:
         k_new = bulk_modulus(rho, row)
         return t, rho / (1.0 + t / k_new), k_new, rho_cp, min(rho_cm, rho), TENSILE_FLOW
@@ -82,6 +103,32 @@ def commit_all(n, mat, rho, rho0p, K, rho_cp, rho_cm, table, counts):
             counts[0] += 1
         elif regime == TENSILE_FLOW:
             counts[1] += 1
+
+
+@njit(cache=True)
+def commit_all_damaged(n, mat, rho, rho0p, K, rho_cp, rho_cm, damage, work, table, counts):
+    """`commit_all` with the tensile strength (1 - damage[i]) T(phi); adds each particle's volumetric work in
+    tensile flow, -p_new ln(rho0'_old / rho0'_new) >= 0 (J/m^3), to work[i]."""
+    for i in range(n):
+        row = table[mat[i]]
+        if row[EOS] != SIRONO:
+            continue
+        rho_min = row[RHO_FLOOR] * row[RHO0]
+        if rho[i] < rho_min:
+            rho[i] = rho_min
+            counts[2] += 1
+        if rho[i] >= row[PHI2] * row[RHO0]:
+            counts[3] += 1
+        old = rho0p[i]
+        p, rho0p[i], K[i], rho_cp[i], rho_cm[i], regime = commit_particle_f(
+            rho[i], old, K[i], rho_cp[i], rho_cm[i], row, 1.0 - damage[i])
+        if regime == COMPRESSIVE_FLOW:
+            counts[0] += 1
+        elif regime == TENSILE_FLOW:
+            counts[1] += 1
+            de = math.log(old / rho0p[i])
+            if de > 0.0:
+                work[i] -= p * de
 
 
 @njit(cache=True)

@@ -8,6 +8,8 @@ phi = rho / rho_s is the filling factor; `row` is one row of `mpisph.materials.m
 - bulk modulus (seed eq. 15 with the floor of docs/PHYSICS.md): K(rho) = max(K0 (rho/rho_i)^K_EXP, K_FLOOR).
 - shear strength Y(phi) by SHEAR_MODEL: -1 none (+inf), 0 sqrt(Sigma |T|), 1 Sigma, 2 |T|,
   3 C Sigma^beta |T|^(1-beta) (seed's generalisation), 4 constant row[YIELD].
+- damaged shear strength: Y_eff = f Y(phi) with f = 1 - D the strength factor of tensile damage (docs/PHYSICS.md:
+  tensile damage); Y = +inf stays +inf (a material without a strength model has nothing to soften).
 - shear modulus: row[MU] when >= 0 (dense solids), else MU_RATIO K (Sirono: mu = K/2).
 
 Shear strength near phi2 (decision): Sigma diverges at phi2, but Y must stay finite for models 0, 1 and 3.
@@ -76,6 +78,15 @@ def shear_strength(phi, row):
         return sig
     beta = row[SHEAR_BETA]
     return row[SHEAR_C] * sig ** beta * t_abs ** (1.0 - beta)
+
+
+@njit(cache=True)
+def damaged_shear_strength(phi, row, f):
+    """Y_eff = f Y(phi) in Pa, f in [0, 1] the strength factor; +inf where Y is +inf."""
+    y = shear_strength(phi, row)
+    if y == np.inf:
+        return y
+    return f * y
 
 
 @njit(cache=True)

@@ -1,0 +1,72 @@
+"""Damage: tensile failure that costs a fracture energy G_f per crack area (docs/PHYSICS.md: tensile damage).
+
+Per particle it keeps the damage D (0..1) and the inelastic work done in tension omega (J/m^3); after every step,
+after the Sirono and von Mises commits (which add to omega: `sirono.commit_all_damaged`,
+`plasticity.limit_all_damaged`), D = 1 - sqrt(1 - omega / g) with g = G_f / (b h) the energy a crack band of width
+b h must dissipate (`mpisph.physics.damage`). The strength factor f = 1 - D is read, through the compile-time option
+"damage" of the porosity and plasticity effects, by the Sirono tensile branch (T_eff = f T, stage pressure and
+commit) and by von Mises (Y_eff = f Y); compression is untouched. With the effect off no particle has the fields
+and nothing reads them.
+
+Parameters: materials.<name>.fracture_energy G_f (J/m^2, every Sirono material); [damage] band_width b (the band
+width in smoothing lengths, w = b h) and snap_back_margin m (eps_f >= m |T| / K where the band is too wide).
+Counters: damage_failed (particles that reached D = 1, once each), damage_snap_back_guarded (particles whose
+damage started with the guard's larger g: they over-dissipate).
+"""
+from __future__ import annotations
+
+import math
+
+from ..errors import ConfigError
+from ..fieldspec import FieldSpec
+from ..physics import damage
+from .base import Effect
+
+
+class Damage(Effect):
+    def options(self, scene):
+        return (True,)
+
+    def values(self, scene):
+        return ()
+
+    def check(self, scene):
+        eff = scene["effects"]
+        if not eff["porosity"]:
+            raise ConfigError("effects.damage = true: needs effects.porosity = true (the damage softens the Sirono "
+                              "tensile branch)")
+        if not eff["plasticity"]:
+            raise ConfigError("effects.damage = true: needs effects.plasticity = true (a damaged particle loses its "
+                              "shear strength through von Mises, Y_eff = (1 - D) Y)")
+        for name, m in scene["materials"].items():
+            if m["eos"] != "sirono":
+                continue
+            if m.get("fracture_energy") is None:
+                raise ConfigError(f"materials.{name}.fracture_energy: effects.damage = true needs the fracture "
+                                  "energy G_f (J/m^2, a finite number > 0) of every sirono material")
+            if m["shear_model"] == "none":
+                raise ConfigError(f"materials.{name}.shear_model = 'none': effects.damage = true needs a shear "
+                                  "strength model (a damaged particle must lose its shear strength: Y_eff = (1-D) Y)")
+        margin = scene["damage"]["snap_back_margin"]
+        if not (math.isfinite(margin) and margin >= 1.0):
+            raise ConfigError(f"damage.snap_back_margin = {margin!r}: allowed a finite number >= 1 (eps_f >= margin x "
+                              "the elastic strain at the peak)")
+        if not math.isfinite(scene["damage"]["band_width"]):
+            raise ConfigError(f"damage.band_width = {scene['damage']['band_width']!r}: must be finite (> 0, in h)")
+
+    def commit(self, sim, q, opts):
+        par = sim.scene["damage"]
+        damage.update_all(q.n_local, q.mat, q.h, q.rho, q.K, q.damage, q.damage_work, sim.pl.table,
+                          float(par["band_width"]), float(par["snap_back_margin"]), sim.counts[self.name])
+
+
+#: the fields this effect introduces
+SPECS = (
+    FieldSpec("damage", "scalar", "float64", "1", "tensile damage D (0 intact, 1 failed); strength factor 1 - D"),
+    FieldSpec("damage_work", "scalar", "float64", "J/m^3", "inelastic work done in tension (drives the damage)"),
+)
+
+EFFECT = Damage("damage", __doc__.splitlines()[0], field_specs=SPECS, fields=("damage", "damage_work"),
+                params={"band_width": 1.0, "snap_back_margin": 2.0}, positive=("band_width",),
+                checked=("damage", "damage_work"), counters=("damage_failed", "damage_snap_back_guarded"),
+                bench=(True, {"fracture_energy": 0.01}))

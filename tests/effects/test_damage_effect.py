@@ -1,0 +1,83 @@
+"""The damage effect (docs/PHYSICS.md: tensile damage): off unless named, absent when off, the same bits as the
+undamaged model while nothing is in tension, its fields in snapshots and VTU, its checks, and a notched strip
+that dissipates G_f per crack length."""
+import math
+
+import numpy as np
+import pytest
+
+from mpisph import jobs, pipeline, scene
+from mpisph.errors import ConfigError
+from mpisph.particles import FIELDS
+from mpisph.simulation import Simulation
+
+
+def default(*sets):
+    return scene.load(jobs.path("default"), list(sets))
+
+
+def test_off_by_default_and_absent():
+    off = pipeline.build(default())
+    assert "damage" not in off.options.names and "damage" not in off.fields and "damage_work" not in off.fields
+    assert off.options.get("porosity") == (True,) and off.options.get("plasticity") == (True,)
+    on = pipeline.build(default("effects.damage=true", "materials.dust.fracture_energy=0.27"))
+    assert "damage" in on.options.names and {"damage", "damage_work"} <= set(on.fields)
+    assert on.options.get("porosity") == (True, "damage") and on.options.get("plasticity") == (True, "damage")
+    assert FIELDS["damage"].unit == "1" and FIELDS["damage_work"].unit == "J/m^3"
+
+
+@pytest.mark.parametrize("sets, match", [
+    (("effects.damage=true",), "materials.dust.fracture_energy"),
+    (("effects.damage=true", "materials.dust.fracture_energy=0.1", "effects.plasticity=false"), "plasticity"),
+    (("effects.damage=true", "materials.dust.fracture_energy=0.1", "materials.dust.shear_model=none"),
+     "shear_model"),
+    (("effects.damage=true", "materials.dust.fracture_energy=-1.0"), "fracture_energy"),
+    (("effects.damage=true", "materials.dust.fracture_energy=0.1", "damage.snap_back_margin=0.5"),
+     "snap_back_margin"),
+    (("effects.damage=true", "materials.dust.fracture_energy=0.1", "damage.band_width=0.0"), "band_width"),
+])
+def test_bad_input_names_the_key(sets, match):
+    with pytest.raises(ConfigError, match=match):
+        pipeline.build(default(*sets))
+
+
+def run(sc, steps):
+    sim = Simulation(sc)
+    for _ in range(steps):
+        sim.advance()
+    return sim
+
+
+@pytest.mark.slow
+def test_no_tension_same_bits_as_off_and_fields_in_snapshots(tmp_path):
+    """The falling aggregate before contact is nowhere in tensile flow: D stays 0 and the run is the undamaged one
+    to the bit (f = 1 - 0 = 1 exactly); the fields travel in snapshots and VTU."""
+    a = run(default(), 30)
+    b = run(default("effects.damage=true", "materials.dust.fracture_energy=0.27"), 30)
+    assert np.all(b.p.damage == 0.0) and np.all(b.p.damage_work == 0.0)
+    for k in ("x", "v", "rho", "S", "rho0p", "K"):
+        assert np.array_equal(a.p.arrays[k], b.p.arrays[k]), k
+    assert b.counters()["effects"]["damage"] == [0, 0]
+    from mpisph.io import read_snapshot, write_snapshot
+    from mpisph.io.vtu import point_data
+    meta = dict(time=b.t, step=b.step, dt=b.dt, n_ranks=1, decomposition="serial", scene_toml="",
+                code_version="test", solid_density_by_material=[2000.0, math.nan])
+    path = write_snapshot(tmp_path, 0, b.snapshot_particles(), meta)
+    arrays, _ = read_snapshot(path)
+    assert np.array_equal(arrays["damage"], b.p.damage) and "damage_work" in arrays
+    _, data = point_data(arrays, meta)
+    assert "damage" in data
+
+
+#: measured at n = 5 (jobs/notched_bar_2d.toml, docs/ACCURACY.md: tensile damage): G / G_f and its tolerance
+N5_RATIO, N5_TOL = 1.38, 0.10  # over-dissipation: see docs/ACCURACY.md
+
+
+def test_notched_strip_dissipates_the_fracture_energy_per_crack_length():
+    from mpisph.calibration.tension import run_notched
+    sc = scene.load(jobs.path("notched_bar_2d"), [])
+    r = run_notched(sc, 5)
+    assert r.failed and r.n_failed >= 5  # every ligament column holds a failed particle
+    assert r.safeguards["damage_failed"] == r.n_failed  # counted once each
+    assert r.g_measured / r.g_f == pytest.approx(N5_RATIO, abs=N5_TOL)
+    assert r.l_ch / r.h > 1.0 and r.safeguards["damage_snap_back_guarded"] == 0

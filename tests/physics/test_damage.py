@@ -1,0 +1,125 @@
+"""Tensile damage (docs/PHYSICS.md: tensile damage) on single particles: linear softening over eps_f, the energy
+|T| eps_f / 2 = G_f / w per volume, the snap-back guard, and the strength factor in the Sirono branch and von Mises."""
+import math
+
+import numpy as np
+import pytest
+
+from mpisph.materials import material_table, resolve_material
+from mpisph.physics import damage
+from mpisph.physics.plasticity import limit_all_damaged
+from mpisph.physics.sirono import commit_all_damaged, stage_pressure, stage_pressure_f
+from mpisph.physics.strength import damaged_shear_strength, shear_strength, tensile_strength
+
+G_F = 0.05  # J/m^2
+H = 1.0e-4  # m, the particle's smoothing length; band width w = H (band_width 1)
+
+
+def flat_row():
+    """Dust with a constant T (T_b = 0: |T| = 10^2.8 Pa) and a constant K (the floor at K0): the softening line is
+    then exact in eps_t."""
+    m = resolve_material("dust", {"eos": "sirono", "T_b": 0.0, "K_floor": 3.0e5, "fracture_energy": G_F,
+                                  "shear_model": "tensile"})
+    return material_table([m])[0]
+
+
+def pull(row, eps_total, n_steps, margin=1.0):
+    """Expand one particle (isotropically: no deviator) in n_steps equal strain steps; per step the committed
+    (eps_t, p, D, work). eps_t = ln(rho0'_first flow / rho0')."""
+    rho_i = 300.0
+    one = lambda v: np.array([v])  # noqa: E731
+    rho, rho0p, K, rcp, rcm = one(rho_i), one(rho_i), one(3.0e5), one(rho_i), one(rho_i)
+    dmg, work, mat, h = one(0.0), one(0.0), np.zeros(1, dtype=np.int64), one(H)
+    table = row[None, :].copy()
+    counts, dcounts = np.zeros(4, dtype=np.int64), np.zeros(2, dtype=np.int64)
+    out = []
+    ref = None
+    for k in range(1, n_steps + 1):
+        rho[0] = rho_i * math.exp(-eps_total * k / n_steps)
+        commit_all_damaged(1, mat, rho, rho0p, K, rcp, rcm, dmg, work, table, counts)
+        damage.update_all(1, mat, h, rho, K, dmg, work, table, 1.0, margin, dcounts)
+        if counts[1] and ref is None:
+            ref = rho0p[0] * (1.0 + 0.0)  # first tensile flow: eps_t counted from here (one step's strain late)
+        p = stage_pressure_f(rho[0], rho0p[0], K[0], row, 1.0 - dmg[0])
+        eps_t = math.log(ref / rho0p[0]) if ref is not None else 0.0
+        out.append((eps_t, p, dmg[0], work[0]))
+    return np.array(out), dcounts
+
+
+def test_one_particle_softens_linearly_to_zero_and_dissipates_t_eps_f_over_two():
+    row = flat_row()
+    t_abs = -tensile_strength(0.15, row)
+    eps_f = damage.fracture_strain(G_F, t_abs, H)
+    assert eps_f == pytest.approx(2 * G_F / (t_abs * H))
+    res, counts = pull(row, 1.5 * eps_f, 6000)
+    eps_t, p, d, work = res.T
+    soft = (d > 0) & (d < 1)
+    assert soft.sum() > 3000
+    # p = T (1 - eps_t / eps_f) on the softening branch: a straight line through (0, T) and (eps_f, 0)
+    line = -t_abs * (1.0 - eps_t[soft] / eps_f)
+    assert np.max(np.abs(p[soft] - line)) < 2e-3 * t_abs
+    # failed past eps_f: no tension left, the dissipated work is |T| eps_f / 2 = G_f / w
+    assert d[-1] == 1.0 and p[-1] == 0.0 and counts[damage.FAILED] == 1
+    assert eps_t[np.argmax(d >= 1.0)] == pytest.approx(eps_f, rel=2e-3)
+    assert work[-1] == pytest.approx(t_abs * eps_f / 2, rel=2e-3)
+    assert work[-1] == pytest.approx(G_F / H, rel=2e-3)
+    assert counts[damage.GUARDED] == 0  # eps_f = 0.32 >> |T| / K = 2e-3: no snap-back
+
+
+def test_snap_back_guard_raises_the_band_energy_and_is_counted():
+    row = flat_row()
+    t_abs, k = -tensile_strength(0.15, row), 3.0e5
+    g_small = 1e-4 * t_abs * t_abs / (2 * k) * H  # a G_f with eps_f = 1e-4 eps_0
+    g, guarded = damage.band_energy(g_small, H, t_abs, k, 2.0)
+    assert guarded and g == pytest.approx(2.0 * t_abs ** 2 / (2 * k))
+    assert 2 * g / t_abs == pytest.approx(2.0 * t_abs / k)  # eps_f = margin x the elastic strain at the peak
+    g2, guarded2 = damage.band_energy(G_F, H, t_abs, k, 2.0)
+    assert not guarded2 and g2 == G_F / H
+    row2 = row.copy()
+    from mpisph.materials import FRACTURE_ENERGY
+    row2[FRACTURE_ENERGY] = g_small
+    res, counts = pull(row2, 0.02, 2000, margin=2.0)
+    assert counts[damage.GUARDED] == 1 and counts[damage.FAILED] == 1
+    assert res[-1, 3] == pytest.approx(g, rel=5e-3)  # it dissipates the guard's g, more than G_f / w
+
+
+def test_damage_of_work_is_monotone_from_zero_to_one():
+    g = 3.0
+    w = np.linspace(0.0, 4.0, 41)
+    d = np.array([damage.damage_of_work(x, g) for x in w])
+    assert d[0] == 0.0 and np.all(np.diff(d) >= 0) and np.all(d[w >= g] == 1.0)
+    assert damage.damage_of_work(0.75 * g, g) == pytest.approx(0.5)  # omega = g (1 - f^2)
+
+
+def test_strength_factor_reaches_the_tensile_branch_and_von_mises_not_compression():
+    row = material_table([resolve_material("dust", {"eos": "sirono", "fracture_energy": G_F})])[0]
+    rho0p, K = 300.0, 3.0e5
+    t = tensile_strength(0.149, row)
+    assert stage_pressure_f(298.0, rho0p, K, row, 1.0) == stage_pressure(298.0, rho0p, K, row) == t
+    assert stage_pressure_f(298.0, rho0p, K, row, 0.25) == 0.25 * t
+    assert stage_pressure_f(298.0, rho0p, K, row, 0.0) == 0.0
+    assert stage_pressure_f(310.0, rho0p, K, row, 0.0) == stage_pressure(310.0, rho0p, K, row) > 0  # compression
+    y = shear_strength(0.15, row)
+    assert damaged_shear_strength(0.15, row, 1.0) == y and damaged_shear_strength(0.15, row, 0.5) == 0.5 * y
+    none = material_table([resolve_material("g", {"eos": "linear"})])[0]
+    assert damaged_shear_strength(0.15, none, 0.0) == math.inf  # no strength model: nothing to soften
+
+
+def test_von_mises_with_damage_counts_the_removed_deviatoric_work_in_tension_only():
+    row = material_table([resolve_material("dust", {"eos": "sirono", "fracture_energy": G_F})])[0]
+    table = row[None, :].copy()
+    y = shear_strength(0.15, row)
+    S = np.zeros((2, 3, 3))
+    for i in range(2):
+        S[i] = np.diag([-1.0, -1.0, 2.0]) * y  # sqrt(3 J2) = 3 y
+    rho = np.array([299.0, 301.0])  # p < 0 (tension) and p > 0
+    rho0p, K = np.array([300.0, 300.0]), np.array([3.0e5, 3.0e5])
+    dmg, work = np.array([0.5, 0.5]), np.zeros(2)
+    before = 0.5 * np.sum(S * S, axis=(1, 2))
+    n = limit_all_damaged(2, np.zeros(2, dtype=np.int64), rho, rho0p, K, S, dmg, work, table, 3)
+    assert n == 2
+    j2 = 0.5 * np.sum(S * S, axis=(1, 2))
+    y1 = shear_strength(301.0 / 2000.0, row)
+    assert np.sqrt(3 * j2[1]) == pytest.approx(3 * y * (0.5 * y1) ** 2 / (3 * y) ** 2, rel=1e-12)  # BA onto Y/2
+    mu = 0.5 * 3.0e5
+    assert work[0] == pytest.approx((2 * before[0] - 2 * j2[0]) / (4 * mu), rel=1e-12) and work[1] == 0.0
