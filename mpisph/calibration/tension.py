@@ -16,6 +16,10 @@ Prediction for a free bar (uniaxial stress sigma, p = -sigma/3, sqrt(3 J2) = sig
 sigma_f = min(Y(phi), 3 |T(phi)|) — in shear (von Mises) when Y < 3|T|, otherwise when p reaches T (the
 Sirono tensile branch). With Y = |T| (shear_model 'tensile') sigma_f = |T(phi)|; with the calibrated
 Y = sqrt(Sigma |T|) a free bar fails at Y, well below |T|.
+
+`run_notched` pulls a double-edge V-notched strip (2D) or plate (3D) with tensile damage on until its ligament has
+failed, and measures the energy dissipated per crack area against G_f (docs/ACCURACY.md: tensile damage); run it as
+`python -m mpisph.calibration.tension JOB --n 5 10 20`.
 """
 from __future__ import annotations
 
