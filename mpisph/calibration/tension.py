@@ -232,7 +232,7 @@ def notched_particles(scene: dict, pl, n_ligament: int, ligament: float, notch_d
     each side at the last notch column, points at the middle layer. The scene's body gives the material; its spacing and size are
     replaced (dx = ligament / n). Built by removing particles from a lattice (the body shapes have no notch).
     Returns (particles, dx, layer, column, ligament measure: m in 2D, m^2 in 3D)."""
-    from ..simulation import initial_particles
+    from ..solver.simulation import initial_particles
     dim = scene["scene"]["dim"]
     dx = ligament / n_ligament
     m_notch = int(round(notch_depth * n_ligament))
@@ -288,7 +288,7 @@ def run_notched(scene: dict, n_ligament: int, ligament: float = 4.0e-4, strain_r
 
     from ..effects.damage import EFFECT as DAMAGE
     from ..physics.damage import characteristic_length, young_modulus
-    from ..simulation import compile_scene
+    from ..solver.simulation import compile_scene
 
     _, mat = check_box_scene(scene)
     if not DAMAGE.enabled(scene):
@@ -392,7 +392,7 @@ def main(argv=None) -> int:
     """python -m mpisph.calibration.tension JOB [--n 5 10 20] [--set key=value ...]: the notched-bar table."""
     import argparse
 
-    from .. import scene as scene_mod
+    from ..scene import reader as scene_mod
     ap = argparse.ArgumentParser(prog="python -m mpisph.calibration.tension", description=main.__doc__)
     ap.add_argument("job")
     ap.add_argument("--n", type=int, nargs="+", default=[5, 10, 20])

@@ -6,10 +6,12 @@ import math
 import numpy as np
 import pytest
 
-from mpisph import jobs, pipeline, scene
+from mpisph import jobs
+from mpisph.scene import reader as scene
+from mpisph.solver import pipeline
 from mpisph.errors import ConfigError
-from mpisph.particles import FIELDS
-from mpisph.simulation import Simulation
+from mpisph.solver.particles import FIELDS
+from mpisph.solver.simulation import Simulation
 
 
 def default(*sets):

@@ -239,7 +239,8 @@ def test_tracer_owns_its_field_integration_limit_and_counter(tmp_path):
     with effects.registered(TRACER):
         sc = scene.resolve(tomllib.loads(TRACER_SCENE))
         assert mirror_kind("tracer_q") == VECTOR
-        sim = run_scene(sc, tmp_path, quiet=True, max_steps=60).simulation
+        r = run_scene(sc, tmp_path, quiet=True, max_steps=60)
+        sim = r.simulation
         assert sim.dt == 1.5e-5  # the toy's limit is below the sound-speed one (4.1e-5 s)
         q = sim.p.tracer_q
         assert np.all(np.isfinite(q)) and not np.array_equal(q, sim.p.v)  # integrated, apart from v
@@ -250,7 +251,7 @@ def test_tracer_owns_its_field_integration_limit_and_counter(tmp_path):
         assert len(src) > 0
         np.testing.assert_array_equal(hq.tracer_q[start:start + len(src), 0], hq.tracer_q[src, 0])
         np.testing.assert_array_equal(hq.tracer_q[start:start + len(src), 1], -hq.tracer_q[src, 1])
-        fast = s["safeguards"]["tracer_fast"]
+        fast = r.summary["safeguards"]["tracer_fast"]
         assert 0 < fast <= 60 * len(sim.p)
     assert "tracer_q" not in __import__("mpisph.solver.particles", fromlist=["FIELDS"]).FIELDS  # gone with the effect
 
