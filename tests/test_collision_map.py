@@ -8,6 +8,7 @@ import pytest
 
 from mpisph import jobs
 from mpisph.scene import reader as scene
+from mpisph.scene import shapes
 from mpisph.app.collision_map import compare_statements, expand, main, parse_grid
 from mpisph.errors import ConfigError
 
@@ -130,3 +131,116 @@ def test_map_on_two_ranks_runs_the_cases_side_by_side_with_the_serial_results(mp
         assert rb["ranks"] == 1
         for k in ("outcome", "restitution", "stuck_mass_fraction", "steps", "time_s"):
             assert rb[k] == ra[k], k
+
+
+# ---- the two-body keys (jobs/map_two_bodies.toml: projectile R1 = 0.5 mm at z = 1.05 mm moving -z at 1 m/s,
+# target R2 = 0.5 mm at the origin at rest: the surface gap g = 0.05 mm) ------------------------------------------
+R1, GAP = 0.5e-3, 0.05e-3
+
+
+def two_body(settings):
+    base = scene.load(jobs.path("map_two_bodies"))
+    sc = scene.load(jobs.path("map_two_bodies"), expand(base, settings))
+    return {b["name"]: b for b in sc["bodies"]}, sc
+
+
+def test_size_ratio_and_impact_parameter_place_the_projectile_at_the_touching_distance_plus_the_gap():
+    """Ratio 4, b = 0.5: R2 = 2 mm, b = 0.5 (R1 + R2) = 1.25 mm along x (the axis normal to the velocity); the
+    projectile's centre at sqrt((R1 + R2)^2 - b^2) + g above the target's: after travelling g along -z it touches
+    (centre distance R1 + R2). The target is at rest, the projectile has the relative speed."""
+    b, _ = two_body(["size_ratio=4", "impact_parameter=0.5", "relative_speed=2.5"])
+    p, t = b["projectile"], b["target"]
+    assert t["radius"] == pytest.approx(4 * R1) and t["shape"] == "sphere" and t["center"] == [0.0, 0.0, 0.0]
+    bb = 0.5 * 5 * R1
+    assert p["center"] == pytest.approx([bb, 0.0, np.sqrt((5 * R1) ** 2 - bb ** 2) + GAP], rel=1e-10)
+    assert p["velocity"] == pytest.approx([0.0, 0.0, -2.5]) and t["velocity"] == [0.0, 0.0, 0.0]
+    touch = np.array(p["center"]) - [0, 0, GAP]
+    assert np.linalg.norm(touch) == pytest.approx(5 * R1, rel=1e-10)
+    head_on, _ = two_body(["target_radius=1e-3"])
+    assert head_on["projectile"]["center"] == pytest.approx([0.0, 0.0, R1 + 1e-3 + GAP], rel=1e-10)
+    assert head_on["projectile"]["velocity"] == pytest.approx([0.0, 0.0, -1.0])  # the job's relative speed
+    big, _ = two_body(["size_ratio=2", "projectile_radius=2.5e-4"])  # the ratio is to the projectile's radius
+    assert big["target"]["radius"] == pytest.approx(5e-4) and big["projectile"]["radius"] == pytest.approx(2.5e-4)
+
+
+def test_the_flat_target_is_a_wide_box_and_the_impact_parameter_turns_the_velocity():
+    """flat: a box 4 x 4 x 2 projectile diameters (4 x 4 x 2 mm) of the target's dust, its top face g below the
+    projectile; b / (R1 + R2) = sin(theta) turns the velocity by theta from the face normal."""
+    b, sc = two_body(["size_ratio=flat", "impact_parameter=0.5", "relative_speed=2"])
+    p, t = b["projectile"], b["target"]
+    assert t["shape"] == "box" and t["size"] == pytest.approx([4e-3, 4e-3, 2e-3])
+    top = shapes.extent(t, 2)[1]
+    assert p["center"][2] - R1 - top == pytest.approx(GAP, rel=1e-9) and p["center"][:2] == [0.0, 0.0]
+    assert p["velocity"] == pytest.approx([2 * 0.5, 0.0, -2 * np.sqrt(0.75)])
+    assert b == two_body(["target_radius=flat", "impact_parameter=0.5", "relative_speed=2"])[0]
+
+
+def test_filling_factors_set_each_bodys_material():
+    _, sc = two_body(["projectile_phi=0.35", "target_phi=0.2"])
+    assert sc["materials"]["dust"]["phi0"] == 0.35 and sc["materials"]["target_dust"]["phi0"] == 0.2
+    _, sc = two_body(["phi=0.3"])
+    assert sc["materials"]["dust"]["phi0"] == sc["materials"]["target_dust"]["phi0"] == 0.3
+    b, _ = two_body(["phi=0.3"])  # no geometry key: the job's geometry as it is
+    assert b["projectile"]["center"] == [0.0, 0.0, 1.05e-3]
+
+
+@pytest.mark.parametrize("settings, words", [
+    (["target_phi=0.6"], ["target_phi=0.6", "compressive strength curve", "0.12 <= phi < 0.58"]),
+    (["projectile_phi=0.1"], ["projectile_phi=0.1", "0.12 <= phi < 0.58"]),
+    (["phi=0.3", "target_phi=0.2"], ["phi=0.3", "either"]),
+    (["size_ratio=2", "target_radius=1e-3"], ["target_radius", "size_ratio", "one of"]),
+    (["impact_parameter=1"], ["impact_parameter=1", "0 <= b / (R1 + R2) < 1"]),
+    (["size_ratio=big"], ["size_ratio=big", "> 0", "flat"]),
+    (["relative_speed=0"], ["relative_speed=0", "> 0"]),
+])
+def test_bad_two_body_values_are_refused_in_one_line(settings, words):
+    with pytest.raises(ConfigError) as e:
+        two_body(settings)
+    msg = str(e.value)
+    assert "\n" not in msg and all(w in msg for w in words), msg
+
+
+def test_two_body_keys_need_a_body_target_and_shared_materials_one_filling_factor():
+    base = scene.load(jobs.path("map_aggregate_wall"))
+    with pytest.raises(ConfigError, match="size_ratio=2.*needs a body target"):
+        expand(base, ["size_ratio=2"])
+    assert expand(base, ["phi=0.3"]) == ["materials.dust.phi0=0.3"]  # the wall scene's projectile only
+    shared = scene.load(jobs.path("two_aggregates"))  # both bodies of materials.dust
+    with pytest.raises(ConfigError, match="share materials.dust"):
+        expand(shared, ["projectile_phi=0.3", "target_phi=0.2"])
+    with pytest.raises(ConfigError, match="--vary impact_parameter=1.5"):
+        parse_grid(["impact_parameter=1.5"])
+
+
+def test_derived_keys_in_set_apply_to_every_case(tmp_path):
+    """`--set size_ratio=2` with `--vary relative_speed=...`: refused values named before any case runs."""
+    with pytest.raises(ConfigError, match="--set size_ratio=-2"):
+        main(["map_two_bodies", "--vary", "relative_speed=1", "--set", "size_ratio=-2", "--out", str(tmp_path / "m")])
+    with pytest.raises(ConfigError, match="target_phi=0.7"):
+        main(["map_two_bodies", "--vary", "relative_speed=1", "--set", "size_ratio=2", "--vary", "target_phi=0.2,0.7",
+              "--out", str(tmp_path / "m")])
+    assert not (tmp_path / "m").exists()
+
+
+@pytest.mark.slow
+def test_a_tiny_two_body_map_is_decided_over_both_bodies(tmp_path):
+    """Two equal aggregates at 3 particles per radius (93 + 93 particles), 0.3 and 2 m/s relative, each decided
+    before its cap (~12 CPU-s for both): at 0.3 m/s they bounce as two whole bodies (B1, e ~ 0.25); at 2 m/s they
+    fuse into one piece (as the issue found at 4 per radius): the whole projectile on the target, nothing eroded,
+    the piece compacted (S3, sticking by penetration)."""
+    out = tmp_path / "m"
+    sp = "1.6666666666666666e-4"
+    assert main(["map_two_bodies", "--vary", "relative_speed=0.3,2", "--set", f"bodies.projectile.spacing={sp}",
+                 "--set", f"bodies.target.spacing={sp}", "--check", "0.05", "--persist", "2", "--out", str(out)]) == 0
+    slow, fast = json.loads((out / "map.json").read_text())["rows"]
+    for r in (slow, fast):
+        assert r["decided"] and r["time_s"] < r["cap_s"] and r["particles"] == 186 and r["target_kind"] == "body"
+        assert r["eroded_mass_fraction"] == pytest.approx(0.0, abs=1e-12)
+    assert slow["outcome"] == "bouncing" and slow["outcome_type"] == "B1" and slow["n_pieces"] == 2
+    assert 0.15 < slow["restitution"] < 0.35 and slow["transferred_mass_fraction"] == 0.0
+    assert slow["populations"]["largest"] == pytest.approx(1.0) == slow["populations"]["second"]
+    assert fast["outcome"] == "sticking" and fast["n_pieces"] == 1 and fast["outcome_type"] == "S3"
+    assert fast["transferred_mass_fraction"] == pytest.approx(1.0)
+    assert fast["populations"]["largest"] == pytest.approx(2.0) and fast["populations"]["largest_compaction"] > 0.01
+    rows = list(csv.DictReader(open(out / "map.csv")))
+    assert [r["outcome_type"] for r in rows] == ["B1", "S3"]

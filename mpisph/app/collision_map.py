@@ -7,9 +7,13 @@ seconds, or `--max-steps`); a case that reaches the cap undecided is recorded as
 leans to (`provisional`: the class of its last check). The job's own scene.t_end is not used.
 
 Values: `KEY=v1,v2,...` (as `study`), `KEY=log:LO:HI:N` (N values, log-spaced) or `KEY=lin:LO:HI:N`. Besides any
-scene key (`materials.dust.phi0`, `bodies.aggregate.spacing`, ...) two keys of the projectile are understood:
-`impact_speed` (m/s, along the projectile's velocity in the job) and `projectile_radius` (m, the sphere's radius
-with its centre moved so that the gap to the wall stays the job's).
+scene key (`materials.dust.phi0`, `bodies.aggregate.spacing`, ...) the derived keys `DERIVED` are understood
+(`expand`; with `--set` they apply to every case): against a wall `impact_speed` (m/s, along the projectile's
+velocity in the job), `projectile_radius` (m, the sphere's radius with its centre moved so that the gap to the
+wall stays the job's) and `phi` / `projectile_phi`; against a body target the two-body geometry (`_two_bodies`):
+`size_ratio` or `target_radius` (`flat`: the flat target), `impact_parameter` b / (R1 + R2), `relative_speed`
+(the target at rest), `projectile_radius`, and the filling factors `phi` (both bodies), `projectile_phi`,
+`target_phi`, each checked against its material's compressive strength curve (`_phi_settings`).
 
 Under `mpirun -n N` the cases run side by side on split communicators (as `study`): min(N, cases left) groups.
 Every finished case writes `OUT/case_NNN/outcome.json` (atomically); a map started again on the same OUT keeps
@@ -33,9 +37,18 @@ from ..errors import ConfigError
 from ..solver.stop import Stop
 from .study import cases, parse_vary
 
-DERIVED = ("impact_speed", "projectile_radius")
-CSV_COLUMNS = ("case", "outcome", "provisional", "restitution", "stuck_mass_fraction", "transferred_mass_fraction",
-               "sliding_mass_fraction", "unsettled_mass_fraction", "n_fragments", "largest_fragment_mass_fraction",
+#: the map's derived keys (expanded into scene keys by `expand`): the projectile's, and the two-body geometry's
+DERIVED = ("impact_speed", "relative_speed", "projectile_radius", "target_radius", "size_ratio",
+           "impact_parameter", "phi", "projectile_phi", "target_phi")
+TWO_BODY_KEYS = ("relative_speed", "target_radius", "size_ratio", "impact_parameter", "target_phi")
+PHI_KEYS = ("phi", "projectile_phi", "target_phi")
+#: the flat target (`target_radius=flat` or `size_ratio=flat`): a box of the target's dust, FLAT_WIDTH projectile
+#: diameters wide across the velocity and FLAT_DEPTH deep along it (the issue's 4 x 4 x 2 mm for the 1 mm aggregate)
+FLAT = "flat"
+FLAT_WIDTH = 4.0
+FLAT_DEPTH = 2.0
+CSV_COLUMNS = ("case", "outcome", "provisional", "outcome_type", "restitution", "stuck_mass_fraction",
+               "transferred_mass_fraction", "eroded_mass_fraction", "sliding_mass_fraction", "unsettled_mass_fraction", "n_fragments", "largest_fragment_mass_fraction",
                "largest_receding_mass_fraction", "decided", "time_s", "cap_s", "crossing_time_s", "steps",
                "particles", "ranks", "cpu_time_s", "wall_time_s", "first_step_s", "failed")
 
@@ -83,12 +96,7 @@ def parse_grid(items: list[str]) -> list[tuple[str, list[str]]]:
     for key, values in out:
         if key in DERIVED:
             for v in values:
-                try:
-                    ok = float(v) > 0
-                except ValueError:
-                    ok = False
-                if not ok:
-                    raise ConfigError(f"--vary {key}={v}: {key} must be a number > 0")
+                check_value(key, v, "--vary ")
     return out
 
 
@@ -98,21 +106,73 @@ def projectile_index(raw_scene: dict) -> int:
     return names.index(proj) if proj in names else 0
 
 
+def check_value(key: str, val: str, where: str = "") -> float | str:
+    """A derived key's value, checked: a number > 0 (`flat` too for the target's size; 0 <= b < 1 for the
+    impact parameter; 0 < phi < 1 for a filling factor, the material's curve checked in `expand`); one line
+    naming key, value and what is allowed otherwise."""
+    if key in ("target_radius", "size_ratio") and val.strip() == FLAT:
+        return FLAT
+    try:
+        x = float(val)
+    except ValueError:
+        x = math.nan
+    if key == "impact_parameter":
+        if not 0.0 <= x < 1.0:
+            raise ConfigError(f"{where}{key}={val}: allowed 0 <= b / (R1 + R2) < 1 (0: head-on)")
+    elif key in PHI_KEYS:
+        if not 0.0 < x < 1.0:
+            raise ConfigError(f"{where}{key}={val}: a filling factor, allowed 0 < phi < 1 (and on the material's "
+                              f"compressive strength curve)")
+    elif not (x > 0 and math.isfinite(x)):
+        allowed = " or flat (the flat target)" if key in ("target_radius", "size_ratio") else ""
+        raise ConfigError(f"{where}{key}={val}: {key} must be a number > 0{allowed}")
+    return x
+
+
+def _vec(v) -> str:
+    return "[" + ",".join(f"{c:.12g}" for c in v) + "]"
+
+
 def expand(base: dict, settings: list[str]) -> list[str]:
-    """A case's settings as --set overrides: the derived keys (impact_speed, projectile_radius) become the
-    projectile's velocity, radius and centre, computed from the resolved job `base`."""
-    out = []
-    b = base["bodies"][projectile_index(base)]
-    name = b["name"]
+    """A case's settings as --set overrides: the derived keys (`DERIVED`) become scene keys, computed together
+    from the resolved job `base`; other keys pass as they are. Against a wall: `impact_speed` (along the job's
+    velocity) and `projectile_radius` (the gap to the wall kept). Against a body target: `_two_bodies`."""
+    derived, out = {}, []
     for kv in settings:
         key, val = kv.split("=", 1)
+        if key in DERIVED:
+            if key in derived:
+                raise ConfigError(f"{key}: given twice ({derived[key]!r} and {val!r}); allowed once per case")
+            derived[key] = check_value(key, val)
+        else:
+            out.append(kv)
+    if not derived:
+        return out
+    pi = projectile_index(base)
+    b = base["bodies"][pi]
+    name = b["name"]
+    from ..diagnostics.fragments import choose_target
+    wall, ti = choose_target(base, pi)
+    body_keys = [k for k in derived if k in TWO_BODY_KEYS]
+    if wall is not None and body_keys:
+        raise ConfigError(f"{body_keys[0]}={derived[body_keys[0]]}: needs a body target (the scene's target is "
+                          f"its first wall); allowed against a wall: impact_speed, projectile_radius, phi, "
+                          f"projectile_phi")
+    phis = _phi_settings(base, derived, pi, ti)
+    if wall is None:
+        geometry = [k for k in derived if k not in PHI_KEYS]
+        return out + (_two_bodies(base, derived, pi, ti) if geometry else []) + phis
+    for key in ("impact_speed", "projectile_radius"):
+        if key not in derived:
+            continue
+        val = derived[key]
         if key == "impact_speed":
             v = np.asarray(b["velocity"], dtype=float)
             if not np.linalg.norm(v) > 0:
                 raise ConfigError(f"--vary impact_speed: bodies.{name}.velocity is zero in the job (no direction)")
             vel = v / np.linalg.norm(v) * float(val)
             out.append(f"bodies.{name}.velocity=[{','.join(f'{c:.9g}' for c in vel)}]")
-        elif key == "projectile_radius":
+        else:
             if shapes.of(b).kind != "ball" or not base["walls"]:
                 raise ConfigError(f"--vary projectile_radius: needs a sphere or circle projectile and a wall "
                                   f"(bodies.{name}.shape = {b['shape']!r}, {len(base['walls'])} walls)")
@@ -123,9 +183,105 @@ def expand(base: dict, settings: list[str]) -> list[str]:
             c[a] = w["position"] + s * (gap + float(val))
             out += [f"bodies.{name}.radius={float(val):.9g}",
                     f"bodies.{name}.center=[{','.join(f'{x:.9g}' for x in c)}]"]
-        else:
-            out.append(kv)
-    return out
+    return out + phis
+
+
+def _phi_settings(base: dict, d: dict, pi: int, ti) -> list[str]:
+    """`phi` (both bodies), `projectile_phi`, `target_phi` as the bodies' materials' phi0, each checked against
+    its material's compressive strength curve: allowed phi1 <= phi < phi2 (Sigma is flat below phi1, the
+    particles' phi is clipped there; from phi2 on Sigma = inf and the dust cannot compact)."""
+    want = {}
+    if "phi" in d and ("projectile_phi" in d or "target_phi" in d):
+        raise ConfigError(f"phi={d['phi']}: sets both bodies; allowed either phi or projectile_phi / target_phi")
+    for key, idx in (("projectile_phi", pi), ("target_phi", ti)):
+        val = d.get(key, d.get("phi"))
+        if val is None or idx is None:
+            continue
+        body = base["bodies"][idx]
+        mat_name = body["material"]
+        mat = base["materials"][mat_name]
+        k = key if key in d else "phi"
+        if mat["eos"] != "sirono":
+            raise ConfigError(f"{k}={val}: bodies.{body['name']} is of materials.{mat_name} (eos {mat['eos']!r}); "
+                              f"allowed only for a porous (sirono) material")
+        if not mat["phi1"] <= val < mat["phi2"]:
+            raise ConfigError(f"{k}={val}: outside the compressive strength curve of materials.{mat_name} "
+                              f"({mat['sigma_curve']}); allowed {mat['phi1']:g} <= phi < {mat['phi2']:g} (Sigma "
+                              f"flat below phi1, infinite from phi2 on: no compaction)")
+        if mat_name in want and want[mat_name][0] != val:
+            raise ConfigError(f"{key}={val}: the projectile and the target share materials.{mat_name} (phi0 = "
+                              f"{want[mat_name][0]}); allowed the same value, or give each body its own material")
+        want[mat_name] = (val, k)
+    return [f"materials.{m}.phi0={v:.12g}" for m, (v, _) in want.items()]
+
+
+def _two_bodies(base: dict, d: dict, pi: int, ti: int) -> list[str]:
+    """The projectile (body `pi`) and the target (body `ti`) for the derived keys `d`: the target at rest where the
+    job has its centre; the projectile of radius R1 (`projectile_radius`, else the job's) moving at the relative
+    speed (`relative_speed` or `impact_speed`, else the job's |v_p - v_t|) along the job's relative velocity
+    (unit vector u); the target a sphere of radius R2 (`target_radius`, or `size_ratio` R2 / R1, else the job's),
+    or the flat target. The projectile's centre is put so that it travels the job's surface gap g before it
+    touches: head-on at distance R1 + R2 + g from the target's centre along -u; with b = `impact_parameter`
+    (R1 + R2) offset along the unit vector e normal to u (the axis least aligned with u, made normal to it):
+    c_p = c_t - u (sqrt((R1 + R2)^2 - b^2) + g) + e b. The flat target (a box FLAT_WIDTH x FLAT_WIDTH x
+    FLAT_DEPTH projectile diameters, its face normal to u) is the limit R2 -> inf at fixed b / (R1 + R2) =
+    sin(theta): the contact normal is the face's, so the velocity turns instead, v_p = v (cos(theta) u +
+    sin(theta) e), with c_p = c_t - u (D / 2 + g + R1), D the box's material depth."""
+    p, t = base["bodies"][pi], base["bodies"][ti]
+    pn, tn = p["name"], t["name"]
+    if shapes.of(p).kind != "ball":
+        raise ConfigError(f"bodies.{pn}.shape = {p['shape']!r}: the two-body keys need a sphere or circle "
+                          f"projectile")
+    if "target_radius" in d and "size_ratio" in d:
+        raise ConfigError(f"target_radius={d['target_radius']} with size_ratio={d['size_ratio']}: allowed one of "
+                          f"the two (both set the target's radius)")
+    if "relative_speed" in d and "impact_speed" in d:
+        raise ConfigError(f"relative_speed={d['relative_speed']} with impact_speed={d['impact_speed']}: allowed "
+                          f"one of the two (against a body target both are the speed in its rest frame)")
+    vrel = np.asarray(p["velocity"], dtype=float) - np.asarray(t["velocity"], dtype=float)
+    if not np.linalg.norm(vrel) > 0:
+        raise ConfigError(f"bodies.{pn}.velocity = bodies.{tn}.velocity in the job: the bodies do not approach "
+                          f"(no direction for the two-body keys)")
+    u = vrel / np.linalg.norm(vrel)
+    dim = len(u)
+    speed = float(d.get("relative_speed", d.get("impact_speed", np.linalg.norm(vrel))))
+    r1 = float(d.get("projectile_radius", p["radius"]))
+    if "size_ratio" in d:
+        r2 = d["size_ratio"] if d["size_ratio"] == FLAT else d["size_ratio"] * r1
+    elif "target_radius" in d:
+        r2 = d["target_radius"]
+    elif shapes.of(t).kind == "ball":
+        r2 = float(t["radius"])
+    else:
+        r2 = FLAT
+    beta = float(d.get("impact_parameter", 0.0))
+    axis = int(np.argmin(np.abs(u)))
+    e = np.eye(dim)[axis] - u[axis] * u
+    e /= np.linalg.norm(e)
+    g = shapes.body_gap(p, t)
+    if not g >= 0:
+        raise ConfigError(f"bodies.{pn} and bodies.{tn} overlap in the job (gap {g:.3g} m): the two-body keys keep "
+                          f"the job's gap, allowed >= 0")
+    ct = np.asarray(t["center"], dtype=float)
+    out = [f"bodies.{pn}.radius={r1:.12g}", f"bodies.{tn}.velocity={_vec(np.zeros(dim))}"]
+    if r2 == FLAT:
+        a = int(np.argmax(np.abs(u)))
+        if abs(abs(u[a]) - 1.0) > 1e-12:
+            raise ConfigError(f"bodies.{pn}.velocity - bodies.{tn}.velocity = {list(vrel)}: a flat target needs "
+                              f"the relative velocity along an axis (its face is normal to it)")
+        size = np.full(dim, FLAT_WIDTH * 2 * r1)
+        size[a] = FLAT_DEPTH * 2 * r1
+        box = {**t, "shape": "box" if dim == 3 else "rectangle", "size": [float(c) for c in size]}
+        half = shapes.of(box).material_half(box)[a]
+        cp = ct - u * (half + g + r1)
+        vp = speed * (math.sqrt(1.0 - beta * beta) * u + beta * e)
+        out += [f"bodies.{tn}.shape={box['shape']}", f"bodies.{tn}.size={_vec(size)}"]
+    else:
+        b = beta * (r1 + r2)
+        cp = ct - u * (math.sqrt((r1 + r2) ** 2 - b * b) + g) + e * b
+        vp = speed * u
+        out += [f"bodies.{tn}.shape={p['shape']}", f"bodies.{tn}.radius={float(r2):.12g}"]
+    return out + [f"bodies.{pn}.center={_vec(cp)}", f"bodies.{pn}.velocity={_vec(vp)}"]
 
 
 def crossing_time(scene: dict) -> float:
@@ -239,7 +395,7 @@ def main(argv: list[str], comm=None) -> int:
     ap.add_argument("job")
     ap.add_argument("--vary", action="append", default=[], required=True,
                     metavar="KEY=V1,V2,...|KEY=log:LO:HI:N|KEY=lin:LO:HI:N",
-                    help="a scene key (or impact_speed, projectile_radius) and its values; one or two --vary")
+                    help="a scene key (or a derived key: " + ", ".join(DERIVED) + ") and its values; one or two --vary")
     ap.add_argument("--set", dest="overrides", action="append", default=[])
     ap.add_argument("--out", default=None)
     ap.add_argument("--check", type=float, default=0.025, help="check interval, in crossing times 2R/v0")
@@ -261,12 +417,19 @@ def main(argv: list[str], comm=None) -> int:
     path = scene_file(args.job)
     vary = parse_grid(args.vary)
     grid = cases(vary)
-    base = scene_mod.load(path, args.overrides)
+    fixed = [o for o in args.overrides if o.split("=", 1)[0].strip() in DERIVED]  # derived keys of every case
+    for o in fixed:
+        if "=" not in o:
+            raise ConfigError(f"--set {o!r}: expected KEY=VALUE")
+        check_value(o.split("=", 1)[0].strip(), o.split("=", 1)[1], "--set ")
+    fixed = [o.split("=", 1)[0].strip() + "=" + o.split("=", 1)[1].strip() for o in fixed]
+    plain = [o for o in args.overrides if o.split("=", 1)[0].strip() not in DERIVED]
+    base = scene_mod.load(path, plain)
     scenes = []
     for c in grid:  # validate every case before running any; the error names the key and value
         try:
-            scenes.append(scene_mod.load(path, args.overrides + expand(base, c) + ["output.every_time=0",
-                                                                                   "output.every_steps=0"]))
+            scenes.append(scene_mod.load(path, plain + expand(base, fixed + c) + ["output.every_time=0",
+                                                                                  "output.every_steps=0"]))
         except ConfigError as e:
             raise ConfigError(f"--vary {' '.join(c)}: {e}") from None
         crossing_time(scenes[-1])
@@ -348,8 +511,8 @@ def write_csv(path: Path, rows: list[dict], keys: list[str]) -> None:
 
 def _axes(keys: list[str]):
     """(speed key, filling-factor key) of the map, or None where the axes are not these two."""
-    speed = next((k for k in keys if k == "impact_speed"), None)
-    phi = next((k for k in keys if k.endswith(".phi0")), None)
+    speed = next((k for k in keys if k in ("impact_speed", "relative_speed")), None)
+    phi = next((k for k in keys if k.endswith(".phi0") or k in ("phi", "projectile_phi")), None)
     return speed, phi
 
 
@@ -388,9 +551,10 @@ def compare_statements(rows: list[dict], keys: list[str]) -> list[dict]:
     return out
 
 
-MARKERS = {"sticking": "o", "bouncing": "s", "mass_transfer": "D", "fragmentation": "*", "undecided": "X"}
+MARKERS = {"sticking": "o", "bouncing": "s", "mass_transfer": "D", "fragmentation": "*", "erosion": "v",
+           "undecided": "X"}
 COLOURS = {"sticking": "tab:blue", "bouncing": "tab:green", "mass_transfer": "tab:olive",
-           "fragmentation": "tab:red", "undecided": "0.6"}
+           "fragmentation": "tab:red", "erosion": "tab:purple", "undecided": "0.6"}
 
 
 def _edges(vals: np.ndarray, log: bool) -> np.ndarray:
@@ -472,7 +636,7 @@ def plot(rows: list[dict], vary, png: Path, title: str = "") -> None:
         ax.set_yscale("log" if logy else "linear")
         ax.set_xlim(ex[0], ex[-1])
         ax.set_ylim(ey[0], ey[-1])
-        ax.set_xlabel(kx + (" [m/s]" if kx == "impact_speed" else ""))
+        ax.set_xlabel(kx + (" [m/s]" if kx in ("impact_speed", "relative_speed") else ""))
         ax.set_ylabel(ky or "")
         ax.set_title(("outcome, e" if what == "restitution" else "outcome, stuck fraction"), fontsize=10)
     handles, labels = axes[0].get_legend_handles_labels()

@@ -58,7 +58,7 @@ class Fragmentation(Resumable):
     def result(self, sim) -> dict:
         g = sim.gather()
         if g is None:
-            return sim.domain.bcast(None)
+            return {**sim.domain.bcast(None), "outcome": self._outcome(sim)}
         sel = (g.gid >= self.body.first_gid) & (g.gid < self.body.stop_gid)
         if self.wall is not None:
             target = self.wall
@@ -98,7 +98,15 @@ class Fragmentation(Resumable):
                "sliding_mass_fraction": float(frags[touching & ~stuck].sum() / total),
                "power_law_exponent": self.power_law[0] if self.power_law else None,
                "ejection_angles_deg": [float(a) for a in angles[:200]]}
-        return sim.domain.bcast(res)
+        return {**sim.domain.bcast(res), "outcome": self._outcome(sim)}
+
+    def _outcome(self, sim) -> dict:
+        """The collision-outcome classifier's result at the end (`outcome.classify_run`, collective)."""
+        from .outcome import classify_run
+        if not self.v0 > 0:  # the projectile did not move toward the target: no collision to classify
+            return None
+        target = None if self.wall is not None else (self.target.first_gid, self.target.stop_gid)
+        return classify_run(sim, (self.body.first_gid, self.body.stop_gid), self.wall, target, self.normal, self.v0)
 
     @staticmethod
     def headline(res: dict) -> str:
@@ -108,7 +116,9 @@ class Fragmentation(Resumable):
         k = res["power_law_exponent"]
         return (f"stuck {res['sticking_mass_fraction']:.3f} of the mass, sliding {res['sliding_mass_fraction']:.3f}, "
                 f"{res['n_fragments']} fragments (largest {res['largest_fragment_mass_fraction']:.3f})"
-                + (f", power law N(>m) ~ m^-{k:.2f}" if k is not None else ""))
+                + (f", power law N(>m) ~ m^-{k:.2f}" if k is not None else "")
+                + (f"; outcome {res['outcome']['outcome']} ({res['outcome']['outcome_type']} "
+                   f"{res['outcome']['outcome_type_name']})" if res.get("outcome") else ""))
 
     def write_outputs(self, sim, out, res: dict) -> None:
         """fragments.csv (ejected fragment mass fractions) and fragmentation.png: cumulative number of ejected

@@ -86,8 +86,11 @@ class BodyTarget:
     """A target made of particles (a plate or a second aggregate): positions (m), smoothing lengths (m),
     velocities (m/s) and masses (kg) of its particles."""
 
-    def __init__(self, x, h, v, m):
+    def __init__(self, x, h, v, m, phi=None, phi_initial=None):
         self.x, self.h, self.v, self.m = (np.asarray(a, dtype=float) for a in (x, h, v, m))
+        #: filling factor of each particle now and at the start (optional: the outcome's compaction)
+        self.phi = None if phi is None else np.asarray(phi, dtype=float)
+        self.phi_initial = None if phi_initial is None else np.asarray(phi_initial, dtype=float)
 
     def particles(self, dim: int):
         return self.x.reshape(-1, dim), self.h
@@ -180,6 +183,11 @@ class Pieces:
     touching: np.ndarray  # (n_pieces,) bool: within the kernel support of the target
     free: np.ndarray  # (n_pieces,) bool: no particle interacts with the target
     stuck: np.ndarray  # (n_pieces,) bool: touching and slower than STUCK_SPEED v0 relative to the target
+    # with `label_target` (else empty): the target body's pieces n_pieces, n_pieces + 1, ... as target piece 0, 1, ...
+    target_mass: np.ndarray = None  # (n_target_pieces,) kg
+    target_count: np.ndarray = None  # (n_target_pieces,) particles
+    target_vcm: np.ndarray = None  # (n_target_pieces, d) centre-of-mass velocity relative to the whole target, m/s
+    contacts: np.ndarray = None  # (k, 2) distinct (projectile piece, target piece) pairs with a pair within 2 h_ij
 
     @property
     def speed(self) -> np.ndarray:
@@ -190,7 +198,9 @@ class Pieces:
 def pieces(x, v, m, h, target, v0: float, label_target: bool = False) -> Pieces:
     """The pieces of the projectile's particles (x m, v m/s, m kg, h m) on `target` (Wall or BodyTarget) hit at
     the impact speed `v0` (m/s): this module's finder and target rule. With `label_target`, the target body's
-    particles are split into their own pieces too (labels n_pieces, ...)."""
+    particles are split into their own pieces too (labels n_pieces, ...; their masses, counts and velocities in
+    `target_mass`, `target_count`, `target_vcm`, and which projectile piece touches which target piece in
+    `contacts`)."""
     x, v, m, h = (np.asarray(a, dtype=float) for a in (x, v, m, h))
     n, dim = x.shape
     tx, th = target.particles(dim)
@@ -220,6 +230,20 @@ def pieces(x, v, m, h, target, v0: float, label_target: bool = False) -> Pieces:
     out = Pieces(labels, body, nf, mass, np.bincount(lab, minlength=nf), vcm, touching, free,
                  np.zeros(nf, dtype=bool))
     out.stuck = touching & (out.speed < STUCK_SPEED * v0)
+    out.target_mass, out.target_count = np.zeros(0), np.zeros(0, dtype=np.int64)
+    out.target_vcm, out.contacts = np.zeros((0, dim)), np.zeros((0, 2), dtype=np.int64)
+    if nt and label_target:
+        tl = labels[n:] - nf
+        nft = int(tl.max()) + 1
+        tv = target.v - target.velocity(dim)
+        out.target_mass = np.bincount(tl, weights=target.m, minlength=nft)
+        out.target_count = np.bincount(tl, minlength=nft)
+        out.target_vcm = np.stack([np.bincount(tl, weights=target.m * tv[:, a], minlength=nft)
+                                   for a in range(dim)], axis=1) / out.target_mass[:, None]
+        rows = np.repeat(np.arange(n + nt), np.diff(off))
+        cross = (rows < n) & (idx >= n)
+        pairs = np.column_stack([labels[rows[cross]], labels[idx[cross]] - nf]).astype(np.int64)
+        out.contacts = np.unique(pairs, axis=0) if len(pairs) else pairs
     return out
 
 

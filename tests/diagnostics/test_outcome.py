@@ -171,3 +171,117 @@ def test_stop_rule_holds_a_stuck_outcome_as_long_as_the_contact_before_it():
 def test_a_projectile_not_moving_toward_the_target_is_refused():
     with pytest.raises(ValueError, match="v0"):
         classify(*join(block(2, [0, 0, DX], [0, 0, 0])), WALL, UP, 0.0)
+
+
+# ---- two bodies: the classifier over both bodies' particles ---------------------------------------------------
+def body_target(*parts, phi=None, phi_initial=None):
+    x = np.concatenate([p[0] for p in parts])
+    v = np.concatenate([p[1] for p in parts])
+    return BodyTarget(x, np.full(len(x), H), v, np.ones(len(x)), phi, phi_initial)
+
+
+TARGET = block(6, [0, 0, -6 * DX], [0, 0, 0])  # 216 particles, top layer at z = -DX
+
+
+def test_two_separated_bodies_moving_apart_bounce_with_both_intact():
+    """The 64-particle projectile 11 dx above the 216-particle target (beyond 2 h), leaving at 0.2 v0: two pieces,
+    the projectile's whole: bouncing, e = 0.2, Table 3's B1 (m1 = m_t, m2 = m_p)."""
+    r = run([block(4, [0, 0, 10 * DX], [0, 0, 0.2])], target=body_target(TARGET))
+    assert r["outcome"] == "bouncing" and r["target_kind"] == "body"
+    assert r["restitution"] == pytest.approx(0.2) and r["n_pieces"] == 2
+    assert r["outcome_type"] == "B1"
+    assert r["populations"]["largest"] == pytest.approx(216 / 64) and r["populations"]["second"] == 1.0
+    assert r["populations"]["power_law"] == 0.0 and r["populations"]["single"] == 0.0
+    assert r["transferred_mass_fraction"] == 0.0 and r["eroded_mass_fraction"] == 0.0
+    # the same bodies still closing in: approaching, undecided
+    r = run([block(4, [0, 0, 10 * DX], [0, 0, -0.2])], target=body_target(TARGET))
+    assert r["outcome"] == "undecided" and r["unsettled_mass_fraction"] == 1.0
+
+
+def test_two_bodies_touching_at_rest_are_one_piece_sticking_and_compaction_tells_penetration():
+    proj = block(4, [0, 0, 0.0], [0, 0, 0.01])  # dx above the target's top layer, moving together with it
+    n_t = len(TARGET[0])
+    flat = dict(phi=np.full(n_t, 0.15), phi_initial=np.full(n_t, 0.15))
+    r = classify(*join(proj), body_target(TARGET, **flat), UP, V0, True, np.full(64, 0.15), np.full(64, 0.15))
+    assert r["outcome"] == "sticking" and r["n_pieces"] == 1 and r["transferred_mass_fraction"] == 1.0
+    assert r["outcome_type"] == "S1" and r["populations"]["largest"] == pytest.approx(280 / 64)
+    dense = dict(phi=np.full(n_t, 0.18), phi_initial=np.full(n_t, 0.15))  # compacted by 0.03 > COMPACTED
+    r = classify(*join(proj), body_target(TARGET, **dense), UP, V0, True, np.full(64, 0.2), np.full(64, 0.15))
+    assert r["outcome"] == "sticking" and r["outcome_type"] == "S3"
+    # touching but the projectile moving off at 0.3 v0: two pieces, still in contact: undecided
+    r = run([block(4, [0, 0, 0.0], [0, 0, 0.3])], target=body_target(TARGET))
+    assert r["outcome"] == "undecided" and r["n_pieces"] == 2 and r["unsettled_mass_fraction"] == 1.0
+
+
+def test_both_bodies_in_single_particles_flying_apart_is_fragmentation():
+    """Every particle of both bodies alone (5 dx apart), moving away from the origin at v = x / (1 ms): the
+    largest piece (one particle) is far below half the larger body: fragmentation, all in the sub-resolution
+    population."""
+    g = np.arange(8) * 5 * DX
+    pts = np.array(np.meshgrid(g, g, g, indexing="ij")).reshape(3, -1).T - 17.5 * DX  # 512 points
+    proj, targ = pts[:64], pts[64:]
+    t = BodyTarget(targ, np.full(448, H), targ / 1e-3, np.ones(448))
+    r = classify(proj, proj / 1e-3, np.ones(64), np.full(64, H), t, UP, V0)
+    assert r["outcome"] == "fragmentation" and r["n_pieces"] == 512 and r["outcome_type"] == "F1"
+    assert r["populations"]["largest"] == r["populations"]["second"] == pytest.approx(1 / 64)
+    assert r["populations"]["power_law"] == 0.0 and r["populations"]["single"] == pytest.approx(510 / 64)
+
+
+def test_a_piece_of_the_target_carried_away_is_erosion():
+    """The projectile leaves as 64 single particles; a 27-particle block of the target flies off too: the target's
+    piece lost 27 particles (0.42 projectile masses), nothing of the projectile stays: erosion (F2)."""
+    g = np.arange(4) * 5 * DX
+    singles = np.array(np.meshgrid(g, g, g, indexing="ij")).reshape(3, -1).T + [0, 0, 40 * DX]
+    chunk = block(3, [0, 0, 10 * DX], [0, 0, 0.3])
+    r = classify(singles, np.tile([0, 0, 0.5], (64, 1)), np.ones(64), np.full(64, H), body_target(TARGET, chunk),
+                 UP, V0)
+    assert r["outcome"] == "erosion" and r["outcome_type"] == "F2"
+    assert r["eroded_mass_fraction"] == pytest.approx(27 / 64) and r["transferred_mass_fraction"] == 0.0
+    assert r["populations"]["largest"] == pytest.approx(216 / 64) and r["populations"]["second"] == pytest.approx(27 / 64)
+    assert r["populations"]["single"] == pytest.approx(1.0)
+    # the same target piece leaving beside a rebounding, whole projectile: bouncing with mass transfer (B2)
+    r = run([block(4, [20 * DX, 0, 20 * DX], [0, 0, 0.2])], target=body_target(TARGET, chunk))
+    assert r["outcome"] == "bouncing" and r["outcome_type"] == "B2" and r["eroded_mass_fraction"] == pytest.approx(27 / 64)
+
+
+def test_the_bounce_share_is_half_the_smaller_body():
+    """A rebounding piece of 32 of the 64 projectile particles (the rest in singles flying off) still bounces; 27
+    of them do not: the projectile broke on the intact target, which keeps none of it (fragmentation, F1)."""
+    def case(k):
+        piece = block(4, [0, 0, 10 * DX], [0, 0, 0.2])
+        piece = (piece[0][:k], piece[1][:k])
+        xs = np.array([[(j + 1) * 5 * DX, 30 * DX, 20 * DX] for j in range(64 - k)])
+        return run([piece, (xs, np.tile([0.0, 0.3, 0.3], (len(xs), 1)))], target=body_target(TARGET))
+    assert case(32)["outcome"] == "bouncing"
+    r = case(27)
+    assert r["outcome"] == "fragmentation" and r["outcome_type"] == "F1"
+
+
+def test_the_wall_piece_is_one_of_the_four_populations():
+    """The wall fragmentation case above (8 stuck, 8 flying pieces of 8, 8 singles): the stuck mass is the wall's
+    piece; the target gained 8 of 80 (> 5 %): Table 3's S4, mass transfer."""
+    stuck = block(2, [0, 0, 0.5 * DX], [0, 0, 0])
+    pieces = [block(2, [10 * DX * (k + 1), 0, 5 * DX], [0.3, 0, 0.1]) for k in range(8)]
+    singles = [block(1, [-10 * DX * (k + 1), 0, 5 * DX], [-0.3, 0, 0.05]) for k in range(8)]
+    r = run([stuck, *pieces, *singles])
+    pop = r["populations"]
+    assert pop["largest"] == pytest.approx(0.1) and pop["second"] == pytest.approx(0.1)
+    assert pop["power_law"] == pytest.approx(0.7) and pop["single"] == pytest.approx(0.1)
+    assert r["outcome_type"] == "S4" and r["target_kind"] == "wall"
+    bounce = run([block(5, [0, 0, 3 * DX], [0, 0, 0.2])])
+    assert bounce["outcome_type"] == "B1" and bounce["populations"]["largest"] == 1.0
+
+
+def test_a_runs_summary_carries_the_classifier_over_both_bodies(tmp_path):
+    """`run` of the two-body map scene (the fragmentation diagnostic) for 5 steps: its summary holds the outcome
+    classifier's result over both bodies -- still approaching, so undecided, with the four populations (the two
+    whole bodies, 251 particles each at 4 per radius)."""
+    from mpisph import jobs
+    from mpisph.app.run import run_scene
+    from mpisph.scene import reader
+    run = run_scene(reader.load(jobs.path("map_two_bodies")), tmp_path / "r", max_steps=5, quiet=True)
+    res = run.summary["diagnostics"]["outcome"]
+    assert res["target_kind"] == "body" and res["outcome"] == "undecided" and res["n_pieces"] == 2
+    assert res["unsettled_mass_fraction"] == pytest.approx(1.0) and res["impact_speed_m_s"] == pytest.approx(1.0)
+    pop = res["populations"]
+    assert pop["largest"] == pytest.approx(1.0) == pop["second"] and pop["largest_particles"] == 251
