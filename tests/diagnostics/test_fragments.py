@@ -81,6 +81,22 @@ def test_the_target_bodys_pieces_are_labelled_on_request():
     assert np.array_equal(labelled.labels, np.repeat([0, 1, 2], 8))
 
 
+def test_the_target_pieces_masses_velocities_and_contacts_are_reported_with_label_target():
+    """Two projectile blocks of 8 (one on the first target block, one far away) and a target of two blocks of 8
+    (the second moving at +0.5 in x): target pieces of 8 each, their velocities relative to the target's centre of
+    mass (+-0.25), and one contact, projectile piece 0 on target piece 0."""
+    proj = np.concatenate([block(2, [0, 0, DX]), block(2, [0, 0, 30 * DX])])
+    t1, t2 = block(2, [0, 0, -2 * DX]), block(2, [20 * DX, 0, -2 * DX])
+    tv = np.concatenate([np.zeros((8, 3)), np.tile([0.5, 0.0, 0.0], (8, 1))])
+    target = BodyTarget(np.concatenate([t1, t2]), np.full(16, H), tv, np.ones(16))
+    pc = fragments.pieces(proj, np.zeros_like(proj), np.ones(16), np.full(16, H), target, 1.0, label_target=True)
+    assert pc.n_pieces == 2 and pc.target_mass.tolist() == [8.0, 8.0] and pc.target_count.tolist() == [8, 8]
+    assert pc.target_vcm[:, 0] == pytest.approx([-0.25, 0.25])
+    assert pc.contacts.tolist() == [[0, 0]]
+    plain = fragments.pieces(proj, np.zeros_like(proj), np.ones(16), np.full(16, H), target, 1.0)
+    assert len(plain.target_mass) == 0 and len(plain.contacts) == 0
+
+
 def test_a_piece_beside_a_body_target_below_its_top_is_not_touching():
     """The target rule against a body is the pair distance: a piece at rest 5 spacings beside a target block, lower
     than the block's top, does not touch it (the old fragmentation diagnostic's plane at the highest target point
