@@ -40,10 +40,12 @@ declares
     `finish(i, st, sc, acc, out)`                  after the pairs (rates), out = (dxdt, dvdt, mu_max)
   each compiled with `compiled(b, fn)`, which derives its numba cache id from the effect, the term and the build;
 - Python hooks: `resolve(table, dim)` (its parameter table, completed), `check(scene)` (combinations it needs),
-  `initialise(p, table)` (its fields of new particles), `commit(sim, q)` (after a step), `dt_limit(p, rates,
-  table, opts)` (its limit on the time step, taken with the core's by `mpisph.solver.timestep`);
+  `initialise(p, hooks)` (its fields of new particles), `commit(q, hooks, opts)` (after a step), `dt_limit(p,
+  rates, table, opts)` (its limit on the time step, taken with the core's by `mpisph.solver.timestep`); the hooks
+  get what they need handed down (`Hooks`: the scene, the material table, the effect's counters, a random field
+  of position), never the simulation;
 - `counters`: the names of the event counts it reports (summary.json's safeguards); its hooks add to
-  `sim.counts[name]`;
+  `hooks.counts`;
 - `exports` (`Export`): the per-particle quantities the rest of the code may read of it, each a stage array or a
   quantity derived from an evaluation, with its unit and description: diagnostics ask for them by exported name
   and the snapshot writer takes them all (`mpisph.effects.exports`);
@@ -70,7 +72,7 @@ from __future__ import annotations
 import contextlib
 
 from .base import (C, CORE, H, INDEX, IRHO, M, MAT, OFFSETS, P, PARAMS, RHO, TABLE, V, VOL,  # noqa: F401
-                   SEQ, UP_IDX, UP_OFF, WALL_OF, WALL_TAB, X, Build, Effect, Export)
+                   SEQ, UP_IDX, UP_OFF, WALL_OF, WALL_TAB, X, Build, Effect, Export, Hooks)
 
 
 def _registry():

@@ -59,6 +59,21 @@ class Export:
 
 
 @dataclass(frozen=True)
+class Hooks:
+    """What an effect's Python hooks (`initialise`, `commit`) are handed, so that they need nothing from the
+    layers above (the solver, the scene): the resolved scene (its keys and the effect's own table), the material
+    table, this effect's event counters (int64, `Effect.counters` long, this rank's share; empty without
+    counters) and `random_field(mean, std, correlation_length, seed)`, a filling-factor or flaw field of position
+    with the initial fields' rules (`mpisph.scene.initial_fields.GaussianField`: the same values at any
+    resolution and on any rank count)."""
+
+    scene: dict
+    table: object
+    counts: object
+    random_field: object = None
+
+
+@dataclass(frozen=True)
 class Effect:
     """One physical effect; see the module docstring for what each attribute means."""
 
@@ -84,7 +99,7 @@ class Effect:
     rates: dict = field(default_factory=dict)  # integrated field -> the stage array (same shape) its terms fill
     # with the field's rate (x, v, rho and S have the core's rates)
     counters: tuple = ()  # names of the event counts it reports in summary.json's safeguards; its hooks add to
-    # sim.counts[name] (an int64 array of that length, summed over the ranks at the end)
+    # hooks.counts (an int64 array of that length, summed over the ranks at the end)
     checked: tuple = ()  # fields, besides the integrated ones, whose finiteness is checked after each step
     absorbs_pressure: bool = False  # its pair term adds the pressure force too (the core's is then left out)
     needs_w: bool = False  # its pair term reads the kernel value wr (computed once per pair for all effects)
@@ -149,7 +164,7 @@ class Effect:
         `mpisph.solver.timestep` takes the smallest of the core's and the enabled effects' limits."""
         return None
 
-    def initialise(self, p, table) -> None:
+    def initialise(self, p, hooks: Hooks) -> None:
         """Set this effect's fields of freshly built particles (default: zeros, as allocated)."""
 
     def compiled(self, b: Build, dispatcher, variant: str = ""):
@@ -201,5 +216,6 @@ class Effect:
         return None
 
     # ---- Python hooks ---------------------------------------------------------------------------------------
-    def commit(self, sim, q, opts: tuple) -> None:
-        """After the integrator's last stage, on the owned rows of q."""
+    def commit(self, q, hooks: Hooks, opts: tuple) -> None:
+        """After the integrator's last stage, on the owned rows of q (`hooks`: the scene, the material table, this
+        effect's counters)."""

@@ -54,10 +54,10 @@ class Damage(Effect):
         if not math.isfinite(scene["damage"]["band_width"]):
             raise ConfigError(f"damage.band_width = {scene['damage']['band_width']!r}: must be finite (> 0, in h)")
 
-    def commit(self, sim, q, opts):
-        par = sim.scene["damage"]
-        damage.update_all(q.n_local, q.mat, q.h, q.rho, q.K, q.damage, q.damage_work, sim.pl.table,
-                          float(par["band_width"]), float(par["snap_back_margin"]), sim.counts[self.name])
+    def commit(self, q, hooks, opts):
+        par = hooks.scene["damage"]
+        damage.update_all(q.n_local, q.mat, q.h, q.rho, q.K, q.damage, q.damage_work, hooks.table,
+                          float(par["band_width"]), float(par["snap_back_margin"]), hooks.counts)
 
 
 #: the fields this effect introduces

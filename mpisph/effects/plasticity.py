@@ -59,12 +59,12 @@ class Plasticity(Effect):
                 limit_deviator(Sl, i, y, int(row[MT.LIMITER]), DIM)
         return self.compiled(b, prepare)
 
-    def commit(self, sim, q, opts):
+    def commit(self, q, hooks, opts):
         if damaged(opts):
-            sim.counts[self.name][0] += plasticity.limit_all_damaged(q.n_local, q.mat, q.rho, q.rho0p, q.K, q.S,
-                                                                     q.damage, q.damage_work, sim.pl.table, q.dim)
+            hooks.counts[0] += plasticity.limit_all_damaged(q.n_local, q.mat, q.rho, q.rho0p, q.K, q.S,
+                                                                     q.damage, q.damage_work, hooks.table, q.dim)
             return
-        sim.counts[self.name][0] += plasticity.limit_all(q.n_local, q.mat, q.rho, q.S, sim.pl.table, q.dim)
+        hooks.counts[0] += plasticity.limit_all(q.n_local, q.mat, q.rho, q.S, hooks.table, q.dim)
 
 
 EFFECT = Plasticity("plasticity", __doc__.splitlines()[0], reads=("Slim",), counters=("von_mises_limited",),

@@ -72,16 +72,16 @@ class Porosity(Effect):
             return rho0p[i], K[i]
         return self.compiled(b, eos_state)
 
-    def initialise(self, p, table):
-        p.rho0p[:], p.K[:], p.rho_cp[:], p.rho_cm[:] = sirono.initial_state(len(p), p.mat, p.rho, table)
+    def initialise(self, p, hooks):
+        p.rho0p[:], p.K[:], p.rho_cp[:], p.rho_cm[:] = sirono.initial_state(len(p), p.mat, p.rho, hooks.table)
 
-    def commit(self, sim, q, opts):
+    def commit(self, q, hooks, opts):
         n = q.n_local
         if damaged(opts):
             sirono.commit_all_damaged(n, q.mat, q.rho, q.rho0p, q.K, q.rho_cp, q.rho_cm, q.damage, q.damage_work,
-                                      sim.pl.table, sim.counts[self.name])
+                                      hooks.table, hooks.counts)
             return
-        sirono.commit_all(n, q.mat, q.rho, q.rho0p, q.K, q.rho_cp, q.rho_cm, sim.pl.table, sim.counts[self.name])
+        sirono.commit_all(n, q.mat, q.rho, q.rho0p, q.K, q.rho_cp, q.rho_cm, hooks.table, hooks.counts)
 
 
 #: the fields this effect introduces

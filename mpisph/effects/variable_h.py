@@ -23,11 +23,11 @@ class VariableH(Effect):
     def options(self, scene):
         return (True,)
 
-    def initialise(self, p, table):
+    def initialise(self, p, hooks):
         p.h0[:] = p.h
         p.rho_h0[:] = p.rho
 
-    def commit(self, sim, q, opts):
+    def commit(self, q, hooks, opts):
         n = q.n_local
         q.h[:n] = smoothing_length(q.h0[:n], q.rho_h0[:n], q.rho[:n], q.dim)
 

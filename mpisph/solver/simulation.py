@@ -33,9 +33,10 @@ import numpy as np
 from numba import njit
 
 from ..scene import geometry
+from ..scene.initial_fields import GaussianField
 from ..physics import kernels
 from . import pipeline
-from ..effects import Effect, exports
+from ..effects import Effect, Hooks, exports
 from .domain import SerialDomain
 from .integrators import INTEGRATORS
 from .neighbours import NeighbourError
@@ -106,7 +107,7 @@ def initial_particles(scene: dict, pl, rank: int = 0, size: int = 1) -> Particle
         if k in p:
             p.arrays[k][:] = data[k][keep]
     for effect, _ in pl.effect_options():
-        effect.initialise(p, pl.table)
+        effect.initialise(p, Hooks(scene, pl.table, np.zeros(len(effect.counters), dtype=np.int64), GaussianField))
     return p
 
 
@@ -146,6 +147,9 @@ class Simulation:
         #: the enabled effects' event counts (Effect.counters), by effect name: this rank's share
         self.counts = {e.name: np.zeros(len(e.counters), dtype=np.int64)
                        for e, _ in self.pl.effect_options() if e.counters}
+        #: what each enabled effect's Python hooks are handed (its counters are views of `counts`)
+        self.hooks = {e.name: Hooks(scene, self.pl.table, self.counts.get(e.name, np.zeros(0, dtype=np.int64)),
+                                    GaussianField) for e, _ in self.pl.effect_options()}
         #: the enabled effects' time-step limits (Effect.dt_limit), for mpisph.solver.timestep
         self.dt_limits = tuple((e.name, functools.partial(e.dt_limit, table=self.pl.table, opts=o))
                                for e, o in self.pl.effect_options() if type(e).dt_limit is not Effect.dt_limit)
@@ -271,7 +275,7 @@ class Simulation:
         t0 = time.perf_counter()
         n = q.n_local
         for effect, opts in self.pl.effect_options():
-            effect.commit(self, q, opts)
+            effect.commit(q, self.hooks[effect.name], opts)
         if self.walls:
             self.n_reflected += self.walls.keep_inside(q, n)
         if self.numerics["verlet"] and q is self._q:

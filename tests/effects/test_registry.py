@@ -156,7 +156,7 @@ class Tracer(Effect):
     def values(self, scene):
         return (float(scene["tracer"]["tau"]),)
 
-    def initialise(self, p, table):
+    def initialise(self, p, hooks):
         p.tracer_q[:] = p.v
 
     def row(self, b: Build):
@@ -192,9 +192,9 @@ class Tracer(Effect):
     def dt_limit(self, p, rates, table, opts):
         return opts[1], 0
 
-    def commit(self, sim, q, opts):
+    def commit(self, q, hooks, opts):
         n = q.n_local
-        sim.counts[self.name][0] += int(np.count_nonzero(np.sum(q.tracer_q[:n] ** 2, axis=1) > opts[2] ** 2))
+        hooks.counts[0] += int(np.count_nonzero(np.sum(q.tracer_q[:n] ** 2, axis=1) > opts[2] ** 2))
 
 
 TRACER = Tracer("tracer", "toy tracer vector, integrated, with a time-step limit and a counter",
