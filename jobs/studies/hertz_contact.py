@@ -1,4 +1,4 @@
-"""The elastic limit of the contact (issue "A material with a length", Hertz 1882): a linear-elastic sphere
+"""The elastic limit of the contact against Hertz (1882): a linear-elastic sphere
 (E 10 MPa, nu 0.3, rho 1000 kg/m^3, R 1 cm) against its twin at 2.5 m/s relative, or against the frictionless
 glass target at 1.25 m/s (the same Hertz contact by symmetry), with `contact.weld_pressure = inf` (no adhesion).
 Prints the force pulse's duration (F > 2 % of its peak; F = m* d v_rel/dt from the bounce diagnostic's series)
