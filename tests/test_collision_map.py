@@ -34,8 +34,13 @@ def test_ranges_expand_to_log_and_linear_values():
     (["a.b"], ["a.b", "KEY=v1,v2"]),
 ])
 def test_a_bad_grid_is_one_line_naming_key_value_and_what_is_allowed(items, words):
+    one_line_naming(lambda: parse_grid(items), words)
+
+
+def one_line_naming(call, words):
+    """`call()` raises a one-line ConfigError holding every one of `words`."""
     with pytest.raises(ConfigError) as e:
-        parse_grid(items)
+        call()
     msg = str(e.value)
     assert "\n" not in msg and all(w in msg for w in words), msg
 
@@ -194,10 +199,7 @@ def test_filling_factors_set_each_bodys_material():
     (["relative_speed=0"], ["relative_speed=0", "> 0"]),
 ])
 def test_bad_two_body_values_are_refused_in_one_line(settings, words):
-    with pytest.raises(ConfigError) as e:
-        two_body(settings)
-    msg = str(e.value)
-    assert "\n" not in msg and all(w in msg for w in words), msg
+    one_line_naming(lambda: two_body(settings), words)
 
 
 def test_two_body_keys_need_a_body_target_and_shared_materials_one_filling_factor():

@@ -91,18 +91,30 @@ def commit_all(n, mat, rho, rho0p, K, rho_cp, rho_cm, table, counts):
         row = table[mat[i]]
         if row[EOS] != SIRONO:
             continue
-        rho_min = row[RHO_FLOOR] * row[RHO0]
-        if rho[i] < rho_min:
-            rho[i] = rho_min
-            counts[2] += 1
-        if rho[i] >= row[PHI2] * row[RHO0]:
-            counts[3] += 1
+        _floor(i, rho, row, counts)
         _, rho0p[i], K[i], rho_cp[i], rho_cm[i], regime = commit_particle(
             rho[i], rho0p[i], K[i], rho_cp[i], rho_cm[i], row)
-        if regime == COMPRESSIVE_FLOW:
-            counts[0] += 1
-        elif regime == TENSILE_FLOW:
-            counts[1] += 1
+        _count(regime, counts)
+
+
+@njit(cache=True)
+def _floor(i, rho, row, counts):
+    """Clamp rho[i] >= RHO_FLOOR rho_s (counts[2]); count a particle at phi >= phi2 (counts[3])."""
+    rho_min = row[RHO_FLOOR] * row[RHO0]
+    if rho[i] < rho_min:
+        rho[i] = rho_min
+        counts[2] += 1
+    if rho[i] >= row[PHI2] * row[RHO0]:
+        counts[3] += 1
+
+
+@njit(cache=True)
+def _count(regime, counts):
+    """Count a committed update's flow: compressive (counts[0]) or tensile (counts[1])."""
+    if regime == COMPRESSIVE_FLOW:
+        counts[0] += 1
+    elif regime == TENSILE_FLOW:
+        counts[1] += 1
 
 
 @njit(cache=True)
@@ -113,19 +125,12 @@ def commit_all_damaged(n, mat, rho, rho0p, K, rho_cp, rho_cm, damage, work, tabl
         row = table[mat[i]]
         if row[EOS] != SIRONO:
             continue
-        rho_min = row[RHO_FLOOR] * row[RHO0]
-        if rho[i] < rho_min:
-            rho[i] = rho_min
-            counts[2] += 1
-        if rho[i] >= row[PHI2] * row[RHO0]:
-            counts[3] += 1
+        _floor(i, rho, row, counts)
         old = rho0p[i]
         p, rho0p[i], K[i], rho_cp[i], rho_cm[i], regime = commit_particle_f(
             rho[i], old, K[i], rho_cp[i], rho_cm[i], row, 1.0 - damage[i])
-        if regime == COMPRESSIVE_FLOW:
-            counts[0] += 1
-        elif regime == TENSILE_FLOW:
-            counts[1] += 1
+        _count(regime, counts)
+        if regime == TENSILE_FLOW:
             de = math.log(old / rho0p[i])
             if de > 0.0:
                 work[i] -= p * de
