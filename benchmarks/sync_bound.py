@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import statistics
 import time
 from pathlib import Path
@@ -55,16 +56,12 @@ def one_run(job: str, steps: int, wait: bool) -> float:
     dom = make_domain(sc, comm)
     sim = Simulation(sc, dom)
     diag = for_scene(sc)(sim)
-    for _ in range(50):
-        sim.advance()
-        diag.update(sim)
+    sim.run(t_end=math.inf, max_steps=sim.step + 50, callback=diag.update)
     if not wait:
         _never_wait(sim, dom)
     comm.Barrier()
     t0 = time.perf_counter()
-    for _ in range(steps):
-        sim.advance()
-        diag.update(sim)
+    sim.run(t_end=math.inf, max_steps=sim.step + steps, callback=diag.update)  # ends with one reduction
     return comm.allreduce((time.perf_counter() - t0) / steps, op=MPI.MAX)
 
 
