@@ -41,3 +41,29 @@ def run_guarded(fn: Callable[[], object], comm=None):
             traceback.print_exc()
         print(error_line(exc), file=sys.stderr, flush=True)
         comm.Abort(1)
+
+
+def all_arrived(comm, timeout: float = 30.0) -> bool:
+    """True once every rank of `comm` has called this (a non-blocking barrier, polled), False after `timeout` s.
+
+    Ranks that all raised the same error (`is_collective`) can then end normally, each with exit code 1: nothing
+    is left waiting, and the line rank 0 printed is not cut off, as an `Abort` can cut off output that the MPI
+    launcher has not forwarded yet. A rank that never arrives makes the others abort after `timeout`."""
+    import time
+    req = comm.Ibarrier()
+    end = time.monotonic() + timeout
+    while not req.Test():
+        if time.monotonic() > end:
+            return False
+        time.sleep(0.005)
+    return True
+
+
+def is_collective(e: BaseException) -> bool:
+    """Errors that every rank raises together (bad input, global checks, an error marked `collective`, as the
+    snapshot writers' gathered ones): printed by rank 0 only."""
+    from mpisph.errors import ConfigError
+    from mpisph.solver.simulation import NonFiniteError
+    from mpisph.solver.timestep import StepCollapse
+    marked = getattr(e, "collective", False) is True
+    return marked or isinstance(e, (ConfigError, NonFiniteError, StepCollapse, FileNotFoundError))

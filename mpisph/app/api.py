@@ -253,11 +253,20 @@ def read_snapshot(path: str | Path) -> dict:
 
 
 def _guarded(fn, comm):
-    """fn(); on several ranks an error on one rank prints one line and aborts all (none is left waiting)."""
+    """fn(). On several ranks: an error that every rank raised together (`is_collective`: a bad scene, a
+    non-finite state, ...) is raised on every rank, once all have it; any other error prints one line and aborts
+    all ranks (none is left waiting)."""
     if comm is None or comm.size == 1:
         return fn()
-    from ..decomposition.errors import run_guarded
-    return run_guarded(fn, comm)
+    from ..decomposition.errors import all_arrived, is_collective
+    try:
+        return fn()
+    except Exception as e:  # noqa: BLE001 - decided below: raised everywhere, or every rank aborted
+        if is_collective(e) and all_arrived(comm):
+            raise
+        from ..errors import error_line
+        print(error_line(e, comm.rank), file=sys.stderr, flush=True)
+        comm.Abort(1)
 
 
 def run(scene, out: str | Path | None = None, *, stop=None, observe=None, every: int = 1,

@@ -170,7 +170,8 @@ def main(argv: list[str] | None = None) -> int:
             os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
             return 1
         rank = comm.rank if comm is not None else 0
-        collective = _is_collective(e)
+        from ..decomposition.errors import all_arrived, is_collective
+        collective = is_collective(e)
         if comm is None or not collective or rank == 0:
             from ..errors import error_line
             print(error_line(e, None if comm is None or collective else rank), file=sys.stderr, flush=True)
@@ -178,20 +179,10 @@ def main(argv: list[str] | None = None) -> int:
                 import traceback
                 traceback.print_exc()
         if comm is not None:
-            if collective and rank != 0:
-                import time
-                # rank 0 raises the same error, prints it and aborts every rank; wait for that (a loaded rank 0
-                # may be seconds behind), and abort alone only if it never comes
-                time.sleep(30.0)
+            # an error every rank raised: once all have it (a loaded rank may be seconds behind), every rank ends
+            # with 1 and rank 0's line reaches the terminal whole; any other error, or a rank that never comes,
+            # aborts them all
+            if collective and all_arrived(comm):
+                return 1
             comm.Abort(1)
         return 1
-
-
-def _is_collective(e: BaseException) -> bool:
-    """Errors that every rank raises together (bad input, global checks, an error marked `collective`, as the
-    snapshot writers' gathered ones): printed by rank 0 only."""
-    from ..errors import ConfigError
-    from ..solver.simulation import NonFiniteError
-    from ..solver.timestep import StepCollapse
-    marked = getattr(e, "collective", False) is True
-    return marked or isinstance(e, (ConfigError, NonFiniteError, StepCollapse, FileNotFoundError))

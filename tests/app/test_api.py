@@ -177,3 +177,16 @@ def test_random_field_keys(tmp_path):
     with pytest.warns(SceneWarning, match="below 2 h"):
         _small().set("bodies.aggregate.phi_std", 0.02).set("bodies.aggregate.phi_correlation_length",
                                                             1.0e-4).resolve()
+
+
+@pytest.mark.slow
+def test_a_bad_scene_under_mpirun_raises_on_every_rank(mpi, tmp_path):
+    """An error every rank raises together reaches every rank's script as the exception (no abort cuts it off)."""
+    script = tmp_path / "bad.py"
+    script.write_text(
+        "import mpisph\nfrom mpisph.errors import ConfigError\n"
+        "s = mpisph.Scene.load('default').numerics(courrant=0.2)\n"
+        "try:\n    mpisph.run(s, 'out')\nexcept ConfigError as e:\n"
+        "    print('rank', mpisph.world().rank, 'caught', 'courant' in str(e), flush=True)\n")
+    out = checked(run_python(script.name, ranks=2, timeout=300, cwd=tmp_path)).stdout
+    assert sorted(re.findall(r"rank (\d) caught (True|False)", out)) == [("0", "True"), ("1", "True")], out
