@@ -1,8 +1,9 @@
 """mpisph: MPI-parallel solid-body SPH with the modified Sirono porosity model (Guettler et al. 2009).
 
-The Python API (`mpisph.app.api`, README "Scenes in Python"): `mpisph.Scene` builds a scene, `mpisph.run` runs it on
-one rank or under `mpirun -n N`, `mpisph.stop` holds the stop rules (`mpisph.solver.stop`), `mpisph.read_snapshot` reads a snapshot as
-arrays. These names load `mpisph.app.api` (a driver, above the solver) at their first use, so `import mpisph` alone loads neither MPI nor h5py.
+The Python API (`mpisph.app.api`, README "Scenes in Python"): `mpisph.Scene` builds a scene, `mpisph.run` runs
+it on one rank or under `mpirun -n N`, `mpisph.stop` holds the stop rules (`mpisph.solver.stop`),
+`mpisph.read_snapshot` reads a snapshot as arrays. These names load `mpisph.app.api` (a driver, above the solver)
+at their first use, so `import mpisph` alone loads neither MPI nor h5py.
 
 The local solver (this package's core modules) uses numpy and numba only; the domain decomposition lives in
 `mpisph.decomposition` (mpi4py), snapshots in `mpisph.io` (h5py, meshio).

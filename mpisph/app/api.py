@@ -1,4 +1,5 @@
-"""The Python entry to mpisph (`mpisph.Scene`, `mpisph.run`, ... load this module): build a scene in Python (or load a TOML one), run it, read the results as arrays.
+"""The Python entry to mpisph (`mpisph.Scene`, `mpisph.run`, ... load this module): build a scene in Python (or
+load a TOML one), run it, read the results as arrays.
 
     import mpisph
     s = mpisph.Scene("two", t_end=6e-3)
@@ -28,11 +29,8 @@ from pathlib import Path
 import numpy as np
 
 from ..scene import reader as scene_mod
-from ..solver import stop
 from ..errors import ConfigError
-
-#: the sections of a scene that hold one table of keys (`Scene.section`)
-TABLES = ("scene", "numerics", "effects", "output", "decomposition", "diagnostics")
+from ..solver import stop  # noqa: F401 - re-exported: mpisph.stop
 
 
 def _plain(v):

@@ -81,7 +81,8 @@ sticking tolerance) and gain = the target's piece minus m_t (a wall: the mass st
   m1 != m_t, m2 != m_p, no other population);
 - `F2` erosion: the outcome erosion (m1 below m_t, the target's mass carried away);
 - `S4` mass transfer: gain > 5 % of m_p (m1 > m_t, m2 < m_p) without a rebounding half of the projectile: the
-  projectile broke and part of it stays, on a body or a wall (the wall's fragmentation with partial sticking) (Table 3's F3, fragmentation with mass transfer, has the same signs with m_pw > 0, and is
+  projectile broke and part of it stays, on a body or a wall (the wall's fragmentation with partial sticking)
+  (Table 3's F3, fragmentation with mass transfer, has the same signs with m_pw > 0, and is
   reported as S4 here);
 - `F1` fragmentation: otherwise (Table 3: m1 < m_t; here also a projectile that broke on an intact target that
   keeps none of it, which Table 3 does not list).
