@@ -1,5 +1,5 @@
 """`python -m mpisph map` (mpisph/app/collision_map.py): the grid syntax and its errors, the projectile keys, and a
-small map end to end (serial, restarted after a lost case, and on 2 ranks)."""
+small map end to end (serial, restarted after a lost case, and on 2 ranks), the map plot."""
 import csv
 import json
 
@@ -9,7 +9,7 @@ import pytest
 from mpisph import jobs
 from mpisph.scene import reader as scene
 from mpisph.scene import shapes
-from mpisph.app.collision_map import compare_statements, expand, main, parse_grid
+from mpisph.app.collision_map import axis_positions, colour_field, compare_statements, expand, main, parse_grid, plot
 from mpisph.errors import ConfigError
 
 # 3 particles per radius (123 particles), caps small enough for seconds per case
@@ -225,15 +225,17 @@ def test_derived_keys_in_set_apply_to_every_case(tmp_path):
 
 
 @pytest.mark.slow
-def test_a_tiny_two_body_map_is_decided_over_both_bodies(tmp_path):
+def test_a_tiny_two_body_map_is_decided_over_both_bodies(tmp_path, capsys):
     """Two equal aggregates at 3 particles per radius (93 + 93 particles), 0.3 and 2 m/s relative, each decided
     before its cap (~12 CPU-s for both): at 0.3 m/s they bounce as two whole bodies (B1, e ~ 0.25); at 2 m/s they
     fuse into one piece (as the issue found at 4 per radius): the whole projectile on the target, nothing eroded,
-    the piece compacted (S3, sticking by penetration)."""
+    the piece compacted (S3, sticking by penetration). With the 2 m/s case lost (a killed map), the same command
+    runs that case only and finds it again to the last bit."""
     out = tmp_path / "m"
     sp = "1.6666666666666666e-4"
-    assert main(["map_two_bodies", "--vary", "relative_speed=0.3,2", "--set", f"bodies.projectile.spacing={sp}",
-                 "--set", f"bodies.target.spacing={sp}", "--check", "0.05", "--persist", "2", "--out", str(out)]) == 0
+    args = ["map_two_bodies", "--vary", "relative_speed=0.3,2", "--set", f"bodies.projectile.spacing={sp}",
+            "--set", f"bodies.target.spacing={sp}", "--check", "0.05", "--persist", "2", "--out", str(out)]
+    assert main(args) == 0
     slow, fast = json.loads((out / "map.json").read_text())["rows"]
     for r in (slow, fast):
         assert r["decided"] and r["time_s"] < r["cap_s"] and r["particles"] == 186 and r["target_kind"] == "body"
@@ -246,3 +248,38 @@ def test_a_tiny_two_body_map_is_decided_over_both_bodies(tmp_path):
     assert fast["populations"]["largest"] == pytest.approx(2.0) and fast["populations"]["largest_compaction"] > 0.01
     rows = list(csv.DictReader(open(out / "map.csv")))
     assert [r["outcome_type"] for r in rows] == ["B1", "S3"]
+    (out / "case_001" / "outcome.json").unlink()
+    capsys.readouterr()
+    assert main(args) == 0
+    log = capsys.readouterr().out
+    assert "1 already done" in log and "1 to run" in log and "case 1 (" in log and "case 0 (" not in log
+    again = json.loads((out / "map.json").read_text())["rows"]
+    assert again[0] == slow
+    for k in ("outcome", "outcome_type", "transferred_mass_fraction", "populations", "steps", "time_s"):
+        assert again[1][k] == fast[k], k
+
+
+def _row(case, x, y, outcome, kind="body", e=0.0, transferred=0.0):
+    return {"case": case, "size_ratio": x, "relative_speed": y, "outcome": outcome, "provisional": outcome,
+            "outcome_type": "B1" if outcome == "bouncing" else "S3", "restitution": e, "n_fragments": 1,
+            "stuck_mass_fraction": transferred, "transferred_mass_fraction": transferred,
+            "eroded_mass_fraction": 0.0, "target_kind": kind, "failed": ""}
+
+
+def test_the_map_plot_draws_a_flat_axis_by_index_and_a_body_targets_transferred_mass(tmp_path):
+    """A size-ratio axis with `flat` is drawn by index with each value its tick; numeric axes sit at their values
+    (log where they span a decade); the second panel's colour is the transferred mass against a body target and
+    the stuck mass against a wall."""
+    pos, ticks, log = axis_positions(["1", "8", "flat"])
+    assert pos.tolist() == [0.0, 1.0, 2.0] and ticks == ["1", "8", "flat"] and not log
+    pos, ticks, log = axis_positions(["0.2", "1", "3"])
+    assert pos.tolist() == [0.2, 1.0, 3.0] and ticks is None and log
+    assert not axis_positions(["0.2", "1"])[2]
+    rows = [_row(0, "1", "0.2", "bouncing", e=0.3), _row(1, "flat", "0.2", "bouncing", e=0.2),
+            _row(2, "1", "3", "sticking", transferred=1.0), _row(3, "flat", "3", "mass_transfer", e=0.05,
+                                                                   transferred=0.4)]
+    assert colour_field(rows)[0] == "transferred_mass_fraction"
+    assert colour_field([{**r, "target_kind": "wall"} for r in rows])[0] == "stuck_mass_fraction"
+    png = tmp_path / "map.png"
+    plot(rows, [("size_ratio", ["1", "flat"]), ("relative_speed", ["0.2", "3"])], png, title="t")
+    assert png.stat().st_size > 10_000

@@ -568,28 +568,60 @@ def _edges(vals: np.ndarray, log: bool) -> np.ndarray:
     return np.exp(e) if log else e
 
 
+def axis_positions(values: list[str]) -> tuple[np.ndarray, list[str] | None, bool]:
+    """Where a map axis' values sit: (positions, tick labels or None, log scale). Numeric values sit at their value
+    (log-scaled where all are positive and span a decade); an axis with a non-numeric value (`flat`) is drawn by
+    index, each value its own tick."""
+    try:
+        xs = np.array([float(v) for v in values], dtype=float)
+    except ValueError:
+        return np.arange(len(values), dtype=float), list(values), False
+    log = bool(np.all(xs > 0) and len(xs) > 1 and xs.max() / xs.min() >= 10)
+    return xs, None, log
+
+
+def colour_field(rows: list[dict]) -> tuple[str, str]:
+    """The second panel's colour: against a body target the transferred mass fraction (the projectile's mass left
+    on the target's piece, in projectile masses), against a wall or plate the stuck mass fraction."""
+    if any(r.get("target_kind") == "body" for r in rows):
+        return "transferred_mass_fraction", "transferred mass fraction (projectile mass on the target)"
+    return "stuck_mass_fraction", "stuck mass fraction"
+
+
+def _label(r: dict, o: str, what: str) -> str:
+    """The text under a case's marker: outcome type, e of a rebound or the fragment count; the colour field's
+    value and, for a body target, the eroded mass."""
+    rebound = "bouncing" in (o, r.get("provisional")) or "mass_transfer" in (o, r.get("provisional"))
+    head = r.get("outcome_type") or ""
+    if what == "restitution":
+        lab = (f"e={r['restitution']:.2f}" if rebound else "one piece" if o == "sticking" else
+               f"{r['n_fragments']} fr")
+    else:
+        lab = f"{r.get(what, float('nan')):.2f}"
+        if r.get("target_kind") == "body" and (r.get("eroded_mass_fraction") or 0.0) > 0.005:
+            lab += f", er {r['eroded_mass_fraction']:.2f}"
+    lab = (head + " " + lab).strip()
+    if o == "undecided":
+        lab += f"\n(leans {str(r.get('provisional', '?'))[:5]})"
+    return lab
+
+
 def plot(rows: list[dict], vary, png: Path, title: str = "") -> None:
-    """Two panels over the grid: the outcome regions (cells coloured by class) with e written in and colouring
-    the markers of rebounds; the stuck mass fraction as colour. The statements are drawn where the axes allow."""
+    """Two panels over the grid, each with the outcome regions (cells filled by class, the class also the marker's
+    shape): left, the coefficient of restitution of the rebounds as the markers' colour (written in); right, the
+    transferred mass fraction (a body target) or the stuck mass fraction (a wall, a plate) as colour (written in,
+    with the eroded mass of a body target). The outcome type (Geretshauser et al. 2011, Table 3) heads each label.
+    The statements are drawn where the axes allow."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from matplotlib.colors import ListedColormap
+    from matplotlib.colors import ListedColormap, Normalize
+    from matplotlib.lines import Line2D
+    from matplotlib.ticker import NullFormatter
     kx = vary[0][0]
     ky = vary[1][0] if len(vary) > 1 else None
-
-    def num(v):
-        try:
-            return float(v)
-        except ValueError:
-            return None
-    xs = [num(v) for v in vary[0][1]]
-    ys = [num(v) for v in vary[1][1]] if ky else [0.0]
-    if any(v is None for v in xs + ys):  # non-numeric values: plot by index
-        xs, ys = list(range(len(vary[0][1]))), list(range(len(vary[1][1]) if ky else 1))
-    xs, ys = np.array(xs, dtype=float), np.array(ys, dtype=float)
-    logx = bool(np.all(xs > 0) and len(xs) > 1 and xs.max() / xs.min() >= 10)
-    logy = bool(np.all(ys > 0) and len(ys) > 1 and ys.max() / ys.min() >= 10)
+    xs, xticks, logx = axis_positions(vary[0][1])
+    ys, yticks, logy = axis_positions(vary[1][1]) if ky else (np.zeros(1), None, False)
     ny, nx = len(ys), len(xs)
     cls = np.full((ny, nx), np.nan)
     pts = []
@@ -599,53 +631,56 @@ def plot(rows: list[dict], vary, png: Path, title: str = "") -> None:
         o = "undecided" if r.get("failed") else r["outcome"]
         cls[j, i] = list(MARKERS).index(o)
         pts.append((xs[i], ys[j], o, r))
+    field, field_label = colour_field(rows)
     cmap = ListedColormap([COLOURS[o] for o in MARKERS])
     fig, axes = plt.subplots(1, 2, figsize=(12.5, 5.2))
     ex, ey = _edges(xs, logx), _edges(ys, logy)
-    for ax, what in zip(axes, ("restitution", "stuck_mass_fraction")):
-        ax.pcolormesh(ex, ey, cls, cmap=cmap, vmin=-0.5, vmax=len(MARKERS) - 0.5, alpha=0.25, shading="flat")
+    panels = (("restitution", "viridis", (0.0, 0.5), "coefficient of restitution e (rebounds)"),
+              (field, "magma_r", (0.0, 1.0), field_label))
+    for ax, (what, cm, lim, clabel) in zip(axes, panels):
+        ax.pcolormesh(ex, ey, cls, cmap=cmap, vmin=-0.5, vmax=len(MARKERS) - 0.5, alpha=0.3, shading="flat")
+        cmap_bad = matplotlib.colormaps[cm].with_extremes(bad="0.8")  # a marker without the panel's quantity
         for o in MARKERS:
             sel = [p for p in pts if p[2] == o]
             if not sel:
                 continue
             if what == "restitution":
-                c = [p[3]["restitution"] if o in ("bouncing", "mass_transfer") else np.nan for p in sel]
-                kw = dict(cmap="viridis", vmin=0.0, vmax=0.5)
+                c = [p[3]["restitution"] if "bouncing" in (o, p[3].get("provisional")) or "mass_transfer" in
+                     (o, p[3].get("provisional")) else np.nan for p in sel]
             else:
-                c = [p[3]["stuck_mass_fraction"] for p in sel]
-                kw = dict(cmap="magma_r", vmin=0.0, vmax=1.0)
-            sc = ax.scatter([p[0] for p in sel], [p[1] for p in sel], c=c, marker=MARKERS[o], s=170,
-                            edgecolors="k", linewidths=0.8, plotnonfinite=True, label=o.replace("_", " "), **kw)
+                c = [p[3].get(what, np.nan) for p in sel]
+            ax.scatter([p[0] for p in sel], [p[1] for p in sel], c=c, marker=MARKERS[o], s=170, cmap=cmap_bad,
+                       vmin=lim[0], vmax=lim[1], edgecolors="k", linewidths=0.8, plotnonfinite=True)
             for p in sel:
-                r = p[3]
-                rebound = "bouncing" in (p[2], r.get("provisional")) or "mass_transfer" in (p[2], r.get("provisional"))
-                if what == "restitution":
-                    lab = (f"e={r['restitution']:.2f}" if rebound else "stick" if p[2] == "sticking" else
-                           f"{r['n_fragments']} fr")
-                else:
-                    lab = f"s={r['stuck_mass_fraction']:.2f}"
-                if p[2] == "undecided":
-                    lab += f"\n(leans {r.get('provisional', '?')[:5]})"
-                ax.annotate(lab, (p[0], p[1]), textcoords="offset points", xytext=(0, -20), ha="center", fontsize=7)
-        fig.colorbar(matplotlib.cm.ScalarMappable(norm=matplotlib.colors.Normalize(*((0, 0.5) if what == "restitution"
-                     else (0, 1))), cmap="viridis" if what == "restitution" else "magma_r"), ax=ax,
-                     label="coefficient of restitution e (rebounds)" if what == "restitution"
-                     else "stuck mass fraction")
+                ax.annotate(_label(p[3], p[2], what), (p[0], p[1]), textcoords="offset points", xytext=(0, -21),
+                            ha="center", fontsize=7)
+        fig.colorbar(matplotlib.cm.ScalarMappable(norm=Normalize(*lim), cmap=cm), ax=ax, label=clabel)
         _draw_statements(ax, kx, ky, ey)
         ax.set_xscale("log" if logx else "linear")
         ax.set_yscale("log" if logy else "linear")
+        for axis, pos, vals, ticks, n in ((ax.xaxis, xs, vary[0][1], xticks, nx),
+                                          (ax.yaxis, ys, vary[1][1] if ky else [], yticks, ny if ky else 99)):
+            if ticks is not None or n <= 8:  # a tick at each value of a short axis
+                axis.set_ticks(pos, [str(v) for v in vals])
+                axis.set_minor_formatter(NullFormatter())
         ax.set_xlim(ex[0], ex[-1])
         ax.set_ylim(ey[0], ey[-1])
         ax.set_xlabel(kx + (" [m/s]" if kx in ("impact_speed", "relative_speed") else ""))
-        ax.set_ylabel(ky or "")
-        ax.set_title(("outcome, e" if what == "restitution" else "outcome, stuck fraction"), fontsize=10)
-    handles, labels = axes[0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncol=8, fontsize=8, frameon=False)
+        ax.set_ylabel((ky or "") + (" [m/s]" if ky in ("impact_speed", "relative_speed") else ""))
+        ax.set_title("outcome, e" if what == "restitution" else "outcome, " + clabel.split(" (")[0], fontsize=10)
+    present = [o for o in MARKERS if any(p[2] == o for p in pts)]
+    handles = [Line2D([], [], ls="none", marker=MARKERS[o], ms=10, mfc=COLOURS[o], mec="k",
+                      label=o.replace("_", " ")) for o in present]
+    fig.legend(handles=handles, loc="lower center", bbox_to_anchor=(0.5, 0.03), ncol=8, fontsize=8, frameon=False,
+               title="region and marker shape: outcome class; marker colour: the panel's colour bar (grey: none); "
+                     "label: outcome type (Geretshauser et al. 2011), the value"
+                     + ("; er: eroded target mass in projectile masses" if field == "transferred_mass_fraction" else ""),
+               title_fontsize=7)
     if all(_axes([kx, ky] if ky else [kx])):
-        fig.text(0.01, 0.075, "red: " + ";  ".join(f"{k + 1}: {st['label']} ({st['projectile']})"
+        fig.text(0.01, 0.01, "red: " + ";  ".join(f"{k + 1}: {st['label']} ({st['projectile']})"
                                                    for k, st in enumerate(STATEMENTS)), fontsize=7, color="crimson")
     fig.suptitle(title, fontsize=10)
-    fig.tight_layout(rect=(0, 0.1, 1, 1))
+    fig.tight_layout(rect=(0, 0.12, 1, 1))
     fig.savefig(png, dpi=110)
     plt.close(fig)
 
