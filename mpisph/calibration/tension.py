@@ -217,6 +217,9 @@ class NotchedResult:
     g_damage: float = 0.0  # damage_energy / ligament (J/m^2); the rest of g_measured is compaction and shear
     band_width: float = 0.0  # m: volume (area) of the particles with D >= 0.5 over the ligament
     n_failed: int = 0
+    g_failed: float = 0.0  # J/m^2: sum of V omega over the failed particles (D = 1), over the ligament
+    rows_damaged: int = 0  # lattice layers that hold a particle with D > 0
+    rows_failed: int = 0  # lattice layers that hold a failed particle
     peak_stress: float = 0.0  # Pa, grip force over the ligament
     safeguards: dict | None = None
     columns: dict = field(default_factory=dict)
@@ -277,13 +280,16 @@ def elastic_energy(n, rho, rho0p, K, S, m, mu_ratio):
 
 
 def run_notched(scene: dict, n_ligament: int, ligament: float = 4.0e-4, strain_rate: float = 20.0,
-                grip_layers: int = 2, strain_end: float = 0.2, max_steps: int = 200_000, notch_depth: float = 0.2,
-                notch_height: float = 0.6, length: float = 3.0) -> NotchedResult:
+                grip_layers: int = 2, strain_end: float = 0.2, max_steps: int = 200_000, notch_depth: float = 0.5,
+                notch_height: float = 0.6, length: float = 3.0, strong_grips: bool = True) -> NotchedResult:
     """Pull a double-edge-notched bar (`notched_particles`) at its grips (the `grip_layers` end layers, axial
     velocity +-edot L0/2, from the homogeneous velocity field v_z = edot (z - z_c) at t = 0) until every column of
     the ligament holds a failed particle (D = 1), or the grip strain reaches `strain_end`. Energy balance: the
     grips' work W is what resetting their axial velocity after each step adds to the kinetic energy; the
-    dissipated energy is W + KE_0 - KE - E_el at the end, over the ligament (m in 2D, m^2 in 3D): G_measured."""
+    dissipated energy is W + KE_0 - KE - E_el at the end, over the ligament (m in 2D, m^2 in 3D): G_measured.
+    With `strong_grips` the grip layers are of a copy of the material 100 times stronger in tension (T_a + 2), so
+    that the rig's ends, where the imposed velocity meets the free end surface, neither flow nor damage: only the
+    strip dissipates."""
     import copy
 
     from ..effects.damage import EFFECT as DAMAGE
@@ -298,12 +304,19 @@ def run_notched(scene: dict, n_ligament: int, ligament: float = 4.0e-4, strain_r
         raise ValueError(f"n_ligament = {n_ligament!r}: must be an integer >= 2")
     scene = copy.deepcopy(scene)
     dim = scene["scene"]["dim"]
+    if strong_grips:
+        grip_mat = dict(scene["materials"][scene["bodies"][0]["material"]])
+        grip_mat["T_a"] += 2.0
+        scene["materials"]["_grip"] = grip_mat
     pl = compile_scene(scene)
     p, dx, lay, col, measure = notched_particles(scene, pl, n_ligament, ligament, notch_depth, notch_height, length)
+    n_layers = int(lay.max()) + 1
+    if strong_grips:
+        p.mat[(lay < grip_layers) | (lay >= n_layers - grip_layers)] = list(scene["materials"]).index("_grip")
     sim = Simulation(scene, particles=p, pl=pl)
     p = sim.p
     table = sim.pl.table
-    row = table[p.mat[0]]
+    row = table[list(scene["materials"]).index(scene["bodies"][0]["material"])]  # the strip's (not the grips')
     phi0 = float(p.rho[0]) / mat["rho_s"]
     t_abs = -float(tensile_strength(phi0, row))
     K0 = float(p.K[0])
@@ -311,7 +324,6 @@ def run_notched(scene: dict, n_ligament: int, ligament: float = 4.0e-4, strain_r
     g_f = float(mat["fracture_energy"])
     res = NotchedResult(n_ligament, dx, float(p.h[0]), measure, g_f, t_abs, young,
                         characteristic_length(young, g_f, t_abs), n_particles=len(p))
-    n_layers = int(lay.max()) + 1
     lay_of = dict(zip(p.gid.tolist(), lay.tolist()))
     lig_cols = sorted(set(col[lay == n_layers // 2].tolist()))  # the ligament's columns (the notch's layer)
     col_of = dict(zip(p.gid.tolist(), col.tolist()))
@@ -378,6 +390,12 @@ def run_notched(scene: dict, n_ligament: int, ligament: float = 4.0e-4, strain_r
     res.g_damage = res.damage_energy / measure
     res.band_width = float(np.sum(vol[q.damage[:n] >= 0.5])) / measure
     res.n_failed = int(np.sum(q.damage[:n] >= 1.0))
+    res.g_failed = float(np.sum((vol * q.damage_work[:n])[q.damage[:n] >= 1.0])) / measure
+    lay_q = np.fromiter((lay_of[g] for g in q.gid[:n].tolist()), dtype=np.int64, count=n)
+    res.rows_damaged = len(set(lay_q[q.damage[:n] > 0.0].tolist()))
+    res.rows_failed = len(set(lay_q[q.damage[:n] >= 1.0].tolist()))
+    res.columns["damage_energy_by_layer"] = (np.bincount(lay_q, weights=vol * q.damage_work[:n], minlength=n_layers)
+                                             / measure).tolist()  # J/m^2 per lattice layer
     res.safeguards = {**sirono_counts(sim), "damage_failed": sim.count("damage_failed"),
                       "damage_snap_back_guarded": sim.count("damage_snap_back_guarded")}
     return res
@@ -398,15 +416,17 @@ def main(argv=None) -> int:
     ap.add_argument("--n", type=int, nargs="+", default=[5, 10, 20])
     ap.add_argument("--strain-rate", type=float, default=20.0)
     ap.add_argument("--ligament", type=float, default=4.0e-4)
+    ap.add_argument("--notch-depth", type=float, default=0.5, help="each notch's depth in ligaments (0.5)")
     ap.add_argument("--set", action="append", default=[])
     a = ap.parse_args(argv)
     sc = scene_mod.load(a.job, a.set)
-    print("n  dx_um  h_um  l_ch_mm  l_ch/h  G_f  G_meas  G_meas/G_f  G_damage/G_f  band/h  failed  n_failed  guarded  steps  "
+    print("n  dx_um  h_um  l_ch_mm  l_ch/h  G_f  G_meas  G_meas/G_f  G_damage/G_f  G_failed/G_f  band/h  failed  n_failed  rows_failed  rows_damaged  guarded  steps  "
           "W  KE0  KE  E_el  peak_Pa")
     for n in a.n:
-        r = run_notched(sc, n, ligament=a.ligament, strain_rate=a.strain_rate)
+        r = run_notched(sc, n, ligament=a.ligament, strain_rate=a.strain_rate, notch_depth=a.notch_depth)
         print(f"{n} {r.dx * 1e6:.1f} {r.h * 1e6:.1f} {r.l_ch * 1e3:.3f} {r.l_ch / r.h:.1f} {r.g_f:.4g} "
-              f"{r.g_measured:.4g} {r.g_measured / r.g_f:.3f} {r.g_damage / r.g_f:.3f} {r.band_width / r.h:.2f} {r.failed} {r.n_failed} "
+              f"{r.g_measured:.4g} {r.g_measured / r.g_f:.3f} {r.g_damage / r.g_f:.3f} {r.g_failed / r.g_f:.3f} {r.band_width / r.h:.2f} {r.failed} {r.n_failed} "
+              f"{r.rows_failed} {r.rows_damaged} "
               f"{r.safeguards['damage_snap_back_guarded']} {r.steps} {r.work:.4g} {r.kinetic0:.4g} "
               f"{r.kinetic:.4g} {r.elastic:.4g} {r.peak_stress:.4g}", flush=True)
     return 0

@@ -9,7 +9,9 @@ commit) and by von Mises (Y_eff = f Y); compression is untouched. With the effec
 and nothing reads them.
 
 Parameters: materials.<name>.fracture_energy G_f (J/m^2, every Sirono material); [damage] band_width b (the band
-width in smoothing lengths, w = b h) and snap_back_margin m (eps_f >= m |T| / K where the band is too wide).
+width in smoothing lengths, w = b h), snap_back_margin m (eps_f >= m |T| / K where the band is too wide) and
+criterion ("mean": the Sirono tensile branch on the mean stress softens; "principal": the largest principal stress
+of -p I + S is capped at (1 - D) |T| and opens the band normal to it, `damage.commit_all_principal`).
 Counters: damage_failed (particles that reached D = 1, once each), damage_snap_back_guarded (particles whose
 damage started with the guard's larger g: they over-dissipate).
 """
@@ -51,6 +53,10 @@ class Damage(Effect):
         if not (math.isfinite(margin) and margin >= 1.0):
             raise ConfigError(f"damage.snap_back_margin = {margin!r}: allowed a finite number >= 1 (eps_f >= margin x "
                               "the elastic strain at the peak)")
+        crit = scene["damage"]["criterion"]
+        if crit not in damage.CRITERIA:
+            raise ConfigError(f"damage.criterion = {crit!r}: allowed {', '.join(map(repr, damage.CRITERIA))} (the "
+                              "Sirono mean-stress branch, or the largest principal stress)")
         if not math.isfinite(scene["damage"]["band_width"]):
             raise ConfigError(f"damage.band_width = {scene['damage']['band_width']!r}: must be finite (> 0, in h)")
 
@@ -67,6 +73,6 @@ SPECS = (
 )
 
 EFFECT = Damage("damage", __doc__.splitlines()[0], field_specs=SPECS, fields=("damage", "damage_work"),
-                params={"band_width": 1.0, "snap_back_margin": 2.0}, positive=("band_width",),
+                params={"band_width": 1.0, "snap_back_margin": 2.0, "criterion": "principal"}, positive=("band_width",),
                 checked=("damage", "damage_work"), counters=("damage_failed", "damage_snap_back_guarded"),
                 bench=(True, {"fracture_energy": 0.01}))

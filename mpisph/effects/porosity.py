@@ -7,7 +7,8 @@ and T(phi) in tensile flow (`mpisph.physics.sirono.commit_all`). rho_c+ / rho_c-
 With the damage effect on (compile-time option "damage", `options`), the Sirono tensile branch reads the strength
 factor f = 1 - D (`mpisph.effects.damage`): a `prepare` term puts p = clip(K (rho/rho0' - 1), f T, Sigma) into the
 stage pressure of Sirono rows (`sirono.stage_pressure_f`, after the core's undamaged value and before any other
-effect reads it) and the commit uses `sirono.commit_all_damaged`. Off, neither exists in the compiled loops.
+effect reads it) and the commit uses `sirono.commit_all_damaged` (`[damage] criterion = "mean"`) or
+`damage.commit_all_principal` (`"principal"`: the Rankine cap on the largest principal stress, which also moves S). Off, neither exists in the compiled loops.
 """
 from __future__ import annotations
 
@@ -77,6 +78,11 @@ class Porosity(Effect):
 
     def commit(self, q, hooks, opts):
         n = q.n_local
+        if damaged(opts) and hooks.scene["damage"]["criterion"] == "principal":
+            from ..physics.damage import commit_all_principal
+            commit_all_principal(n, q.mat, q.rho, q.rho0p, q.K, q.rho_cp, q.rho_cm, q.S, q.damage, q.damage_work,
+                                 hooks.table, q.dim, hooks.counts)
+            return
         if damaged(opts):
             sirono.commit_all_damaged(n, q.mat, q.rho, q.rho0p, q.K, q.rho_cp, q.rho_cm, q.damage, q.damage_work,
                                       hooks.table, hooks.counts)

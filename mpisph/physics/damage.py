@@ -21,14 +21,27 @@ eps_f >= eps_0 = |T| / K (K the stored bulk modulus: the tensile branch acts on 
 i.e. w <= 2 K G_f / T^2 (about 2 l_ch, l_ch = E G_f / T^2). Where the band is wider the rule is
 eps_f >= m eps_0 (m the margin, >= 1): g >= m T^2 / (2 K). Such a particle dissipates more than G_f / w (its band
 over-dissipates); each is counted once, when its damage starts.
+
+Criterion (`[damage] criterion`): "mean" softens the Sirono tensile branch itself, p >= f T on the mean stress
+(`sirono.commit_all_damaged`: volumetric tensile flow). "principal" (Rankine) limits the largest principal stress
+of sigma = -p I + S to f |T| instead (`commit_all_principal`): the inelastic strain of a step is a uniaxial opening
+de n n along the largest tension's direction n, so the band forms normal to it,
+
+    de = (sigma_1 - f |T|) / (K + 2 mu (1 - 1/d)),   p += K de,   S -= 2 mu de (n n - I / d),
+
+and the work it dissipates is f |T| de (J/m^3), the same softening law in the opening strain. The mean stress stays
+within the Sirono branch (-p <= sigma_1 <= f |T|); compression (Sigma) is the Sirono model's.
 """
 import math
 
 from numba import njit
 
+import numpy as np
+
 from mpisph.materials import EOS, FRACTURE_ENERGY, RHO0
-from mpisph.physics.sirono import SIRONO
-from mpisph.physics.strength import tensile_strength
+from mpisph.physics.artificial_stress import symmetric_eigen3
+from mpisph.physics.sirono import SIRONO, TENSILE_FLOW, _count, _floor, commit_particle_f
+from mpisph.physics.strength import bulk_modulus, compressive_strength, shear_modulus, tensile_strength
 
 FAILED, GUARDED = 0, 1  # indices of the damage effect's counters
 
@@ -90,3 +103,94 @@ def update_all(n, mat, h, rho, K, damage, work, table, band, margin, counts):
                 counts[GUARDED] += 1
             if d >= 1.0:
                 counts[FAILED] += 1
+
+
+CRITERIA = ("mean", "principal")  # [damage] criterion: the Sirono mean-stress branch, or Rankine's largest
+# principal stress
+
+
+@njit(cache=True)
+def largest_principal(p, S, i, dim, n):
+    """The largest principal value (Pa) of sigma = -p I + S[i] (d x d), its unit direction written into n[:dim]."""
+    if dim == 1:
+        n[0] = 1.0
+        return -p + S[i, 0, 0]
+    if dim == 2:
+        a, b, c = S[i, 0, 0], 0.5 * (S[i, 0, 1] + S[i, 1, 0]), S[i, 1, 1]
+        m, r = 0.5 * (a + c), math.sqrt(0.25 * (a - c) ** 2 + b * b)
+        if r == 0.0:
+            n[0], n[1] = 1.0, 0.0
+        elif a >= c:  # (b, s1 - a) and (s1 - c, b) are both eigenvectors; take the better conditioned one
+            x, y = m + r - c, b
+            q = math.sqrt(x * x + y * y)
+            n[0], n[1] = x / q, y / q
+        else:
+            x, y = b, m + r - a
+            q = math.sqrt(x * x + y * y)
+            n[0], n[1] = x / q, y / q
+        return -p + m + r
+    sym = np.empty((3, 3))
+    for a in range(3):
+        for b in range(3):
+            sym[a, b] = 0.5 * (S[i, a, b] + S[i, b, a])
+    vals, vecs = np.empty(3), np.empty((3, 3))
+    symmetric_eigen3(sym, vals, vecs)
+    k = 0
+    for j in range(1, 3):
+        if vals[j] > vals[k]:
+            k = j
+    for a in range(3):
+        n[a] = vecs[a, k]
+    return -p + vals[k]
+
+
+@njit(cache=True)
+def principal_return(p, S, i, K, mu, t, dim):
+    """Return sigma = -p I + S[i] onto sigma_1 <= t (Pa, t >= 0) by uniaxial openings de n n along the largest
+    principal direction: de = (sigma_1 - t) / (K + 2 mu (1 - 1/d)), p += K de, S[i] -= 2 mu de (n n - I/d), repeated
+    (up to 16 times) while another direction then exceeds t (biaxial tension: the corner). S[i] in place; returns
+    (p, the work t x sum de in J/m^3)."""
+    n = np.zeros(3)
+    m = K + 2.0 * mu * (1.0 - 1.0 / dim)
+    work = 0.0
+    for _ in range(16):
+        s1 = largest_principal(p, S, i, dim, n)
+        if s1 <= t * (1.0 + 1e-12):
+            break
+        de = (s1 - t) / m
+        p += K * de
+        for a in range(dim):
+            for b in range(dim):
+                S[i, a, b] -= 2.0 * mu * de * (n[a] * n[b] - (1.0 / dim if a == b else 0.0))
+        work += t * de
+    return p, work
+
+
+@njit(cache=True)
+def commit_all_principal(n, mat, rho, rho0p, K, rho_cp, rho_cm, S, damage, work, table, dim, counts):
+    """The Sirono commit (`sirono.commit_all_damaged`'s counts and floor) with the Rankine tensile criterion:
+    compressive flow on Sigma as in the Sirono model; otherwise the elastic trial p_tr = K (rho/rho0' - 1), S is
+    returned onto sigma_1 <= (1 - damage[i]) |T(phi)| (`principal_return`), rho0' = rho / (1 + p / K(rho)) holds the
+    returned p (tensile flow: K = K(rho), rho_c- = min) and the return's work is added to work[i] (J/m^3)."""
+    for i in range(n):
+        row = table[mat[i]]
+        if row[EOS] != SIRONO:
+            continue
+        _floor(i, rho, row, counts)
+        r = rho[i]
+        phi = r / row[RHO0]
+        p_tr = K[i] * (r / rho0p[i] - 1.0)
+        if p_tr >= compressive_strength(phi, row):
+            _, rho0p[i], K[i], rho_cp[i], rho_cm[i], regime = commit_particle_f(
+                r, rho0p[i], K[i], rho_cp[i], rho_cm[i], row, 1.0 - damage[i])
+            _count(regime, counts)
+            continue
+        t = -(1.0 - damage[i]) * tensile_strength(phi, row)
+        p, dw = principal_return(p_tr, S, i, K[i], shear_modulus(K[i], row), t, dim)
+        if dw > 0.0 or p != p_tr:
+            k_new = bulk_modulus(r, row)
+            rho0p[i] = r / (1.0 + p / k_new)
+            K[i] = k_new
+            rho_cm[i] = min(rho_cm[i], r)
+            work[i] += dw
+            _count(TENSILE_FLOW, counts)

@@ -37,6 +37,7 @@ def test_off_by_default_and_absent():
     (("effects.damage=true", "materials.dust.fracture_energy=0.1", "damage.snap_back_margin=0.5"),
      "snap_back_margin"),
     (("effects.damage=true", "materials.dust.fracture_energy=0.1", "damage.band_width=0.0"), "band_width"),
+    (("effects.damage=true", "materials.dust.fracture_energy=0.1", "damage.criterion=rankine"), "criterion"),
 ])
 def test_bad_input_names_the_key(sets, match):
     with pytest.raises(ConfigError, match=match):
@@ -71,15 +72,29 @@ def test_no_tension_same_bits_as_off_and_fields_in_snapshots(tmp_path):
     assert "damage" in data
 
 
-#: measured at n = 5 (jobs/notched_bar_2d.toml, docs/ACCURACY.md: tensile damage): G / G_f and its tolerance
-N5_RATIO, N5_TOL = 1.38, 0.10  # over-dissipation: see docs/ACCURACY.md
+#: measured at n = 5 (jobs/notched_bar_2d.toml: the principal criterion, b = 1.2; docs/ACCURACY.md): G / G_f
+N5_RATIO, N5_TOL = 1.09, 0.05
+N5_MEAN = 1.02  # the same strip with damage.criterion = "mean" (it misses the target at n = 10: 1.31)
 
 
 def test_notched_strip_dissipates_the_fracture_energy_per_crack_length():
     from mpisph.calibration.tension import run_notched
     sc = scene.load(jobs.path("notched_bar_2d"), [])
+    assert sc["damage"]["criterion"] == "principal"
     r = run_notched(sc, 5)
-    assert r.failed and r.n_failed >= 5  # every ligament column holds a failed particle
+    assert r.failed and r.n_failed >= 5 and r.rows_failed == 1  # every ligament column failed, in one row
     assert r.safeguards["damage_failed"] == r.n_failed  # counted once each
     assert r.g_measured / r.g_f == pytest.approx(N5_RATIO, abs=N5_TOL)
+    assert r.g_damage / r.g_f == pytest.approx(r.g_measured / r.g_f, abs=0.05)  # the damage took what was dissipated
+    assert r.peak_stress < 1.1 * r.t_abs  # Rankine: the ligament fails at |T| (the mean criterion needs more)
     assert r.l_ch / r.h > 1.0 and r.safeguards["damage_snap_back_guarded"] == 0
+
+
+def test_notched_strip_with_the_mean_criterion():
+    """The Sirono mean-stress branch softening (the option): it fails at a higher load, as measured."""
+    from mpisph.calibration.tension import run_notched
+    sc = scene.load(jobs.path("notched_bar_2d"), ["damage.criterion=mean"])
+    r = run_notched(sc, 5)
+    assert r.failed and r.safeguards["damage_failed"] == r.n_failed
+    assert r.peak_stress > 1.2 * r.t_abs
+    assert r.g_measured / r.g_f == pytest.approx(N5_MEAN, abs=N5_TOL)

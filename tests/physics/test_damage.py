@@ -123,3 +123,67 @@ def test_von_mises_with_damage_counts_the_removed_deviatoric_work_in_tension_onl
     assert np.sqrt(3 * j2[1]) == pytest.approx(3 * y * (0.5 * y1) ** 2 / (3 * y) ** 2, rel=1e-12)  # BA onto Y/2
     mu = 0.5 * 3.0e5
     assert work[0] == pytest.approx((2 * before[0] - 2 * j2[0]) / (4 * mu), rel=1e-12) and work[1] == 0.0
+
+
+def pull_opening(row, eps_total, n_steps, dim=2, lateral=0.0):
+    """Stretch one particle in uniaxial strain along the last axis (the elastic trial S += 2 mu de (n n - I/d),
+    rho *= exp(-de)), committed with the principal (Rankine) criterion; `lateral` adds a constant lateral deviator
+    (Pa) at the start. Per step (opening strain eps_c = sum of the returned de, sigma_1, D, work)."""
+    from mpisph.physics.strength import shear_modulus
+    one = lambda v: np.array([v])  # noqa: E731
+    rho, rho0p, K, rcp, rcm = one(300.0), one(300.0), one(3.0e5), one(300.0), one(300.0)
+    dmg, work, mat, h = one(0.0), one(0.0), np.zeros(1, dtype=np.int64), one(H)
+    S = np.zeros((1, dim, dim))
+    S[0, 0, 0], S[0, 1, 1] = lateral, -lateral
+    table = row[None, :].copy()
+    counts, dcounts = np.zeros(4, dtype=np.int64), np.zeros(2, dtype=np.int64)
+    nz = np.zeros(dim)
+    nz[-1] = 1.0
+    de = eps_total / n_steps
+    n_vec = np.zeros(3)
+    out, eps_c = [], 0.0
+    for _ in range(n_steps):
+        mu = shear_modulus(K[0], row)
+        rho[0] *= math.exp(-de)
+        S[0] += 2.0 * mu * de * (np.outer(nz, nz) - np.eye(dim) / dim)
+        p_tr = K[0] * (rho[0] / rho0p[0] - 1.0)
+        s_tr = damage.largest_principal(p_tr, S, 0, dim, n_vec)
+        damage.commit_all_principal(1, mat, rho, rho0p, K, rcp, rcm, S, dmg, work, table, dim, counts)
+        p = K[0] * (rho[0] / rho0p[0] - 1.0)
+        s1 = damage.largest_principal(p, S, 0, dim, n_vec)
+        eps_c += (s_tr - s1) / (K[0] + 2.0 * mu * (1.0 - 1.0 / dim))
+        damage.update_all(1, mat, h, rho, K, dmg, work, table, 1.0, 1.0, dcounts)
+        out.append((eps_c, s1, dmg[0], work[0], n_vec[dim - 1] ** 2))
+    return np.array(out), dcounts
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_principal_criterion_opens_normal_to_the_tension_softens_linearly_and_dissipates_g(dim):
+    """Rankine: sigma_1 of -p I + S is capped at f |T|; the opening strain along the largest tension softens f
+    linearly to zero at eps_f, and the particle dissipates exactly G_f / w when it fails."""
+    row = flat_row()
+    t_abs = -tensile_strength(0.15, row)
+    eps_f = damage.fracture_strain(G_F, t_abs, H)
+    res, counts = pull_opening(row, 1.5 * eps_f, 6000, dim)
+    eps_c, s1, d, work, nzz = res.T
+    d_before = np.concatenate([[0.0], d[:-1]])  # the damage the step's commit used
+    assert np.all(s1 <= (1.0 - d_before) * t_abs * (1 + 1e-9) + 1e-9)  # never above the damaged strength
+    soft = (d > 0) & (d < 1)
+    assert soft.sum() > 3000 and np.all(nzz[soft] > 1.0 - 1e-9)  # opening along z, the tension's direction
+    line = t_abs * (1.0 - eps_c[soft] / eps_f)
+    assert np.max(np.abs(s1[soft] - line)) < 2e-3 * t_abs
+    assert d[-1] == 1.0 and counts[damage.FAILED] == 1 and s1[-1] <= 1e-9 * t_abs
+    assert work[-1] == pytest.approx(G_F / H, rel=2e-3)
+
+
+def test_principal_return_caps_biaxial_tension_at_the_corner():
+    """Equal tension in both directions (2D): the return repeats until neither principal value exceeds t."""
+    S = np.zeros((1, 2, 2))
+    k, mu, t = 3.0e5, 1.5e5, 500.0
+    p, w = damage.principal_return(-2000.0, S, 0, k, mu, t, 2)
+    n = np.zeros(3)
+    s1 = damage.largest_principal(p, S, 0, 2, n)
+    s2 = -p + np.trace(S[0]) - (s1 + p)
+    assert s1 == pytest.approx(t, rel=1e-6) and s2 <= t * (1 + 1e-6)
+    assert w > 0 and abs(np.trace(S[0])) < 1e-9  # S stays a deviator
+    assert damage.principal_return(100.0, np.zeros((1, 2, 2)), 0, k, mu, t, 2) == (100.0, 0.0)  # compression
