@@ -420,12 +420,13 @@ def main(argv=None) -> int:
     ap.add_argument("--set", action="append", default=[])
     a = ap.parse_args(argv)
     sc = scene_mod.load(a.job, a.set)
-    print("n  dx_um  h_um  l_ch_mm  l_ch/h  G_f  G_meas  G_meas/G_f  G_damage/G_f  G_failed/G_f  band/h  failed  n_failed  rows_failed  rows_damaged  guarded  steps  "
-          "W  KE0  KE  E_el  peak_Pa")
+    print("n  dx_um  h_um  l_ch_mm  l_ch/h  G_f  G_meas  G_meas/G_f  G_damage/G_f  G_failed/G_f  band/h  failed  "
+          "n_failed  rows_failed  rows_damaged  guarded  steps  W  KE0  KE  E_el  peak_Pa")
     for n in a.n:
         r = run_notched(sc, n, ligament=a.ligament, strain_rate=a.strain_rate, notch_depth=a.notch_depth)
         print(f"{n} {r.dx * 1e6:.1f} {r.h * 1e6:.1f} {r.l_ch * 1e3:.3f} {r.l_ch / r.h:.1f} {r.g_f:.4g} "
-              f"{r.g_measured:.4g} {r.g_measured / r.g_f:.3f} {r.g_damage / r.g_f:.3f} {r.g_failed / r.g_f:.3f} {r.band_width / r.h:.2f} {r.failed} {r.n_failed} "
+              f"{r.g_measured:.4g} {r.g_measured / r.g_f:.3f} {r.g_damage / r.g_f:.3f} {r.g_failed / r.g_f:.3f} "
+              f"{r.band_width / r.h:.2f} {r.failed} {r.n_failed} "
               f"{r.rows_failed} {r.rows_damaged} "
               f"{r.safeguards['damage_snap_back_guarded']} {r.steps} {r.work:.4g} {r.kinetic0:.4g} "
               f"{r.kinetic:.4g} {r.elastic:.4g} {r.peak_stress:.4g}", flush=True)

@@ -8,7 +8,8 @@ With the damage effect on (compile-time option "damage", `options`), the Sirono 
 factor f = 1 - D (`mpisph.effects.damage`): a `prepare` term puts p = clip(K (rho/rho0' - 1), f T, Sigma) into the
 stage pressure of Sirono rows (`sirono.stage_pressure_f`, after the core's undamaged value and before any other
 effect reads it) and the commit uses `sirono.commit_all_damaged` (`[damage] criterion = "mean"`) or
-`damage.commit_all_principal` (`"principal"`: the Rankine cap on the largest principal stress, which also moves S). Off, neither exists in the compiled loops.
+`damage.commit_all_principal` (`"principal"`: the Rankine cap on the largest principal stress, which also moves
+S). Off, neither exists in the compiled loops.
 """
 from __future__ import annotations
 
@@ -17,6 +18,7 @@ from .. import materials as MT
 from ..fieldspec import FieldSpec
 from ..errors import ConfigError
 from ..physics import sirono
+from ..physics.damage import commit_all_principal
 from ..physics.sirono import stage_pressure_f
 from .base import MAT, P, RHO, TABLE, Build, Effect
 from .compose import term
@@ -79,7 +81,6 @@ class Porosity(Effect):
     def commit(self, q, hooks, opts):
         n = q.n_local
         if damaged(opts) and hooks.scene["damage"]["criterion"] == "principal":
-            from ..physics.damage import commit_all_principal
             commit_all_principal(n, q.mat, q.rho, q.rho0p, q.K, q.rho_cp, q.rho_cm, q.S, q.damage, q.damage_work,
                                  hooks.table, q.dim, hooks.counts)
             return
