@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..physics import kernels
+from ..physics.elastic_energy import particle_energies
 from ..errors import ConfigError
 from ..physics.strength import shear_strength, tensile_strength
 from ..solver.simulation import Simulation
@@ -268,17 +269,6 @@ def notched_particles(scene: dict, pl, n_ligament: int, ligament: float, notch_d
     return p, dx, lay, col, measure
 
 
-def elastic_energy(n, rho, rho0p, K, S, m, mu_ratio):
-    """Sum of V (p_el^2 / (2K) + S:S / (4 mu)) (J; J/m in 2D), p_el = K (rho/rho0' - 1) the elastic-line pressure,
-    mu = mu_ratio K (Sirono)."""
-    vol = m[:n] / rho[:n]
-    pel = K[:n] * (rho[:n] / rho0p[:n] - 1.0)
-    ss = np.einsum("iab,iab->i", S[:n], S[:n])
-    mu = mu_ratio * K[:n]
-    dev = np.where(mu > 0, ss / (4.0 * np.where(mu > 0, mu, 1.0)), 0.0)
-    return float(np.sum(vol * (pel * pel / (2.0 * K[:n]) + dev)))
-
-
 def run_notched(scene: dict, n_ligament: int, ligament: float = 4.0e-4, strain_rate: float = 20.0,
                 grip_layers: int = 2, strain_end: float = 0.2, max_steps: int = 200_000, notch_depth: float = 0.5,
                 notch_height: float = 0.6, length: float = 3.0, strong_grips: bool = True) -> NotchedResult:
@@ -382,7 +372,9 @@ def run_notched(scene: dict, n_ligament: int, ligament: float = 4.0e-4, strain_r
     res.failed = failed(q)
     res.work = state["work"]
     res.kinetic = 0.5 * float(np.sum(q.m[:n] * np.sum(q.v[:n] * q.v[:n], axis=1)))
-    res.elastic = elastic_energy(n, q.rho, q.rho0p, q.K, q.S, q.m, mat["mu_ratio"])
+    p_el = q.K[:n] * (q.rho[:n] / q.rho0p[:n] - 1.0)  # the elastic-line pressure the unloading gives back
+    res.elastic = float(np.sum(particle_energies(q.m[:n], q.rho[:n], p_el, q.K[:n], q.S[:n], q.mat[:n],
+                                                 sim.pl.table)))
     res.dissipated = res.work + res.kinetic0 - res.kinetic - res.elastic
     res.g_measured = res.dissipated / measure
     vol = q.m[:n] / q.rho[:n]
