@@ -18,6 +18,9 @@ after a 251-particle run in the same process, i.e. 1,701 B per particle):
 - the initial set, which every rank builds whole before keeping its share (`mpisph.solver.simulation`): the built fields
   twice (per-body pieces and their concatenation) plus one body's positions: 194 B per particle in 3D, 138 B in
   2D (numpy's peak under tracemalloc);
+- a snapshot, when the scene writes them: the writers build each file in memory before writing it
+  (`mpisph.io.atomic`), so for that moment a rank also holds its owned rows of every field once more (the HDF5
+  file's own overhead is a few kB);
 - ghosts (halo and wall mirrors): a layer of the search reach on each face of a rank's domain that borders
   another rank (one face per ORB cut, up to 2d) or a wall;
 - `BASE_BYTES` per rank: Python, numpy, numba and the compiled loops (208 MB after the small run, warm numba
@@ -87,8 +90,11 @@ def estimate(scene: dict, n_ranks: int) -> dict:
     ghosts = min(n, faces * reach * (n_local ** (1.0 / dim) + 2.0 * reach) ** (dim - 1)) if faces else 0.0
     build = (2 * _row_bytes(BUILT_FIELDS, dim) + 8 * dim) * n
     run = STATE_FACTOR * _row_bytes(FIELDS, dim) * (n_local + ghosts) + LIST_FACTOR * 8.0 * nb * n_local
+    out = scene["output"]
+    snapshot = _row_bytes(FIELDS, dim) * n_local if out["every_time"] > 0 or out["every_steps"] > 0 else 0.0
     return {"particles": n, "per_rank": n_local, "ghosts_per_rank": ghosts, "neighbours": nb,
-            "build_bytes": build, "run_bytes": run, "bytes_per_rank": BASE_BYTES + max(build, run)}
+            "build_bytes": build, "run_bytes": run, "snapshot_bytes": snapshot,
+            "bytes_per_rank": BASE_BYTES + max(build, run + snapshot)}
 
 
 def estimate_bytes_per_rank(scene: dict, n_ranks: int) -> float:

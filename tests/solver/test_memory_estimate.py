@@ -24,6 +24,18 @@ def test_more_ranks_need_less_memory_each():
     assert four["per_rank"] < one["per_rank"]
 
 
+def test_a_scene_that_writes_snapshots_holds_one_more_copy_of_its_rows():
+    """The writers build each file in memory: the owned rows of every field once more, at the moment of writing."""
+    from mpisph.solver.memory_estimate import BASE_BYTES, _row_bytes
+    from mpisph.solver.particles import FIELDS
+    on = estimate(scene.load(jobs.path("default"), ["bodies.aggregate.spacing=2e-5"]), 2)
+    off = estimate(scene.load(jobs.path("default"), ["bodies.aggregate.spacing=2e-5", "output.every_time=0"]), 2)
+    assert off["snapshot_bytes"] == 0.0
+    assert on["snapshot_bytes"] == _row_bytes(FIELDS, 3) * on["per_rank"]
+    assert on["bytes_per_rank"] == BASE_BYTES + max(on["build_bytes"], on["run_bytes"] + on["snapshot_bytes"])
+    assert on["bytes_per_rank"] > off["bytes_per_rank"]
+
+
 def test_refusal_names_count_and_estimate():
     sc = scene.load(jobs.path("default"), ["bodies.aggregate.spacing=2.5e-6"])
     with pytest.raises(ConfigError) as e:
