@@ -393,11 +393,6 @@ def run_notched(scene: dict, n_ligament: int, ligament: float = 4.0e-4, strain_r
     return res
 
 
-def notched_table(scene: dict, resolutions=(5, 10, 20), **kw) -> list[NotchedResult]:
-    """`run_notched` at each resolution (particles across the ligament)."""
-    return [run_notched(scene, n, **kw) for n in resolutions]
-
-
 def main(argv=None) -> int:
     """python -m mpisph.calibration.tension JOB [--n 5 10 20] [--set key=value ...]: the notched-bar table."""
     import argparse
