@@ -119,6 +119,12 @@ def test_readme_example_on_two_ranks(mpi, tmp_path):
     assert summary["simulated_time_s"] < 8e-3  # stopped before t_end
 
 
+def _per_rank_lines(folder, ranks: int) -> str:
+    """The lines the ranks of a script wrote to rank<r>.txt, one per line ('' for a rank that wrote none)."""
+    return "\n".join((folder / f"rank{r}.txt").read_text() if (folder / f"rank{r}.txt").exists() else ""
+                     for r in range(ranks))
+
+
 @pytest.mark.slow
 def test_a_local_rule_stops_every_rank_on_the_same_step(mpi, tmp_path):
     """A rule true on rank 1 only: both ranks leave at the same step (no rank waits in a collective)."""
@@ -128,8 +134,10 @@ def test_a_local_rule_stops_every_rank_on_the_same_step(mpi, tmp_path):
         f"sys.path.insert(0, {str(ROOT / 'tests')!r}); sys.path.insert(0, {str(ROOT / 'tests' / 'app')!r})\n"
         "from test_api import _small\n"
         "r = mpisph.run(_small(), 'out', stop=stop.when(lambda sim: sim.domain.rank == 1 and sim.step >= 7))\n"
-        "print('rank', r.simulation.domain.rank, 'step', r.simulation.step, r.stopped_by, flush=True)\n")
-    out = checked(run_python(script.name, ranks=2, timeout=300, cwd=tmp_path)).stdout
+        "rank = r.simulation.domain.rank\n"
+        "open(f'rank{rank}.txt', 'w').write(f'rank {rank} step {r.simulation.step} {r.stopped_by}')\n")
+    checked(run_python(script.name, ranks=2, timeout=300, cwd=tmp_path))
+    out = _per_rank_lines(tmp_path, 2)  # one file per rank: two ranks' stdout may interleave mid-line
     steps = sorted(re.findall(r"rank (\d) step (\d+) (\S+)", out))
     assert steps == [("0", "7", "<lambda>"), ("1", "7", "<lambda>")], out
 
@@ -187,6 +195,8 @@ def test_a_bad_scene_under_mpirun_raises_on_every_rank(mpi, tmp_path):
         "import mpisph\nfrom mpisph.errors import ConfigError\n"
         "s = mpisph.Scene.load('default').numerics(courrant=0.2)\n"
         "try:\n    mpisph.run(s, 'out')\nexcept ConfigError as e:\n"
-        "    print('rank', mpisph.world().rank, 'caught', 'courant' in str(e), flush=True)\n")
-    out = checked(run_python(script.name, ranks=2, timeout=300, cwd=tmp_path)).stdout
+        "    rank = mpisph.world().rank\n"
+        "    open(f'rank{rank}.txt', 'w').write(f'rank {rank} caught {\"courant\" in str(e)}')\n")
+    checked(run_python(script.name, ranks=2, timeout=300, cwd=tmp_path))
+    out = _per_rank_lines(tmp_path, 2)
     assert sorted(re.findall(r"rank (\d) caught (True|False)", out)) == [("0", "True"), ("1", "True")], out
