@@ -40,7 +40,9 @@ BETA = 22  # Monaghan-Gingold beta
 RHO_FLOOR = 23  # density floor as a fraction of RHO0 (docs/PHYSICS.md, safeguards: 0.01)
 RIGID = 24  # 1: particles of this material move as a rigid body
 FRACTURE_ENERGY = 25  # J/m^2: fracture energy G_f of tensile damage (docs/PHYSICS.md: tensile damage); inf = none
-N_COLUMNS = 26
+WORK_OF_SEPARATION = 26  # J/m^2: work W to open an interface with another body (docs/PHYSICS.md: the interface
+# bond); inf = none
+N_COLUMNS = 27
 
 EOS_KINDS = {"linear": 0, "murnaghan": 1, "sirono": 2}
 SHEAR_MODELS = {"none": -1, "sqrt": 0, "sigma": 1, "tensile": 2, "general": 3, "constant": 4}
@@ -65,7 +67,8 @@ DEFAULTS: dict[str, dict] = {
                "K_floor": 2000.0, "K_exponent": 4.0, "mu_ratio": 0.5, "sigma_curve": "dynamic_calibrated",
                "phi1": None, "phi2": None, "pm": None, "Delta": None, "phi_cut_offset": 0.005,
                "T_a": 2.8, "T_b": 1.48, "shear_model": "sqrt", "shear_C": 1.0, "shear_beta": 0.5,
-               "yield_strength": math.inf, "limiter": "benz-asphaug", "fracture_energy": None},
+               "yield_strength": math.inf, "limiter": "benz-asphaug", "fracture_energy": None,
+               "work_of_separation": None},
 }
 
 
@@ -110,8 +113,9 @@ def resolve_material(name: str, spec: dict) -> dict:
             raise ConfigError(f"{where}: phi1 = {out['phi1']!r}, phi2 = {out['phi2']!r}: need 0 <= phi1 < phi2 < 1")
         # phi0 >= phi2 is allowed: Sigma = +inf there, so the dust cannot compact (elastic in compression, plastic
         # in tension and shear) -- the seed's shifted unidirectional curve (phi2 = 0.33) on phi0 = 0.35 aggregates
-        if out["fracture_energy"] is not None:
-            _positive(where, out, "fracture_energy")
+        for key in ("fracture_energy", "work_of_separation"):
+            if out[key] is not None:
+                _positive(where, out, key)
         if not 0.0 < out["phi0"] < 1.0:
             raise ConfigError(f"{where}.phi0 = {out['phi0']!r}: allowed 0 < phi0 < 1 (a filling factor; "
                               f"phi0 >= phi2 = {out['phi2']} means no compaction: Sigma = inf)")
@@ -155,6 +159,7 @@ def material_table(materials: list[dict]) -> np.ndarray:
         r[RHO_FLOOR] = m["density_floor"]
         r[RIGID] = 1.0 if m["rigid"] else 0.0
         r[FRACTURE_ENERGY] = math.inf if m.get("fracture_energy") is None else m["fracture_energy"]
+        r[WORK_OF_SEPARATION] = math.inf if m.get("work_of_separation") is None else m["work_of_separation"]
         r[K0] = m["K0"]
         if m["eos"] == "sirono":
             r[RHO0] = m["rho_s"]

@@ -271,7 +271,8 @@ def notched_particles(scene: dict, pl, n_ligament: int, ligament: float, notch_d
 
 def run_notched(scene: dict, n_ligament: int, ligament: float = 4.0e-4, strain_rate: float = 20.0,
                 grip_layers: int = 2, strain_end: float = 0.2, max_steps: int = 200_000, notch_depth: float = 0.5,
-                notch_height: float = 0.6, length: float = 3.0, strong_grips: bool = True) -> NotchedResult:
+                notch_height: float = 0.6, length: float = 3.0, strong_grips: bool = True,
+                interface: bool = False) -> NotchedResult:
     """Pull a double-edge-notched bar (`notched_particles`) at its grips (the `grip_layers` end layers, axial
     velocity +-edot L0/2, from the homogeneous velocity field v_z = edot (z - z_c) at t = 0) until every column of
     the ligament holds a failed particle (D = 1), or the grip strain reaches `strain_end`. Energy balance: the
@@ -279,7 +280,13 @@ def run_notched(scene: dict, n_ligament: int, ligament: float = 4.0e-4, strain_r
     dissipated energy is W + KE_0 - KE - E_el at the end, over the ligament (m in 2D, m^2 in 3D): G_measured.
     With `strong_grips` the grip layers are of a copy of the material 100 times stronger in tension (T_a + 2), so
     that the rig's ends, where the imposed velocity meets the free end surface, neither flow nor damage: only the
-    strip dissipates."""
+    strip dissipates.
+
+    With `interface` the strip is two bodies (pieces) that meet between the middle layer and the next, bonded by
+    the contact effect's interface bond (docs/PHYSICS.md: the interface bond; use notch_depth = 0): it has failed
+    when every column holds a particle whose bond has failed or has a failed partner (bond_damage = 1 or
+    bond_open = 1: the interface is open there), and g_damage counts the bond's work
+    (the energy per area to hold against the material's work of separation W)."""
     import copy
 
     from ..effects.damage import EFFECT as DAMAGE
@@ -311,7 +318,7 @@ def run_notched(scene: dict, n_ligament: int, ligament: float = 4.0e-4, strain_r
     t_abs = -float(tensile_strength(phi0, row))
     K0 = float(p.K[0])
     young = young_modulus(K0, mat["mu_ratio"] * K0)
-    g_f = float(mat["fracture_energy"])
+    g_f = float(mat["work_of_separation"] if interface else mat["fracture_energy"])
     res = NotchedResult(n_ligament, dx, float(p.h[0]), measure, g_f, t_abs, young,
                         characteristic_length(young, g_f, t_abs), n_particles=len(p))
     lay_of = dict(zip(p.gid.tolist(), lay.tolist()))
@@ -321,6 +328,12 @@ def run_notched(scene: dict, n_ligament: int, ligament: float = 4.0e-4, strain_r
     v_grip = 0.5 * strain_rate * length0
     x_c = 0.5 * (p.x.min(axis=0) + p.x.max(axis=0))
     p.v[:, -1] = strain_rate * (p.x[:, -1] - x_c[-1])
+    if interface:
+        if "bond_damage" not in p:
+            raise ConfigError("interface = True: the scene's interfaces must bond (effects.contact and effects.damage "
+                              "true, and the material's work_of_separation)")
+        p.piece[:] = (lay > n_layers // 2).astype(p.piece.dtype)
+    dmg_name, work_name = ("bond_damage", "bond_work") if interface else ("damage", "damage_work")
 
     def grips(q):
         lay_q = np.fromiter((lay_of[g] for g in q.gid[:q.n_local].tolist()), dtype=np.int64, count=q.n_local)
@@ -340,7 +353,10 @@ def run_notched(scene: dict, n_ligament: int, ligament: float = 4.0e-4, strain_r
 
     def failed(q) -> bool:
         n = q.n_local
-        broken = q.gid[:n][q.damage[:n] >= 1.0]
+        opened = q.arrays[dmg_name][:n] >= 1.0
+        if interface:  # a column where the bond has failed beside the particle is open too
+            opened = opened | (q.bond_open[:n] > 0.0)
+        broken = q.gid[:n][opened]
         cols = {col_of[g] for g in broken.tolist()}
         return all(c in cols for c in lig_cols)
 
@@ -378,18 +394,21 @@ def run_notched(scene: dict, n_ligament: int, ligament: float = 4.0e-4, strain_r
     res.dissipated = res.work + res.kinetic0 - res.kinetic - res.elastic
     res.g_measured = res.dissipated / measure
     vol = q.m[:n] / q.rho[:n]
-    res.damage_energy = float(np.sum(vol * q.damage_work[:n]))
+    dmg, dwork = q.arrays[dmg_name][:n], q.arrays[work_name][:n]
+    res.damage_energy = float(np.sum(vol * dwork))
     res.g_damage = res.damage_energy / measure
-    res.band_width = float(np.sum(vol[q.damage[:n] >= 0.5])) / measure
-    res.n_failed = int(np.sum(q.damage[:n] >= 1.0))
-    res.g_failed = float(np.sum((vol * q.damage_work[:n])[q.damage[:n] >= 1.0])) / measure
+    res.band_width = float(np.sum(vol[dmg >= 0.5])) / measure
+    res.n_failed = int(np.sum(dmg >= 1.0))
+    res.g_failed = float(np.sum((vol * dwork)[dmg >= 1.0])) / measure
     lay_q = np.fromiter((lay_of[g] for g in q.gid[:n].tolist()), dtype=np.int64, count=n)
-    res.rows_damaged = len(set(lay_q[q.damage[:n] > 0.0].tolist()))
-    res.rows_failed = len(set(lay_q[q.damage[:n] >= 1.0].tolist()))
-    res.columns["damage_energy_by_layer"] = (np.bincount(lay_q, weights=vol * q.damage_work[:n], minlength=n_layers)
+    res.rows_damaged = len(set(lay_q[dmg > 0.0].tolist()))
+    res.rows_failed = len(set(lay_q[dmg >= 1.0].tolist()))
+    res.columns["damage_energy_by_layer"] = (np.bincount(lay_q, weights=vol * dwork, minlength=n_layers)
                                              / measure).tolist()  # J/m^2 per lattice layer
     res.safeguards = {**sirono_counts(sim), "damage_failed": sim.count("damage_failed"),
                       "damage_snap_back_guarded": sim.count("damage_snap_back_guarded")}
+    if interface:
+        res.safeguards["interface_bonds_opened"] = sim.count("interface_bonds_opened")
     return res
 
 
@@ -404,13 +423,16 @@ def main(argv=None) -> int:
     ap.add_argument("--strain-rate", type=float, default=20.0)
     ap.add_argument("--ligament", type=float, default=4.0e-4)
     ap.add_argument("--notch-depth", type=float, default=0.5, help="each notch's depth in ligaments (0.5)")
+    ap.add_argument("--interface", action="store_true",
+                    help="two bodies bonded across the middle: the interface's work of separation (no notch)")
     ap.add_argument("--set", action="append", default=[])
     a = ap.parse_args(argv)
     sc = scene_mod.load(a.job, a.set)
     print("n  dx_um  h_um  l_ch_mm  l_ch/h  G_f  G_meas  G_meas/G_f  G_damage/G_f  G_failed/G_f  band/h  failed  "
           "n_failed  rows_failed  rows_damaged  guarded  steps  W  KE0  KE  E_el  peak_Pa")
     for n in a.n:
-        r = run_notched(sc, n, ligament=a.ligament, strain_rate=a.strain_rate, notch_depth=a.notch_depth)
+        r = run_notched(sc, n, ligament=a.ligament, strain_rate=a.strain_rate,
+                        notch_depth=0.0 if a.interface else a.notch_depth, interface=a.interface)
         print(f"{n} {r.dx * 1e6:.1f} {r.h * 1e6:.1f} {r.l_ch * 1e3:.3f} {r.l_ch / r.h:.1f} {r.g_f:.4g} "
               f"{r.g_measured:.4g} {r.g_measured / r.g_f:.3f} {r.g_damage / r.g_f:.3f} {r.g_failed / r.g_f:.3f} "
               f"{r.band_width / r.h:.2f} {r.failed} {r.n_failed} "

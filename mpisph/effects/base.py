@@ -58,19 +58,26 @@ class Export:
                              f"derived (derive), not {'both' if self.array else 'neither'}")
 
 
-@dataclass(frozen=True)
+@dataclass
 class Hooks:
     """What an effect's Python hooks (`initialise`, `commit`) are handed, so that they need nothing from the
     layers above (the solver, the scene): the resolved scene (its keys and the effect's own table), the material
     table, this effect's event counters (int64, `Effect.counters` long, this rank's share; empty without
-    counters) and `random_field(mean, std, correlation_length, seed)`, a filling-factor or flaw field of position
-    with the initial fields' rules (`mpisph.scene.initial_fields.GaussianField`: the same values at any
+    counters), `stage(name)` in `commit` (a stage array of the step's last evaluation) and
+    `random_field(mean, std, correlation_length, seed)`, a filling-factor or flaw field of position with the
+    initial fields' rules (`mpisph.scene.initial_fields.GaussianField`: the same values at any
     resolution and on any rank count)."""
 
     scene: dict
     table: object
     counts: object
     random_field: object = None
+    last_evaluation: dict = None  # stage array name -> array of the step's last evaluation (set before `commit`)
+
+    def stage(self, name: str):
+        """The owned rows' values of stage array `name` in the step's last evaluation (for `commit`: an effect's
+        own stage arrays, e.g. the contact's interface pair counts)."""
+        return self.last_evaluation[name]
 
 
 @dataclass(frozen=True)

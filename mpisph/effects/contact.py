@@ -40,19 +40,25 @@ from ..materials import EOS, EOS_KINDS
 from ..errors import SceneWarning
 from .base import MAT, P, PARAMS, TABLE, WALL_OF, WALL_TAB, Build, Effect, Export
 from .compose import term
+from .damage import bonded
 
 SIRONO = EOS_KINDS["sirono"]
 
 
 class Contact(Effect):
     def options(self, scene):
-        return (True, bool(scene["effects"]["solid_stress"]))
+        return (True, bool(scene["effects"]["solid_stress"])) + (("bond",) if bonded(scene) else ())
 
     def stages(self, opts):
         return ("contact",)
 
     def reads_for(self, opts):
-        return ("piece", "p_peak", "contact_pairs") + (("Slim",) if opts[1] else ())
+        return ("piece", "p_peak", "contact_pairs") + (("Slim",) if opts[1] else ()) + (
+            ("bond_damage", "bond_open", "bond_open_pairs", "bond_band_pairs", "bond_wall_pairs") if "bond" in opts
+            else ())
+
+    def ghost_fields_for(self, opts):
+        return self.ghost_fields + (("bond_damage", "bond_open") if "bond" in opts else ())
 
     def check(self, scene):
         walls = [w for w in scene["walls"] if not w["adhesion"]]
@@ -79,6 +85,16 @@ class Contact(Effect):
 
     def row(self, b: Build):
         CNT = b.at["contact_pairs"]
+        if "bond" in b.options["contact"]:
+            OPN, BND, WLL = b.at["bond_open_pairs"], b.at["bond_band_pairs"], b.at["bond_wall_pairs"]
+
+            @term
+            def row(i, st, sc, counters):
+                st[CNT][i] = 0.0
+                st[OPN][i] = 0.0
+                st[BND][i] = 0.0
+                st[WLL][i] = 0.0
+            return self.compiled(b, row, "_bond")
 
         @term
         def row(i, st, sc, counters):
@@ -90,6 +106,12 @@ class Contact(Effect):
         solid = b.options["contact"][1]
         PIECE, PK, CNT, PW = b.at["piece"], b.at["p_peak"], b.at["contact_pairs"], b.par["contact"]
         SL = b.at["Slim"] if solid else -1
+        BOND = "bond" in b.options["contact"]
+        BD = b.at["bond_damage"] if BOND else -1
+        BO = b.at["bond_open"] if BOND else -1
+        OPN = b.at["bond_open_pairs"] if BOND else -1
+        BND = b.at["bond_band_pairs"] if BOND else -1
+        WLL = b.at["bond_wall_pairs"] if BOND else -1
 
         if solid:
             @njit(inline="always")
@@ -127,12 +149,32 @@ class Contact(Effect):
             cnt = st[CNT]
             cnt[i] += 1.0
             cnt[j] += 1.0  # a wall image's count is never read
+            if BOND:
+                bd, opn = st[BD], st[OPN]
+                if bd[j] >= 1.0:  # partners whose band has failed: the interface is open beside them
+                    opn[i] += 1.0
+                if bd[i] >= 1.0:
+                    opn[j] += 1.0
+                mat, table = st[MAT], st[TABLE]  # the band side: one per interface (docs/PHYSICS.md)
+                por_i = table[mat[i], EOS] == SIRONO
+                if wk >= 0:
+                    st[WLL][i] += 1.0
+                else:
+                    por_j = table[mat[j], EOS] == SIRONO
+                    if por_i and (piece[i] < piece[j] or not por_j):
+                        st[BND][i] += 1.0
+                    elif por_j and (piece[j] < piece[i] or not por_i):
+                        st[BND][j] += 1.0
             if welded(i, j, st):
                 return 2
             pres = st[P]
             tn = deviatoric_normal(i, j, dx, r2, st) - (pres[i] + pres[j])  # 2 t_n
             if tn <= 0.0:
                 return 2
+            if BOND:
+                bd, bo = st[BD], st[BO]
+                if bd[i] < 1.0 and bd[j] < 1.0 and bo[i] == 0.0 and bo[j] == 0.0:
+                    return 2  # a bonded interface holds in tension too, up to its band's strength
             return 1 if vr < 0.0 else 0
         return self.compiled(b, gate)
 
@@ -150,5 +192,7 @@ EXPORTS = (
 )
 
 EFFECT = Contact("contact", __doc__.splitlines()[0], field_specs=SPECS, params={"weld_pressure": 3.0e3},
-                 fields=("piece", "p_peak"), stage_arrays={"contact_pairs": "scalar"}, ghost_fields=("p_peak",),
+                 fields=("piece", "p_peak"),
+                 stage_arrays={"contact_pairs": "scalar", "bond_open_pairs": "scalar", "bond_band_pairs": "scalar",
+                               "bond_wall_pairs": "scalar"}, ghost_fields=("p_peak",),
                  reads_walls=True, exports=EXPORTS)

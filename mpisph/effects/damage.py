@@ -25,12 +25,36 @@ from ..physics import damage
 from .base import Effect
 
 
+def bonded(scene) -> bool:
+    """Whether a scene's interfaces bond (docs/PHYSICS.md: the interface bond): the damage and contact effects on
+    and a Sirono material with a work of separation."""
+    eff = scene["effects"]
+    return bool(eff.get("damage") and eff.get("contact")) and any(
+        m["eos"] == "sirono" and m.get("work_of_separation") is not None for m in scene["materials"].values())
+
+
+BOND_FIELDS = ("bond_damage", "bond_open", "bond_work", "bond_mark")
+
+
+#: the interface band's width in smoothing lengths, w = b h (docs/ACCURACY.md: the interface bond)
+INTERFACE_BAND_WIDTH = 1.2
+
+
 class Damage(Effect):
     def options(self, scene):
-        return (True,)
+        return (True, "bond") if bonded(scene) else (True,)
+
+    def fields_for(self, opts):
+        return self.fields + (BOND_FIELDS if "bond" in opts else ())
 
     def values(self, scene):
         return ()
+
+    def check_off(self, scene):
+        for name, m in scene["materials"].items():
+            if m.get("work_of_separation") is not None:
+                raise ConfigError(f"materials.{name}.work_of_separation = {m['work_of_separation']!r}: needs "
+                                  "effects.damage = true (an interface band fails as a crack band does)")
 
     def check(self, scene):
         eff = scene["effects"]
@@ -57,22 +81,53 @@ class Damage(Effect):
         if crit not in damage.CRITERIA:
             raise ConfigError(f"damage.criterion = {crit!r}: allowed {', '.join(map(repr, damage.CRITERIA))} (the "
                               "Sirono mean-stress branch, or the largest principal stress)")
-        if not math.isfinite(scene["damage"]["band_width"]):
-            raise ConfigError(f"damage.band_width = {scene['damage']['band_width']!r}: must be finite (> 0, in h)")
+        ratio = scene["damage"]["interface_strength"]
+        if not (math.isfinite(ratio) and ratio <= 1.0):
+            raise ConfigError(f"damage.interface_strength = {ratio!r}: allowed 0 < ratio <= 1 (the interface band's "
+                              "peak strength as a fraction of the material's |T(phi)|)")
+        for key in ("band_width", "interface_band_width"):
+            if not math.isfinite(scene["damage"][key]):
+                raise ConfigError(f"damage.{key} = {scene['damage'][key]!r}: must be finite (> 0, in h)")
+        for name, m in scene["materials"].items():
+            if m.get("work_of_separation") is not None and not eff["contact"]:
+                raise ConfigError(f"materials.{name}.work_of_separation = {m['work_of_separation']!r}: needs "
+                                  "effects.contact = true (the work opens an interface between bodies)")
+
+    def initialise(self, p, hooks):
+        p.strength[:] = 1.0
 
     def commit(self, q, hooks, opts):
         par = hooks.scene["damage"]
-        damage.update_all(q.n_local, q.mat, q.h, q.rho, q.K, q.damage, q.damage_work, hooks.table,
-                          float(par["band_width"]), float(par["snap_back_margin"]), hooks.counts)
+        n, margin = q.n_local, float(par["snap_back_margin"])
+        if "bond" in opts:  # the interface band's work first, so that the bulk damage below never sees it
+            damage.update_bonds(n, q.mat, q.h, q.rho, q.rho0p, q.K, q.damage_work, q.bond_mark,
+                                hooks.stage("bond_band_pairs"), hooks.stage("bond_wall_pairs"),
+                                hooks.stage("bond_open_pairs"), q.bond_damage, q.bond_open, q.bond_work, q.damage,
+                                q.strength, hooks.table, float(par["interface_band_width"]),
+                                float(par["interface_strength"]), margin, hooks.counts)
+        damage.update_all(n, q.mat, q.h, q.rho, q.K, q.damage, q.damage_work, q.strength, hooks.table,
+                          float(par["band_width"]), margin, hooks.counts)
 
 
 #: the fields this effect introduces
 SPECS = (
     FieldSpec("damage", "scalar", "float64", "1", "tensile damage D (0 intact, 1 failed); strength factor 1 - D"),
     FieldSpec("damage_work", "scalar", "float64", "J/m^3", "inelastic work done in tension (drives the damage)"),
+    FieldSpec("strength", "scalar", "float64", "1", "strength factor f = 1 - max(D, bond damage) that the tensile "
+              "branch and von Mises read"),
+    FieldSpec("bond_damage", "scalar", "float64", "1", "damage of the interface bond the particle belongs to (0 "
+              "bonded, 1 open; 0 away from every contact)"),
+    FieldSpec("bond_open", "scalar", "float64", "1", "1 where a particle's interface partner has failed: its interface "
+              "pairs are open (0 otherwise)"),
+    FieldSpec("bond_work", "scalar", "float64", "J/m^3", "inelastic tensile work done in an interface band (drives "
+              "the bond damage)"),
+    FieldSpec("bond_mark", "scalar", "float64", "J/m^3", "damage_work at the last commit (what the interface band's "
+              "work is told apart by)"),
 )
 
-EFFECT = Damage("damage", __doc__.splitlines()[0], field_specs=SPECS, fields=("damage", "damage_work"),
-                params={"band_width": 1.0, "snap_back_margin": 2.0, "criterion": "principal"}, positive=("band_width",),
-                checked=("damage", "damage_work"), counters=("damage_failed", "damage_snap_back_guarded"),
+EFFECT = Damage("damage", __doc__.splitlines()[0], field_specs=SPECS, fields=("damage", "damage_work", "strength"),
+                params={"band_width": 1.0, "snap_back_margin": 2.0, "criterion": "principal",
+                        "interface_band_width": INTERFACE_BAND_WIDTH, "interface_strength": 1.0},
+                positive=("band_width", "interface_band_width", "interface_strength"), checked=("damage", "damage_work"),
+                counters=("damage_failed", "damage_snap_back_guarded", "interface_bonds_opened"),
                 bench=(True, {"fracture_energy": 0.01}))

@@ -5,8 +5,8 @@ EOS reads (`eos_state`); after every step the committed update moves rho0' along
 and T(phi) in tensile flow (`mpisph.physics.sirono.commit_all`). rho_c+ / rho_c- record the extreme densities.
 
 With the damage effect on (compile-time option "damage", `options`), the Sirono tensile branch reads the strength
-factor f = 1 - D (`mpisph.effects.damage`): a `prepare` term puts p = clip(K (rho/rho0' - 1), f T, Sigma) into the
-stage pressure of Sirono rows (`sirono.stage_pressure_f`, after the core's undamaged value and before any other
+factor f (field `strength`: 1 - D, lower in an interface band; `mpisph.effects.damage`): a `prepare` term puts
+p = clip(K (rho/rho0' - 1), f T, Sigma) into the stage pressure of Sirono rows (`sirono.stage_pressure_f`, after the core's undamaged value and before any other
 effect reads it) and the commit uses `sirono.commit_all_damaged` (`[damage] criterion = "mean"`) or
 `damage.commit_all_principal` (`"principal"`: the Rankine cap on the largest principal stress, which also moves
 S). Off, neither exists in the compiled loops.
@@ -51,19 +51,19 @@ class Porosity(Effect):
         return ("sirono",)
 
     def reads_for(self, opts):
-        return self.reads + (("damage",) if damaged(opts) else ())
+        return self.reads + (("strength",) if damaged(opts) else ())
 
     def prepare(self, b: Build):
         if not damaged(b.options["porosity"]):
             return None
-        R0P, KK, DMG = b.at["rho0p"], b.at["K"], b.at["damage"]
+        R0P, KK, F = b.at["rho0p"], b.at["K"], b.at["strength"]
 
         @term
         def prepare(i, st):
             table, mat, rho, pres = st[TABLE], st[MAT], st[RHO], st[P]
             row = table[mat[i]]
             if row[MT.EOS] == sirono.SIRONO:
-                pres[i] = stage_pressure_f(rho[i], st[R0P][i], st[KK][i], row, 1.0 - st[DMG][i])
+                pres[i] = stage_pressure_f(rho[i], st[R0P][i], st[KK][i], row, st[F][i])
         return self.compiled(b, prepare)
 
     def eos_state(self, b: Build):
@@ -81,11 +81,11 @@ class Porosity(Effect):
     def commit(self, q, hooks, opts):
         n = q.n_local
         if damaged(opts) and hooks.scene["damage"]["criterion"] == "principal":
-            commit_all_principal(n, q.mat, q.rho, q.rho0p, q.K, q.rho_cp, q.rho_cm, q.S, q.damage, q.damage_work,
+            commit_all_principal(n, q.mat, q.rho, q.rho0p, q.K, q.rho_cp, q.rho_cm, q.S, q.strength, q.damage_work,
                                  hooks.table, q.dim, hooks.counts)
             return
         if damaged(opts):
-            sirono.commit_all_damaged(n, q.mat, q.rho, q.rho0p, q.K, q.rho_cp, q.rho_cm, q.damage, q.damage_work,
+            sirono.commit_all_damaged(n, q.mat, q.rho, q.rho0p, q.K, q.rho_cp, q.rho_cm, q.strength, q.damage_work,
                                       hooks.table, hooks.counts)
             return
         sirono.commit_all(n, q.mat, q.rho, q.rho0p, q.K, q.rho_cp, q.rho_cm, hooks.table, hooks.counts)

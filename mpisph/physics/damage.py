@@ -38,12 +38,12 @@ from numba import njit
 
 import numpy as np
 
-from mpisph.materials import EOS, FRACTURE_ENERGY, RHO0
+from mpisph.materials import EOS, FRACTURE_ENERGY, RHO0, WORK_OF_SEPARATION
 from mpisph.physics.artificial_stress import symmetric_eigen3
 from mpisph.physics.sirono import SIRONO, TENSILE_FLOW, _count, _floor, commit_particle_f
 from mpisph.physics.strength import bulk_modulus, compressive_strength, shear_modulus, tensile_strength
 
-FAILED, GUARDED = 0, 1  # indices of the damage effect's counters
+FAILED, GUARDED, BOND_FAILED = 0, 1, 2  # indices of the damage effect's counters
 
 
 @njit(cache=True)
@@ -83,10 +83,11 @@ def characteristic_length(e: float, g_f: float, t_abs: float) -> float:
 
 
 @njit(cache=True)
-def update_all(n, mat, h, rho, K, damage, work, table, band, margin, counts):
+def update_all(n, mat, h, rho, K, damage, work, strength, table, band, margin, counts):
     """D of particles 0..n-1 of Sirono materials with a finite fracture energy from their work (in place):
-    D = max(D, damage_of_work(work, g)), g from `band_energy` with w = band h. counts[FAILED] += 1 when a
-    particle reaches D = 1, counts[GUARDED] += 1 when a particle's damage starts with the guard's g."""
+    D = max(D, damage_of_work(work, g)), g from `band_energy` with w = band h, and the strength factor
+    strength = min(strength, 1 - D) where D grew. counts[FAILED] += 1 when a particle reaches D = 1, counts[GUARDED] += 1 when a particle's
+    damage starts with the guard's g."""
     for i in range(n):
         row = table[mat[i]]
         if row[EOS] != SIRONO or not math.isfinite(row[FRACTURE_ENERGY]):
@@ -99,10 +100,74 @@ def update_all(n, mat, h, rho, K, damage, work, table, band, margin, counts):
         d = damage_of_work(work[i], g)
         if d > d_old:
             damage[i] = d
+            strength[i] = min(strength[i], 1.0 - d)  # an interface bond's lower factor stays (`update_bonds`)
             if d_old == 0.0 and guarded:
                 counts[GUARDED] += 1
             if d >= 1.0:
                 counts[FAILED] += 1
+
+
+@njit(cache=True)
+def bond_strength(t_abs, k, w_sep, w, ratio, margin):
+    """The peak strength factor s of an interface band (its strength s |T| in Pa, t_abs = |T|): s = min(ratio,
+    sqrt(2 K W / (margin w)) / |T|). The second bound is Bazant & Oh's strength reduction for a band wider than
+    its material allows: the band of width w (m) dissipates W / w (J/m^3) and stays stable (eps_f >= margin x the
+    elastic strain at its peak) because its peak is lowered, not because its energy is raised."""
+    return min(ratio, math.sqrt(2.0 * k * w_sep / (margin * w)) / t_abs)
+
+
+@njit(cache=True)
+def update_bonds(n, mat, h, rho, rho0p, K, work, mark, band_pairs, wall_pairs, open_pairs, bond, bond_open, bond_work, damage,
+                 strength, table, band, ratio, margin, counts):
+    """The interface bond of particles 0..n-1 (docs/PHYSICS.md: the interface bond), before `update_all`.
+
+    One side of each interface is its band: of two Sirono particles of different bodies the one of the lower body
+    index, of a Sirono and another particle the Sirono one (band_pairs[i] > 0: such partners within its kernel
+    support in the step's last evaluation), and a Sirono particle facing a wall's images (wall_pairs[i] > 0: the
+    wall is the symmetry plane, the images the other body, so the particle holds half the interface's work). The
+    tensile work a band particle's commits added since the last call (work[i] - mark[i], J/m^3) is the
+    interface's: it moves to bond_work[i], and the bond damage is bond[i] = max(bond[i], damage_of_work(bond_work[i],
+    W' / w)), w = band h, W' = W (W / 2 facing a wall only), W the material's work of separation. Its strength
+    factor is strength = min(1 - damage, s (1 - bond)), s from `bond_strength`, while it is not compressed
+    (rho <= rho0', p <= 0) and until its interface is open (bond = 1 or bond_open = 1); otherwise 1 - damage: a
+    pressed interface holds as the material does, and the gate holds no tension across an open one. bond_open[i] = 1 where the particle
+    had an interface partner whose bond has failed (open_pairs[i] > 0): its interface pairs are open, also those
+    that span the failed layer (up to 2h), without spreading further (a particle opened so has not failed). A
+    particle out of every band is bonded afresh (bond = bond_open = bond_work = 0, strength = 1 - damage), so
+    surfaces that touch again bond again. mark = work afterwards. counts[BOND_FAILED] += 1 when a bond reaches 1."""
+    for i in range(n):
+        row = table[mat[i]]
+        if row[EOS] != SIRONO or not math.isfinite(row[WORK_OF_SEPARATION]):
+            continue
+        bond_open[i] = 1.0 if open_pairs[i] > 0.0 else 0.0
+        if band_pairs[i] > 0.0 or wall_pairs[i] > 0.0:
+            w_sep = row[WORK_OF_SEPARATION] if band_pairs[i] > 0.0 else 0.5 * row[WORK_OF_SEPARATION]
+            dw = work[i] - mark[i]
+            if dw != 0.0:
+                work[i] = mark[i]
+                bond_work[i] += dw
+            w = band * h[i]
+            if bond[i] < 1.0 and bond_work[i] > 0.0:
+                b = damage_of_work(bond_work[i], w_sep / w)
+                if b > bond[i]:
+                    bond[i] = b
+                    if b >= 1.0:
+                        counts[BOND_FAILED] += 1
+            if bond[i] >= 1.0 or bond_open[i] > 0.0 or rho[i] > rho0p[i]:
+                # open: the gate holds no tension across, the body beside it is intact; compressed (p > 0): a
+                # pressed interface holds as the material does (no weaker in shear while it is loaded)
+                strength[i] = 1.0 - damage[i]
+            else:
+                t_abs = -tensile_strength(rho[i] / row[RHO0], row)
+                s = bond_strength(t_abs, K[i], w_sep, w, ratio, margin)
+                strength[i] = min(1.0 - damage[i], s * (1.0 - bond[i]))
+        else:
+            bond[i] = 0.0
+            bond_work[i] = 0.0
+            strength[i] = 1.0 - damage[i]
+            if open_pairs[i] == 0.0:
+                bond_open[i] = 0.0
+        mark[i] = work[i]
 
 
 CRITERIA = ("mean", "principal")  # [damage] criterion: the Sirono mean-stress branch, or Rankine's largest
@@ -167,10 +232,10 @@ def principal_return(p, S, i, K, mu, t, dim):
 
 
 @njit(cache=True)
-def commit_all_principal(n, mat, rho, rho0p, K, rho_cp, rho_cm, S, damage, work, table, dim, counts):
+def commit_all_principal(n, mat, rho, rho0p, K, rho_cp, rho_cm, S, strength, work, table, dim, counts):
     """The Sirono commit (`sirono.commit_all_damaged`'s counts and floor) with the Rankine tensile criterion:
     compressive flow on Sigma as in the Sirono model; otherwise the elastic trial p_tr = K (rho/rho0' - 1), S is
-    returned onto sigma_1 <= (1 - damage[i]) |T(phi)| (`principal_return`), rho0' = rho / (1 + p / K(rho)) holds the
+    returned onto sigma_1 <= strength[i] |T(phi)| (`principal_return`), rho0' = rho / (1 + p / K(rho)) holds the
     returned p (tensile flow: K = K(rho), rho_c- = min) and the return's work is added to work[i] (J/m^3)."""
     for i in range(n):
         row = table[mat[i]]
@@ -182,10 +247,10 @@ def commit_all_principal(n, mat, rho, rho0p, K, rho_cp, rho_cm, S, damage, work,
         p_tr = K[i] * (r / rho0p[i] - 1.0)
         if p_tr >= compressive_strength(phi, row):
             _, rho0p[i], K[i], rho_cp[i], rho_cm[i], regime = commit_particle_f(
-                r, rho0p[i], K[i], rho_cp[i], rho_cm[i], row, 1.0 - damage[i])
+                r, rho0p[i], K[i], rho_cp[i], rho_cm[i], row, strength[i])
             _count(regime, counts)
             continue
-        t = -(1.0 - damage[i]) * tensile_strength(phi, row)
+        t = -strength[i] * tensile_strength(phi, row)
         p, dw = principal_return(p_tr, S, i, K[i], shear_modulus(K[i], row), t, dim)
         if dw > 0.0 or p != p_tr:
             k_new = bulk_modulus(r, row)

@@ -118,8 +118,8 @@ def _count(regime, counts):
 
 
 @njit(cache=True)
-def commit_all_damaged(n, mat, rho, rho0p, K, rho_cp, rho_cm, damage, work, table, counts):
-    """`commit_all` with the tensile strength (1 - damage[i]) T(phi); adds each particle's volumetric work in
+def commit_all_damaged(n, mat, rho, rho0p, K, rho_cp, rho_cm, strength, work, table, counts):
+    """`commit_all` with the tensile strength strength[i] T(phi) (the strength factor f = 1 - D); adds each particle's volumetric work in
     tensile flow, -p_new ln(rho0'_old / rho0'_new) >= 0 (J/m^3), to work[i]."""
     for i in range(n):
         row = table[mat[i]]
@@ -128,7 +128,7 @@ def commit_all_damaged(n, mat, rho, rho0p, K, rho_cp, rho_cm, damage, work, tabl
         _floor(i, rho, row, counts)
         old = rho0p[i]
         p, rho0p[i], K[i], rho_cp[i], rho_cm[i], regime = commit_particle_f(
-            rho[i], old, K[i], rho_cp[i], rho_cm[i], row, 1.0 - damage[i])
+            rho[i], old, K[i], rho_cp[i], rho_cm[i], row, strength[i])
         _count(regime, counts)
         if regime == TENSILE_FLOW:
             de = math.log(old / rho0p[i])

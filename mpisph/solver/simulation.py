@@ -274,8 +274,11 @@ class Simulation:
         """The effects' committed updates (Sirono, von Mises) of the owned rows; keep only owned rows."""
         t0 = time.perf_counter()
         n = q.n_local
+        last = self.solver.last.arrays if self.solver.last is not None else {}
         for effect, opts in self.pl.effect_options():
-            effect.commit(q, self.hooks[effect.name], opts)
+            hooks = self.hooks[effect.name]
+            hooks.last_evaluation = last
+            effect.commit(q, hooks, opts)
         if self.walls:
             self.n_reflected += self.walls.keep_inside(q, n)
         if self.numerics["verlet"] and q is self._q:

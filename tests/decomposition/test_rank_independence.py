@@ -22,6 +22,13 @@ CASES = {
     "contact3d": ("jobs/two_aggregates.toml", 200,
                   ["bodies.upper.radius=0.25e-3", "bodies.lower.radius=0.25e-3", "bodies.upper.center=[0, 0, 0.3e-3]",
                    "bodies.lower.center=[0, 0, -0.3e-3]", "output.every_time=0"]),
+    # the same at 2 m/s with the interface bond (docs/PHYSICS.md: the interface bond): band sides, bond damage and
+    # open flags on ghosts, the bond's work routed at the commit
+    "bond3d": ("jobs/two_aggregates.toml", 200,
+               ["bodies.upper.radius=0.25e-3", "bodies.lower.radius=0.25e-3", "bodies.upper.center=[0, 0, 0.27e-3]",
+                "bodies.lower.center=[0, 0, -0.27e-3]", "bodies.upper.velocity=[0, 0, -1.0]",
+                "bodies.lower.velocity=[0, 0, 1.0]", "effects.damage=true", "materials.dust.fracture_energy=0.03",
+                "materials.dust.work_of_separation=5e-5", "contact.weld_pressure=inf", "output.every_time=0"]),
     # 3D aggregate on the glass target (wall ghosts of halo particles, the contact effect on their images)
     "wall3d": ("jobs/default.toml", 200, ["bodies.aggregate.radius=0.25e-3", "bodies.aggregate.center=[0, 0, 0.28e-3]",
                                          "output.every_time=0"]),

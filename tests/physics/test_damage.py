@@ -29,15 +29,16 @@ def pull(row, eps_total, n_steps, margin=1.0):
     rho_i = 300.0
     one = lambda v: np.array([v])  # noqa: E731
     rho, rho0p, K, rcp, rcm = one(rho_i), one(rho_i), one(3.0e5), one(rho_i), one(rho_i)
-    dmg, work, mat, h = one(0.0), one(0.0), np.zeros(1, dtype=np.int64), one(H)
+    dmg, work, mat, h, f = one(0.0), one(0.0), np.zeros(1, dtype=np.int64), one(H), one(1.0)
     table = row[None, :].copy()
-    counts, dcounts = np.zeros(4, dtype=np.int64), np.zeros(2, dtype=np.int64)
+    counts, dcounts = np.zeros(4, dtype=np.int64), np.zeros(3, dtype=np.int64)
     out = []
     ref = None
     for k in range(1, n_steps + 1):
         rho[0] = rho_i * math.exp(-eps_total * k / n_steps)
-        commit_all_damaged(1, mat, rho, rho0p, K, rcp, rcm, dmg, work, table, counts)
-        damage.update_all(1, mat, h, rho, K, dmg, work, table, 1.0, margin, dcounts)
+        commit_all_damaged(1, mat, rho, rho0p, K, rcp, rcm, f, work, table, counts)
+        damage.update_all(1, mat, h, rho, K, dmg, work, f, table, 1.0, margin, dcounts)
+        assert f[0] == 1.0 - dmg[0]
         if counts[1] and ref is None:
             ref = rho0p[0] * (1.0 + 0.0)  # first tensile flow: eps_t counted from here (one step's strain late)
         p = stage_pressure_f(rho[0], rho0p[0], K[0], row, 1.0 - dmg[0])
@@ -116,7 +117,7 @@ def test_von_mises_with_damage_counts_the_removed_deviatoric_work_in_tension_onl
     rho0p, K = np.array([300.0, 300.0]), np.array([3.0e5, 3.0e5])
     dmg, work = np.array([0.5, 0.5]), np.zeros(2)
     before = 0.5 * np.sum(S * S, axis=(1, 2))
-    n = limit_all_damaged(2, np.zeros(2, dtype=np.int64), rho, rho0p, K, S, dmg, work, table, 3)
+    n = limit_all_damaged(2, np.zeros(2, dtype=np.int64), rho, rho0p, K, S, 1.0 - dmg, work, table, 3)
     assert n == 2
     j2 = 0.5 * np.sum(S * S, axis=(1, 2))
     y1 = shear_strength(301.0 / 2000.0, row)
@@ -132,11 +133,11 @@ def pull_opening(row, eps_total, n_steps, dim=2, lateral=0.0):
     from mpisph.physics.strength import shear_modulus
     one = lambda v: np.array([v])  # noqa: E731
     rho, rho0p, K, rcp, rcm = one(300.0), one(300.0), one(3.0e5), one(300.0), one(300.0)
-    dmg, work, mat, h = one(0.0), one(0.0), np.zeros(1, dtype=np.int64), one(H)
+    dmg, work, mat, h, f = one(0.0), one(0.0), np.zeros(1, dtype=np.int64), one(H), one(1.0)
     S = np.zeros((1, dim, dim))
     S[0, 0, 0], S[0, 1, 1] = lateral, -lateral
     table = row[None, :].copy()
-    counts, dcounts = np.zeros(4, dtype=np.int64), np.zeros(2, dtype=np.int64)
+    counts, dcounts = np.zeros(4, dtype=np.int64), np.zeros(3, dtype=np.int64)
     nz = np.zeros(dim)
     nz[-1] = 1.0
     de = eps_total / n_steps
@@ -148,11 +149,11 @@ def pull_opening(row, eps_total, n_steps, dim=2, lateral=0.0):
         S[0] += 2.0 * mu * de * (np.outer(nz, nz) - np.eye(dim) / dim)
         p_tr = K[0] * (rho[0] / rho0p[0] - 1.0)
         s_tr = damage.largest_principal(p_tr, S, 0, dim, n_vec)
-        damage.commit_all_principal(1, mat, rho, rho0p, K, rcp, rcm, S, dmg, work, table, dim, counts)
+        damage.commit_all_principal(1, mat, rho, rho0p, K, rcp, rcm, S, f, work, table, dim, counts)
         p = K[0] * (rho[0] / rho0p[0] - 1.0)
         s1 = damage.largest_principal(p, S, 0, dim, n_vec)
         eps_c += (s_tr - s1) / (K[0] + 2.0 * mu * (1.0 - 1.0 / dim))
-        damage.update_all(1, mat, h, rho, K, dmg, work, table, 1.0, 1.0, dcounts)
+        damage.update_all(1, mat, h, rho, K, dmg, work, f, table, 1.0, 1.0, dcounts)
         out.append((eps_c, s1, dmg[0], work[0], n_vec[dim - 1] ** 2))
     return np.array(out), dcounts
 
@@ -187,3 +188,74 @@ def test_principal_return_caps_biaxial_tension_at_the_corner():
     assert s1 == pytest.approx(t, rel=1e-6) and s2 <= t * (1 + 1e-6)
     assert w > 0 and abs(np.trace(S[0])) < 1e-9  # S stays a deviator
     assert damage.principal_return(100.0, np.zeros((1, 2, 2)), 0, k, mu, t, 2) == (100.0, 0.0)  # compression
+
+
+# ---- the interface bond (docs/PHYSICS.md: the interface bond) ------------------------------------------------
+W_SEP = 2.0e-3  # J/m^2
+
+
+def _bond_state(n=3):
+    row = material_table([resolve_material("dust", {"eos": "sirono", "fracture_energy": G_F,
+                                                    "work_of_separation": W_SEP})])[0]
+    z = lambda: np.zeros(n)  # noqa: E731
+    st = dict(mat=np.zeros(n, dtype=np.int64), h=np.full(n, H), rho=np.full(n, 300.0), K=np.full(n, 3.0e5),
+              work=z(), mark=z(), band=z(), wall=z(), open=z(), bond=z(), bond_open=z(), bond_work=z(), damage=z(),
+              strength=np.ones(n))
+    return row[None, :].copy(), st
+
+
+def _update_bonds(table, st, band=1.2, ratio=1.0, margin=2.0):
+    counts = np.zeros(3, dtype=np.int64)
+    damage.update_bonds(len(st["h"]), st["mat"], st["h"], st["rho"], st["rho"], st["K"], st["work"], st["mark"], st["band"],
+                        st["wall"], st["open"], st["bond"], st["bond_open"], st["bond_work"], st["damage"],
+                        st["strength"], table, band, ratio, margin, counts)
+    return counts
+
+
+def test_a_band_particle_takes_the_tensile_work_as_the_interface_and_fails_at_w_per_band():
+    """Particle 0 is a band particle of another body, 1 faces a wall only (half the work), 2 is in no band: the
+    work the commits added moves to the bond for 0 and 1 and stays the bulk's for 2; the bond fails when the band
+    has taken W / w (W / 2w facing a wall)."""
+    table, st = _bond_state()
+    st["band"][0], st["wall"][1] = 2.0, 3.0
+    w = 1.2 * H
+    g = W_SEP / w
+    st["work"][:] = 0.5 * g  # the step's commits added this much to each particle's damage work
+    _update_bonds(table, st)
+    assert st["work"][0] == 0.0 and st["work"][1] == 0.0 and st["work"][2] == 0.5 * g  # routed / kept
+    assert st["bond_work"][0] == 0.5 * g and st["bond_work"][2] == 0.0
+    assert st["bond"][0] == pytest.approx(damage.damage_of_work(0.5 * g, g))
+    assert st["bond"][1] == 1.0  # the wall side holds W / 2: it has failed
+    assert np.array_equal(st["mark"], st["work"])
+    s0 = damage.bond_strength(-tensile_strength(0.15, table[0]), 3.0e5, W_SEP, w, 1.0, 2.0)
+    assert st["strength"][0] == pytest.approx(s0 * (1.0 - st["bond"][0]), rel=1e-15)
+    assert st["strength"][1] == 1.0  # open: the body beside it is intact again
+    assert st["strength"][2] == 1.0 and st["bond"][2] == 0.0
+    st["work"][0] += 0.6 * g
+    counts = _update_bonds(table, st)
+    assert st["bond"][0] == 1.0 and counts[damage.BOND_FAILED] == 1 and st["strength"][0] == 1.0
+
+
+def test_a_particle_out_of_every_band_bonds_afresh_and_a_failed_partner_opens_its_pairs():
+    table, st = _bond_state(2)
+    st["band"][:] = 1.0
+    st["work"][:] = 10.0 * W_SEP / (1.2 * H)
+    _update_bonds(table, st)
+    assert np.all(st["bond"] == 1.0)
+    st["band"][:] = 0.0
+    st["open"][1] = 1.0  # particle 1 still sees a failed partner across (it is on the other side now)
+    _update_bonds(table, st)
+    assert st["bond"][0] == 0.0 and st["bond_work"][0] == 0.0 and st["bond_open"][0] == 0.0
+    assert st["bond_open"][1] == 1.0 and st["bond"][1] == 0.0
+
+
+def test_the_band_strength_is_lowered_where_the_band_would_snap_back():
+    """Bazant & Oh's strength reduction: the band dissipates W / w and is stable (eps_f >= margin x the elastic
+    strain at its peak) because its peak s |T| is at most sqrt(2 K W / (margin w))."""
+    t, k, w = 1000.0, 1.0e4, 1.0e-4
+    assert damage.bond_strength(t, k, 1.0, w, 1.0, 2.0) == 1.0  # a tough interface: the material's strength
+    s = damage.bond_strength(t, k, 1.0e-4, w, 1.0, 2.0)
+    assert s == pytest.approx(math.sqrt(2 * k * 1.0e-4 / (2.0 * w)) / t) and s < 1.0
+    eps_f = 2.0 * (1.0e-4 / w) / (s * t)  # linear softening from s |T| over the band's energy W / w
+    assert eps_f >= 2.0 * s * t / k * (1.0 - 1e-12)
+    assert damage.bond_strength(t, k, 1.0, w, 0.8, 2.0) == 0.8  # the interface_strength ratio caps it

@@ -225,8 +225,9 @@ def test_cli_prints_scene_warnings_as_one_line(monkeypatch, capsys):
 SCENES = sorted(jobs.DIR.glob("*.toml")) + sorted((ROOT / "tests").rglob("*.toml"))
 
 
-#: the warnings a shipped scene is meant to give: the seed's shifted curve puts phi2 = 0.33 below phi0 = 0.35
-EXPECTED = {"fragmentation_shifted": "phi0 = 0.35 >= phi2 = 0.33"}
+#: the warnings a shipped scene is meant to give: the seed's shifted curve puts phi2 = 0.33 below phi0 = 0.35; the
+#: interface bar is one body whose second piece its driver makes (mpisph.calibration.tension, interface = True)
+EXPECTED = {"fragmentation_shifted": "phi0 = 0.35 >= phi2 = 0.33", "interface_bar_2d": "one body and no wall"}
 
 
 @pytest.mark.parametrize("path", SCENES, ids=lambda p: p.stem)
