@@ -3,17 +3,22 @@
 Per particle it keeps the damage D (0..1) and the inelastic work done in tension omega (J/m^3); after every step,
 after the Sirono and von Mises commits (which add to omega: `sirono.commit_all_damaged`,
 `plasticity.limit_all_damaged`), D = 1 - sqrt(1 - omega / g) with g = G_f / (b h) the energy a crack band of width
-b h must dissipate (`mpisph.physics.damage`). The strength factor f = 1 - D is read, through the compile-time option
-"damage" of the porosity and plasticity effects, by the Sirono tensile branch (T_eff = f T, stage pressure and
-commit) and by von Mises (Y_eff = f Y); compression is untouched. With the effect off no particle has the fields
-and nothing reads them.
+b h must dissipate (`mpisph.physics.damage`). Through the compile-time option "damage" of the porosity and
+plasticity effects the Sirono tensile branch reads the strength factor f (field `strength`: T_eff = f T, stage
+pressure and commit) and von Mises reads Y_eff = (1 - D) Y; compression is untouched. f = 1 - D, except in an
+interface band (option "bond": a Sirono material with a work of separation, and the contact effect on), where
+`damage.update_bonds` lowers it and takes the band's tensile work for the bond (docs/PHYSICS.md: the interface
+bond). With the effect off no particle has the fields and nothing reads them.
 
 Parameters: materials.<name>.fracture_energy G_f (J/m^2, every Sirono material); [damage] band_width b (the band
 width in smoothing lengths, w = b h), snap_back_margin m (eps_f >= m |T| / K where the band is too wide) and
 criterion ("mean": the Sirono tensile branch on the mean stress softens; "principal": the largest principal stress
 of -p I + S is capped at (1 - D) |T| and opens the band normal to it, `damage.commit_all_principal`).
+Bond parameters: materials.<name>.work_of_separation W (J/m^2), [damage] interface_band_width (in h) and
+interface_strength (the band's peak as a fraction of |T|).
 Counters: damage_failed (particles that reached D = 1, once each), damage_snap_back_guarded (particles whose
-damage started with the guard's larger g: they over-dissipate).
+damage started with the guard's larger g: they over-dissipate), interface_bonds_opened (band particles whose bond
+reached 1).
 """
 from __future__ import annotations
 
@@ -100,7 +105,7 @@ class Damage(Effect):
         par = hooks.scene["damage"]
         n, margin = q.n_local, float(par["snap_back_margin"])
         if "bond" in opts:  # the interface band's work first, so that the bulk damage below never sees it
-            damage.update_bonds(n, q.mat, q.h, q.rho, q.rho0p, q.K, q.damage_work, q.bond_mark,
+            damage.update_bonds(n, q.mat, q.h, q.rho, q.K, q.damage_work, q.bond_mark,
                                 hooks.stage("bond_band_pairs"), hooks.stage("bond_wall_pairs"),
                                 hooks.stage("bond_open_pairs"), q.bond_damage, q.bond_open, q.bond_work, q.damage,
                                 q.strength, hooks.table, float(par["interface_band_width"]),

@@ -3,9 +3,10 @@
 In every stage the pair terms read S limited to |S| <= Y (`limit_deviator` on the stage copy `Slim`); after each
 step the integrated S itself is limited (`limit_all`), counted in summary.json's `von_mises_limited`.
 
-With the damage effect on (compile-time option "damage") both limit by Y_eff = f Y, f the strength factor (field
-`strength`, 1 - D; `damaged_shear_strength`, `plasticity.limit_all_damaged`, which also adds the deviatoric
-work removed in tension to the damage work).
+With the damage effect on (compile-time option "damage") both limit by Y_eff = (1 - D) Y (`damaged_shear_strength`,
+`plasticity.limit_all_damaged`, which also adds the deviatoric work removed in tension to the damage work). The
+interface bond's lower factor (field `strength`) is the tensile branch's only: a bonded interface under load is
+no weaker in shear than the material (docs/PHYSICS.md: the interface bond).
 """
 from __future__ import annotations
 
@@ -25,7 +26,7 @@ class Plasticity(Effect):
         return (True, "damage") if damage_on(scene) else (True,)
 
     def reads_for(self, opts):
-        return self.reads + (("strength",) if damaged(opts) else ())
+        return self.reads + (("damage",) if damaged(opts) else ())
 
     def check(self, scene):
         if not scene["effects"]["solid_stress"]:
@@ -40,14 +41,14 @@ class Plasticity(Effect):
     def prepare(self, b: Build):
         DIM, SL = b.dim, b.at["Slim"]
         if damaged(b.options["plasticity"]):
-            F = b.at["strength"]
+            DMG = b.at["damage"]
 
             @term
             def prepare(i, st):
                 table, mat, rho, Sl = st[TABLE], st[MAT], st[RHO], st[SL]
                 row = table[mat[i]]
                 if row[MT.SHEAR_MODEL] >= 0.0:
-                    y = damaged_shear_strength(rho[i] / row[MT.RHO0], row, st[F][i])
+                    y = damaged_shear_strength(rho[i] / row[MT.RHO0], row, 1.0 - st[DMG][i])
                     limit_deviator(Sl, i, y, int(row[MT.LIMITER]), DIM)
             return self.compiled(b, prepare, "_damaged")
 
@@ -63,7 +64,7 @@ class Plasticity(Effect):
     def commit(self, q, hooks, opts):
         if damaged(opts):
             hooks.counts[0] += plasticity.limit_all_damaged(q.n_local, q.mat, q.rho, q.rho0p, q.K, q.S,
-                                                                     q.strength, q.damage_work, hooks.table, q.dim)
+                                                                     q.damage, q.damage_work, hooks.table, q.dim)
             return
         hooks.counts[0] += plasticity.limit_all(q.n_local, q.mat, q.rho, q.S, hooks.table, q.dim)
 

@@ -117,7 +117,7 @@ def bond_strength(t_abs, k, w_sep, w, ratio, margin):
 
 
 @njit(cache=True)
-def update_bonds(n, mat, h, rho, rho0p, K, work, mark, band_pairs, wall_pairs, open_pairs, bond, bond_open, bond_work, damage,
+def update_bonds(n, mat, h, rho, K, work, mark, band_pairs, wall_pairs, open_pairs, bond, bond_open, bond_work, damage,
                  strength, table, band, ratio, margin, counts):
     """The interface bond of particles 0..n-1 (docs/PHYSICS.md: the interface bond), before `update_all`.
 
@@ -128,12 +128,11 @@ def update_bonds(n, mat, h, rho, rho0p, K, work, mark, band_pairs, wall_pairs, o
     tensile work a band particle's commits added since the last call (work[i] - mark[i], J/m^3) is the
     interface's: it moves to bond_work[i], and the bond damage is bond[i] = max(bond[i], damage_of_work(bond_work[i],
     W' / w)), w = band h, W' = W (W / 2 facing a wall only), W the material's work of separation. Its strength
-    factor is strength = min(1 - damage, s (1 - bond)), s from `bond_strength`, while it is not compressed
-    (rho <= rho0', p <= 0) and until its interface is open (bond = 1 or bond_open = 1); otherwise 1 - damage: a
-    pressed interface holds as the material does, and the gate holds no tension across an open one. bond_open[i] = 1 where the particle
-    had an interface partner whose bond has failed (open_pairs[i] > 0): its interface pairs are open, also those
-    that span the failed layer (up to 2h), without spreading further (a particle opened so has not failed). A
-    particle out of every band is bonded afresh (bond = bond_open = bond_work = 0, strength = 1 - damage), so
+    factor (the tensile branch's; von Mises keeps 1 - damage) is strength = min(1 - damage, s (1 - bond)), s from
+    `bond_strength`, until its interface is open (bond = 1 or bond_open = 1); then 1 - damage again, since the
+    gate holds no tension across an open interface. bond_open[i] = 1 where the particle had an interface partner
+    whose bond has failed (open_pairs[i] > 0): its interface pairs are open, also those that span the failed layer
+    (up to 2h), without spreading further (a particle opened so has not failed). A particle out of every band is bonded afresh (bond = bond_open = bond_work = 0, strength = 1 - damage), so
     surfaces that touch again bond again. mark = work afterwards. counts[BOND_FAILED] += 1 when a bond reaches 1."""
     for i in range(n):
         row = table[mat[i]]
@@ -153,10 +152,8 @@ def update_bonds(n, mat, h, rho, rho0p, K, work, mark, band_pairs, wall_pairs, o
                     bond[i] = b
                     if b >= 1.0:
                         counts[BOND_FAILED] += 1
-            if bond[i] >= 1.0 or bond_open[i] > 0.0 or rho[i] > rho0p[i]:
-                # open: the gate holds no tension across, the body beside it is intact; compressed (p > 0): a
-                # pressed interface holds as the material does (no weaker in shear while it is loaded)
-                strength[i] = 1.0 - damage[i]
+            if bond[i] >= 1.0 or bond_open[i] > 0.0:
+                strength[i] = 1.0 - damage[i]  # open: the gate holds no tension across; the body beside is intact
             else:
                 t_abs = -tensile_strength(rho[i] / row[RHO0], row)
                 s = bond_strength(t_abs, K[i], w_sep, w, ratio, margin)

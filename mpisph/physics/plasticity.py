@@ -67,8 +67,8 @@ def limit_all(n, mat, rho, S, table, dim):
 
 
 @njit(cache=True)
-def limit_all_damaged(n, mat, rho, rho0p, K, S, strength, work, table, dim):
-    """`limit_all` with Y_eff = strength[i] Y(phi) (the strength factor f = 1 - D); for Sirono particles whose pressure (with the damaged
+def limit_all_damaged(n, mat, rho, rho0p, K, S, damage, work, table, dim):
+    """`limit_all` with Y_eff = (1 - damage[i]) Y(phi); for Sirono particles whose pressure (with the damaged
     tensile strength) is < 0, adds the removed deviatoric energy (S:S_before - S:S_after) / (4 mu) (J/m^3) to
     work[i]. Returns the number of particles whose S was scaled."""
     count = 0
@@ -76,7 +76,7 @@ def limit_all_damaged(n, mat, rho, rho0p, K, S, strength, work, table, dim):
         row = table[mat[i]]
         if row[SHEAR_MODEL] == -1.0:
             continue
-        f = strength[i]
+        f = 1.0 - damage[i]
         y = damaged_shear_strength(rho[i] / row[RHO0], row, f)
         before = 2.0 * j2(S, i, dim)
         if limit_deviator(S, i, y, int(row[LIMITER]), dim) < 1.0:

@@ -117,7 +117,7 @@ def test_von_mises_with_damage_counts_the_removed_deviatoric_work_in_tension_onl
     rho0p, K = np.array([300.0, 300.0]), np.array([3.0e5, 3.0e5])
     dmg, work = np.array([0.5, 0.5]), np.zeros(2)
     before = 0.5 * np.sum(S * S, axis=(1, 2))
-    n = limit_all_damaged(2, np.zeros(2, dtype=np.int64), rho, rho0p, K, S, 1.0 - dmg, work, table, 3)
+    n = limit_all_damaged(2, np.zeros(2, dtype=np.int64), rho, rho0p, K, S, dmg, work, table, 3)
     assert n == 2
     j2 = 0.5 * np.sum(S * S, axis=(1, 2))
     y1 = shear_strength(301.0 / 2000.0, row)
@@ -206,7 +206,7 @@ def _bond_state(n=3):
 
 def _update_bonds(table, st, band=1.2, ratio=1.0, margin=2.0):
     counts = np.zeros(3, dtype=np.int64)
-    damage.update_bonds(len(st["h"]), st["mat"], st["h"], st["rho"], st["rho"], st["K"], st["work"], st["mark"], st["band"],
+    damage.update_bonds(len(st["h"]), st["mat"], st["h"], st["rho"], st["K"], st["work"], st["mark"], st["band"],
                         st["wall"], st["open"], st["bond"], st["bond_open"], st["bond_work"], st["damage"],
                         st["strength"], table, band, ratio, margin, counts)
     return counts
