@@ -3,7 +3,8 @@
 glass target at 1.25 m/s (the same Hertz contact by symmetry), with `contact.weld_pressure = inf` (no adhesion).
 Prints the force pulse's duration (F > 2 % of its peak; F = m* d v_rel/dt from the bounce diagnostic's series)
 and its peak against Hertz's t_c = 2.87 (m*^2 / (R* E*^2 v))^(1/5) and F_max = 4/3 E* sqrt(R*) delta_max^(3/2),
-R* = R/2, m* = m/2, E* = E / (2 (1 - nu^2)) for the twins. One rank; docs/VALIDATION.md has the table.
+R* = R/2, m* = m/2, E* = E / (2 (1 - nu^2)) for the twins. One rank, or under mpirun (the root prints);
+docs/VALIDATION.md has the table.
 
     python jobs/studies/hertz_contact.py --per-radius 8 [--target wall|twin] [--set numerics.h_over_dx=2.0]
 """
@@ -53,7 +54,9 @@ def main(argv=None) -> None:
         s.set(".".join(path), value)
     res = mpisph.run(s, f"{args.out}/{s.raw['scene']['name']}", overwrite=True, quiet=True)
     t, vn = res.series["t_s"], res.series["v_normal_m_s"]
-    parts = res.particles()
+    parts = res.particles()  # gathered on the root rank (None on the others)
+    if parts is None:
+        return
     m_body = parts["m"].sum() / (2 if args.target == "twin" else 1)
     force = (m_body / 2 if args.target == "twin" else m_body) * np.gradient(vn, t)
     on = t[force > 0.02 * force.max()]
