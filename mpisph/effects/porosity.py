@@ -6,8 +6,8 @@ and T(phi) in tensile flow (`mpisph.physics.sirono.commit_all`). rho_c+ / rho_c-
 
 With the damage effect on (compile-time option "damage", `options`), the Sirono tensile branch reads the strength
 factor f (field `strength`: 1 - D, lower in an interface band; `mpisph.effects.damage`): a `prepare` term puts
-p = clip(K (rho/rho0' - 1), f T, Sigma) into the stage pressure of Sirono rows (`sirono.stage_pressure_f`, after the core's undamaged value and before any other
-effect reads it) and the commit uses `sirono.commit_all_damaged` (`[damage] criterion = "mean"`) or
+p = clip(K (rho/rho0' - 1), f T, Sigma) into the stage pressure of Sirono rows (`sirono.stage_pressure_f`, after
+the core's undamaged value and before any other effect reads it) and the commit uses `sirono.commit_all_damaged` (`[damage] criterion = "mean"`) or
 `damage.commit_all_principal` (`"principal"`: the Rankine cap on the largest principal stress, which also moves
 S). Off, neither exists in the compiled loops.
 """

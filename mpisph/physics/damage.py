@@ -86,8 +86,8 @@ def characteristic_length(e: float, g_f: float, t_abs: float) -> float:
 def update_all(n, mat, h, rho, K, damage, work, strength, table, band, margin, counts):
     """D of particles 0..n-1 of Sirono materials with a finite fracture energy from their work (in place):
     D = max(D, damage_of_work(work, g)), g from `band_energy` with w = band h, and the strength factor
-    strength = min(strength, 1 - D) where D grew. counts[FAILED] += 1 when a particle reaches D = 1, counts[GUARDED] += 1 when a particle's
-    damage starts with the guard's g."""
+    strength = min(strength, 1 - D) where D grew. counts[FAILED] += 1 when a particle reaches D = 1,
+    counts[GUARDED] += 1 when a particle's damage starts with the guard's g."""
     for i in range(n):
         row = table[mat[i]]
         if row[EOS] != SIRONO or not math.isfinite(row[FRACTURE_ENERGY]):
@@ -131,9 +131,10 @@ def update_bonds(n, mat, h, rho, K, work, mark, band_pairs, wall_pairs, open_pai
     factor (the tensile branch's; von Mises keeps 1 - damage) is strength = min(1 - damage, s (1 - bond)), s from
     `bond_strength`, until its interface is open (bond = 1 or bond_open = 1); then 1 - damage again, since the
     gate holds no tension across an open interface. bond_open[i] = 1 where the particle had an interface partner
-    whose bond has failed (open_pairs[i] > 0): its interface pairs are open, also those that span the failed layer
-    (up to 2h), without spreading further (a particle opened so has not failed). A particle out of every band is bonded afresh (bond = bond_open = bond_work = 0, strength = 1 - damage), so
-    surfaces that touch again bond again. mark = work afterwards. counts[BOND_FAILED] += 1 when a bond reaches 1."""
+    whose bond has failed (open_pairs[i] > 0), band side or not: its interface pairs are open, also those that span
+    the failed layer (up to 2h), without spreading further (a particle opened so has not failed). A particle out of
+    every band is bonded afresh (bond = bond_work = 0, strength = 1 - damage), so surfaces that touch again bond
+    again. mark = work afterwards. counts[BOND_FAILED] += 1 when a bond reaches 1."""
     for i in range(n):
         row = table[mat[i]]
         if row[EOS] != SIRONO or not math.isfinite(row[WORK_OF_SEPARATION]):
@@ -162,8 +163,6 @@ def update_bonds(n, mat, h, rho, K, work, mark, band_pairs, wall_pairs, open_pai
             bond[i] = 0.0
             bond_work[i] = 0.0
             strength[i] = 1.0 - damage[i]
-            if open_pairs[i] == 0.0:
-                bond_open[i] = 0.0
         mark[i] = work[i]
 
 

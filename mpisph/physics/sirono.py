@@ -119,8 +119,8 @@ def _count(regime, counts):
 
 @njit(cache=True)
 def commit_all_damaged(n, mat, rho, rho0p, K, rho_cp, rho_cm, strength, work, table, counts):
-    """`commit_all` with the tensile strength strength[i] T(phi) (the strength factor f = 1 - D); adds each particle's volumetric work in
-    tensile flow, -p_new ln(rho0'_old / rho0'_new) >= 0 (J/m^3), to work[i]."""
+    """`commit_all` with the tensile strength strength[i] T(phi) (the damage effect's strength factor); adds each
+    particle's volumetric work in tensile flow, -p_new ln(rho0'_old / rho0'_new) >= 0 (J/m^3), to work[i]."""
     for i in range(n):
         row = table[mat[i]]
         if row[EOS] != SIRONO:
