@@ -1,6 +1,6 @@
 """Size and the interface bond: two equal 1 mm-scene aggregates (phi 0.15, the parameter set) head-on at one
 relative speed, scaled in radius at a fixed number of particles per radius, with the interface bond of work of
-separation W (docs/PHYSICS.md: the interface bond) or without adhesion (W = 0: weld_pressure = inf, no bond).
+separation W (docs/PHYSICS.md: the interface bond; or with `--adhesion potential` the surface attraction) or without adhesion (W = 0: weld_pressure = inf, no bond).
 Prints, per radius, e (or "stuck"), the peak rebound velocity and the cost. Without a length in the material e
 would be the same at every radius (docs/VALIDATION.md, "The interface bond").
 
@@ -26,7 +26,8 @@ def hertz_time(radius: float, speed: float) -> float:
     return 2.87 * (ms ** 2 / (rs * es ** 2 * speed)) ** 0.2
 
 
-def scene(radius: float, speed: float, per_radius: int, work: float, hold_factor: float) -> "mpisph.Scene":
+def scene(radius: float, speed: float, per_radius: int, work: float, hold_factor: float,
+          adhesion: str = "bond") -> "mpisph.Scene":
     dx = radius / per_radius
     s = mpisph.Scene.load("two_aggregates")
     gap = 0.5 * dx  # surfaces about one spacing apart: the contact starts at once
@@ -40,9 +41,12 @@ def scene(radius: float, speed: float, per_radius: int, work: float, hold_factor
         s.set(f"bodies.{name}.spacing", dx)
         s.set(f"bodies.{name}.center", [0.0, 0.0, sign * (radius + gap)])
         s.set(f"bodies.{name}.velocity", [0.0, 0.0, -sign * 0.5 * speed])
-    if work > 0.0:
+    if work > 0.0 and adhesion == "bond":
         s.set("effects.damage", True)
         s.set("materials.dust.fracture_energy", 0.03)
+        s.set("materials.dust.work_of_separation", work)
+    elif work > 0.0:
+        s.set("contact.adhesion", "potential")
         s.set("materials.dust.work_of_separation", work)
     return s
 
@@ -54,13 +58,16 @@ def main(argv=None) -> None:
     ap.add_argument("--per-radius", type=int, default=6)
     ap.add_argument("--work", type=float, default=5e-5, help="W, J/m^2 (0: no adhesion)")
     ap.add_argument("--hold", type=float, default=12.0, help="t_end in Hertz contact times")
+    ap.add_argument("--adhesion", choices=("bond", "potential"), default="bond",
+                    help="the interface bond (with damage) or the surface attraction (docs/PHYSICS.md)")
     ap.add_argument("--out", default="runs/bond_size")
     args = ap.parse_args(argv)
     root = mpisph.world().rank == 0
     if root:
+        print(f"adhesion {args.adhesion}")
         print("radius_mm speed_m_s per_radius W_J_m2 e status max_rebound_m_s steps wall_s cpu_s_rank0")
     for radius in args.radius:
-        s = scene(radius, args.speed, args.per_radius, args.work, args.hold)
+        s = scene(radius, args.speed, args.per_radius, args.work, args.hold, args.adhesion)
         t0, c0 = time.perf_counter(), time.process_time()
         res = mpisph.run(s, f"{args.out}/{s.raw['scene']['name']}", stop=stop.separated(hold=0.3), overwrite=True,
                          quiet=True)

@@ -32,6 +32,8 @@ declares
   with opposite signs and the partner's mass, a kinematic one with the partner's volume. (i's sums are its rows,
   held in buffers of their own for its turn, which do not alias the partners' rows.)
     `pair_gate(i, j, vr, dx, r2, st) -> 0|1|2`     which of a pair's terms count (contact between bodies)
+    `interface_pair(i, j, r, hij, dx, st, accsi, accs)`   a momentum term of every pair within the support,
+                                                   whatever the gate decides (the surface attraction)
     `correct(i, st, sc, Gs, drs, counters)`        after the pairs (rates; sc, Gs, drs the row's own): corrects
                                                    the summed velocity gradient Gs[0] and continuity drs[0]
                                                    (tensorial correction)

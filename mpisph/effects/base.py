@@ -216,6 +216,12 @@ class Effect:
         one enabled effect provides it; with a gate the walls' own one-sided sinks are off (the gate decides)."""
         return None
 
+    def interface_pair(self, b: Build):
+        """njit (i, j, r, hij, dx, st, accsi, accs): a momentum term of every pair within the support in `rates`,
+        called before the pair gate's decision takes effect (the surface attraction between bodies; added to sink
+        0 of accsi and of accs[j]). At most one enabled effect provides it."""
+        return None
+
     def kinematic_finish(self, b: Build):
         return None
 

@@ -23,6 +23,18 @@ particles of a pair take the same one: momentum stays exactly conserved, and the
 rank count. A wall's images are the other body of their pairs: a free-slip wall under this effect is the
 symmetry plane of a head-on collision of two equal bodies (seed 5.1.1), and equals that two-body run.
 
+Surface attraction (`[contact] adhesion = "potential"`, docs/PHYSICS.md: the surface attraction): every
+interface pair within the support, whatever the gate decides, also feels the pair potential of
+`mpisph.physics.adhesion`, whose depth is the work of separation W_ij per unit area of contact:
+
+  dv_i/dt += m_j s e,  dv_j/dt -= m_i s e,  s = c W_ij psi'(q) / (rho_i rho_j h_ij^(d+2)),  e = (x_i - x_j)/r
+
+(c = c_d / S(h/dx), so that a flat cubic interface holds W per area at the scene's h/dx).
+
+It is conservative: the energy W A a contact of area A gains on approach is paid back on separation, and what
+keeps two bodies together is what the collision dissipated in between. With "bond" (the default) W is the
+interface bond's, which needs effects.damage.
+
 `contact_pairs` (a stage array) counts, for each owned row, its interface pairs within the kernel support in the
 last evaluation. It is exported as `interface_pairs` (`Effect.exports`): the two-body bounce diagnostic's contact,
 and an output array of the snapshots.
@@ -38,16 +50,45 @@ from ..fieldspec import FieldSpec
 from ..errors import ConfigError
 from ..materials import EOS, EOS_KINDS
 from ..errors import SceneWarning
-from .base import MAT, P, PARAMS, TABLE, WALL_OF, WALL_TAB, Build, Effect, Export
+from .base import IRHO, MAT, P, PARAMS, TABLE, WALL_OF, WALL_TAB, Build, Effect, Export
+from .base import M as MASS
 from .compose import term
+from ..physics import adhesion
 from .damage import bonded
 
 SIRONO = EOS_KINDS["sirono"]
 
+#: `[contact] adhesion`: how a work of separation acts between bodies
+ADHESION = ("bond", "potential")
+
+
+def attracts(scene) -> bool:
+    """Whether a scene's bodies feel the surface attraction: `[contact] adhesion = "potential"` and a material with
+    a work of separation."""
+    return scene.get("contact", {}).get("adhesion") == "potential" and any(
+        m.get("work_of_separation") is not None for m in scene["materials"].values())
+
+
+def potential_normalisation(scene) -> float:
+    """c_d / S(h/dx): the surface attraction's constant, so that a flat cubic interface holds W per area
+    (`mpisph.physics.adhesion.flat_lattice_sum`)."""
+    dim = scene["scene"]["dim"]
+    return adhesion.NORMALISATION[dim] / adhesion.flat_lattice_sum(dim, scene["numerics"]["h_over_dx"])
+
 
 class Contact(Effect):
     def options(self, scene):
-        return (True, bool(scene["effects"]["solid_stress"])) + (("bond",) if bonded(scene) else ())
+        extra = ("bond",) if bonded(scene) else (("potential", len(scene["materials"])) if attracts(scene) else ())
+        return (True, bool(scene["effects"]["solid_stress"])) + extra
+
+    def values(self, scene):
+        """weld_pressure (Pa); with the surface attraction then its normalisation c_d / S(h/dx) and the W_ij matrix
+        (J/m^2) row by row (`mpisph.physics.adhesion`)."""
+        w = (float(scene["contact"]["weld_pressure"]),)
+        if attracts(scene):
+            w += (potential_normalisation(scene),)
+            w += tuple(float(v) for v in adhesion.pair_work(list(scene["materials"].values())).ravel())
+        return w
 
     def stages(self, opts):
         return ("contact",)
@@ -60,6 +101,12 @@ class Contact(Effect):
     def ghost_fields_for(self, opts):
         return self.ghost_fields + (("bond_damage", "bond_open") if "bond" in opts else ())
 
+    def resolve(self, table, dim):
+        if table["adhesion"] not in ADHESION:
+            raise ConfigError(f"contact.adhesion = {table['adhesion']!r}: allowed {', '.join(map(repr, ADHESION))} "
+                              "(the interface bond, or the surface attraction)")
+        return table
+
     def check(self, scene):
         walls = [w for w in scene["walls"] if not w["adhesion"]]
         if len(scene["bodies"]) < 2 and not walls:
@@ -69,6 +116,9 @@ class Contact(Effect):
             if w["friction"] > 0.0:
                 raise ConfigError(f"walls[{k}].friction = {w['friction']!r}: not with effects.contact (the contact "
                                   f"decides pair by pair); allowed 0 (use slip = false for a wall that holds)")
+        mode = scene["contact"]["adhesion"]
+        if mode == "potential" and not attracts(scene):
+            raise ConfigError("contact.adhesion = 'potential': needs a material with work_of_separation (J/m^2, > 0)")
         pw = scene["contact"]["weld_pressure"]
         if not pw > 0.0:
             raise ConfigError(f"contact.weld_pressure = {pw!r}: allowed a pressure > 0 Pa (inf: never welds)")
@@ -178,6 +228,35 @@ class Contact(Effect):
             return 1 if vr < 0.0 else 0
         return self.compiled(b, gate)
 
+    def interface_pair(self, b: Build):
+        opts = b.options["contact"]
+        if "potential" not in opts:
+            return None
+        DIM, PIECE, PW = b.dim, b.at["piece"], b.par["contact"]
+        NM = opts[opts.index("potential") + 1]
+        HP = DIM + 2
+
+        @term
+        def interface_pair(i, j, r, hij, dx, st, accsi, accs):
+            piece, wall_of, wall_tab = st[PIECE], st[WALL_OF], st[WALL_TAB]
+            wk = wall_of[j] if j < wall_of.shape[0] else -1
+            if wk < 0:
+                if piece[i] == piece[j]:
+                    return
+            elif wall_tab[wk, 2] != 0.0:
+                return  # an adhesive wall is welded: no free surface
+            mat, irho, m = st[MAT], st[IRHO], st[MASS]
+            par = st[PARAMS]
+            wij = par[PW + 2 + mat[i] * NM + mat[j]]
+            if wij == 0.0:
+                return
+            s = par[PW + 1] * wij * adhesion.dpsi(r / hij) * (irho[i] * irho[j]) / (hij ** HP * r)
+            si, sj = m[j] * s, m[i] * s
+            for a in range(DIM):
+                accsi[0, a] += si * dx[a]
+                accs[j, 0, a] -= sj * dx[a]
+        return self.compiled(b, interface_pair)
+
 
 #: the fields this effect introduces
 SPECS = (
@@ -191,7 +270,7 @@ EXPORTS = (
                      "particle of another body, or a wall image; output only)"), array="contact_pairs"),
 )
 
-EFFECT = Contact("contact", __doc__.splitlines()[0], field_specs=SPECS, params={"weld_pressure": 3.0e3},
+EFFECT = Contact("contact", __doc__.splitlines()[0], field_specs=SPECS, params={"weld_pressure": 3.0e3, "adhesion": "bond"},
                  fields=("piece", "p_peak"),
                  stage_arrays={"contact_pairs": "scalar", "bond_open_pairs": "scalar", "bond_band_pairs": "scalar",
                                "bond_wall_pairs": "scalar"}, ghost_fields=("p_peak",),

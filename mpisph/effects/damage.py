@@ -31,9 +31,11 @@ from .base import Effect
 
 
 def bonded(scene) -> bool:
-    """Whether a scene's interfaces bond (docs/PHYSICS.md: the interface bond): the damage and contact effects on
-    and a Sirono material with a work of separation."""
+    """Whether a scene's interfaces bond (docs/PHYSICS.md: the interface bond): the damage and contact effects on,
+    `[contact] adhesion = "bond"` and a Sirono material with a work of separation."""
     eff = scene["effects"]
+    if scene.get("contact", {}).get("adhesion", "bond") != "bond":
+        return False
     return bool(eff.get("damage") and eff.get("contact")) and any(
         m["eos"] == "sirono" and m.get("work_of_separation") is not None for m in scene["materials"].values())
 
@@ -56,10 +58,13 @@ class Damage(Effect):
         return ()
 
     def check_off(self, scene):
+        if scene["effects"].get("contact") and scene.get("contact", {}).get("adhesion") == "potential":
+            return  # the surface attraction needs no damage
         for name, m in scene["materials"].items():
             if m.get("work_of_separation") is not None:
                 raise ConfigError(f"materials.{name}.work_of_separation = {m['work_of_separation']!r}: needs "
-                                  "effects.damage = true (an interface band fails as a crack band does)")
+                                  "effects.damage = true (an interface band fails as a crack band does) or "
+                                  "contact.adhesion = 'potential' (the surface attraction)")
 
     def check(self, scene):
         eff = scene["effects"]

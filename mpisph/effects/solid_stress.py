@@ -82,6 +82,9 @@ class SolidStress(Effect):
         return velocity_gradient_term(self, b)
 
     def pair(self, b: Build):
+        tc = b.options.get("tensorial_correction", ())
+        if len(tc) > 1 and tc[1] == "consistent":
+            return self.consistent_pair(b)
         DIM, SL = b.dim, b.at["Slim"]
 
         @term
@@ -97,6 +100,29 @@ class SolidStress(Effect):
                 accsi[sk, a] += mj * s
                 accs[j, 0, a] -= mi * s
         return self.compiled(b, pair)
+
+    def consistent_pair(self, b: Build):
+        """The momentum term of the tensorial correction's consistent form: (sigma_i C_i + sigma_j C_j) . grad W_ij
+        / (rho_i rho_j), C the correction matrices (`mpisph.effects.tensorial_correction`)."""
+        DIM, SL, CC = b.dim, b.at["Slim"], b.at["Ccorr"]
+
+        @term
+        def pair(i, j, sk, r, r2, hij, wr, inv_rr, dx, dv, gw, st, sci, sc, accsi, accs):
+            Sl, m, pres, Cc = st[SL], st[MASS], st[P], st[CC]
+            mi, mj = m[i], m[j]
+            for c in range(DIM):  # sigma_i (C_i g) + sigma_j (C_j g), sigma = S - p I, column by column
+                ci, cj = 0.0, 0.0
+                for b_ in range(DIM):
+                    ci += Cc[i, c, b_] * gw[b_]
+                    cj += Cc[j, c, b_] * gw[b_]
+                for a in range(DIM):
+                    t = Sl[i, a, c] * ci + Sl[j, a, c] * cj
+                    if a == c:
+                        t -= pres[i] * ci + pres[j] * cj
+                    t *= inv_rr
+                    accsi[sk, a] += mj * t
+                    accs[j, 0, a] -= mi * t
+        return self.compiled(b, pair, "_consistent")
 
     def kinematic_finish(self, b: Build):
         DIM, SL, EOS = b.dim, b.at["Slim"], b.eos_state

@@ -10,23 +10,98 @@ with R_i^ab = sum_j V_j v_ij^a (grad W_ij)^b (the uncorrected sums, R = -G_raw),
 M_i is summed in the same pass over the pairs (no pass of its own), in the row's scratch (d^2 slots; each pair
 adds -V_j (x_i - x_j) (x) grad W_ij to row i and -V_i (x_i - x_j) (x) grad W_ij to row j); C_i is kept in the stage
 array Cm for the strain pass, whose positions are those of the rates call; Mm is a d x d work buffer.
+
+Form "consistent" (`[tensorial_correction] form`; Bonet & Lok 1999): the momentum equation reads the corrected
+gradient too, dv_i/dt = sum_j m_j (sigma_i C_i + sigma_j C_j) grad W_ij / (rho_i rho_j) (`solid_stress`), the
+energy conjugate of the corrected velocity gradient: the stresses' work is the change of the elastic energy again,
+pair by pair, and the pair force stays antisymmetric. C_i is then needed before the pairs: a stage of its own sums
+M_i over the full lists (field `Ccorr`, sent to the ghosts and mirrored on the wall images; its resets in the
+stage array Creset, counted at the correction). docs/PHYSICS.md ("Solid SPH": the correction's energy).
 """
 from __future__ import annotations
 
+import math
+
+from ..errors import ConfigError
+from ..fieldspec import FieldSpec
 from ..physics.correction import safeguarded_inverse_transpose
-from .base import VOL, Build, Effect
+from ..physics.kernels import SUPPORT, dw_dr
+from .base import H, INDEX, OFFSETS, VOL, X, Build, Effect
 from .compose import term
 from .solid_stress import velocity_gradient_term
 
 
+#: `[tensorial_correction] form`
+FORMS = ("kinematic", "consistent")
+
+
+def consistent(opts) -> bool:
+    """Whether the momentum equation reads the corrected gradient too (form "consistent")."""
+    return len(opts) > 1 and opts[1] == "consistent"
+
+
 class TensorialCorrection(Effect):
     def options(self, scene):
-        return (True,)
+        return (True, scene["tensorial_correction"]["form"])
+
+    def values(self, scene):
+        return ()
+
+    def resolve(self, table, dim):
+        if table["form"] not in FORMS:
+            raise ConfigError(f"tensorial_correction.form = {table['form']!r}: allowed {', '.join(map(repr, FORMS))} "
+                              "(the continuity and velocity gradient corrected, or the momentum equation too)")
+        return table
+
+    def check(self, scene):
+        if scene["tensorial_correction"]["form"] == "consistent" and not scene["effects"]["solid_stress"]:
+            raise ConfigError("tensorial_correction.form = 'consistent': needs effects.solid_stress = true (the "
+                              "corrected momentum equation is the stress term's)")
 
     def stages(self, opts):
         return ("correction",)
 
+    def fields_for(self, opts):
+        return ("Ccorr",) if consistent(opts) else ()
+
+    def reads_for(self, opts):
+        return self.reads + (("Ccorr", "Creset") if consistent(opts) else ())
+
+    def halo_for(self, opts):
+        return {"correction": ("Ccorr",)} if consistent(opts) else {}
+
+    def before_pairs(self, b: Build):
+        if not consistent(b.options["tensorial_correction"]):
+            return None
+        DIM, KIND, CC, RS, MM = b.dim, b.kernel, b.at["Ccorr"], b.at["Creset"], b.at["Mm"]
+
+        @term
+        def correction(n_own, st):
+            x, h, vol, offsets, index = st[X], st[H], st[VOL], st[OFFSETS], st[INDEX]
+            Cc, reset, tmp = st[CC], st[RS], st[MM][0]
+            for i in range(n_own):
+                for a in range(DIM):
+                    for c in range(DIM):
+                        tmp[a, c] = 0.0
+                for k in range(offsets[i], offsets[i + 1]):  # the full list: (cell, gid) order on any rank count
+                    j = index[k]
+                    r2 = 0.0
+                    for a in range(DIM):
+                        r2 += (x[i, a] - x[j, a]) ** 2
+                    r = math.sqrt(r2)
+                    hij = 0.5 * (h[i] + h[j])
+                    if r == 0.0 or r >= SUPPORT * hij:
+                        continue
+                    fv = vol[j] * dw_dr(r, hij, DIM, KIND) / r
+                    for a in range(DIM):
+                        for c in range(DIM):
+                            tmp[a, c] -= fv * (x[i, a] - x[j, a]) * (x[i, c] - x[j, c])
+                reset[i] = 1.0 if safeguarded_inverse_transpose(tmp, DIM, Cc[i]) else 0.0
+        return self.compiled(b, correction)
+
     def row(self, b: Build):
+        if consistent(b.options["tensorial_correction"]):
+            return None
         DIM, S0 = b.dim, b.sc["tensorial_correction"]
 
         @term
@@ -36,6 +111,8 @@ class TensorialCorrection(Effect):
         return self.compiled(b, row)
 
     def pair(self, b: Build):
+        if consistent(b.options["tensorial_correction"]):
+            return None  # M comes from the stage before the pairs
         DIM, S0 = b.dim, b.sc["tensorial_correction"]
 
         @term
@@ -62,6 +139,8 @@ class TensorialCorrection(Effect):
         return self._apply(b, compute=False)
 
     def _apply(self, b: Build, compute: bool):
+        if consistent(b.options["tensorial_correction"]):
+            return self._apply_consistent(b, compute)
         DIM, CM, MM, S0 = b.dim, b.at["Cm"], b.at["Mm"], b.sc["tensorial_correction"]
         COMPUTE = compute
 
@@ -91,6 +170,39 @@ class TensorialCorrection(Effect):
                     G[a, c] = tmp[a, c]
         return self.compiled(b, correct, variant=str(int(compute)))
 
+    def _apply_consistent(self, b: Build, compute: bool):
+        """The consistent form's correction of the sums: C_i from the stage before the pairs (`Ccorr`); its resets
+        counted once per row in `rates`."""
+        DIM, CC, RS, MM = b.dim, b.at["Ccorr"], b.at["Creset"], b.at["Mm"]
+        COUNT = compute
+
+        @term
+        def correct(i, st, sc, Gs, drs, counters):
+            C, tmp = st[CC][i], st[MM][0]
+            if COUNT and st[RS][i] != 0.0:
+                counters[0] += 1
+            G = Gs[0]
+            div = 0.0
+            for a in range(DIM):
+                for c in range(DIM):
+                    div -= C[a, c] * G[a, c]  # R = -G_raw
+                    s = 0.0
+                    for b_ in range(DIM):
+                        s += G[a, b_] * C[c, b_]
+                    tmp[a, c] = s
+            drs[0] = div
+            for a in range(DIM):
+                for c in range(DIM):
+                    G[a, c] = tmp[a, c]
+        return self.compiled(b, correct, variant="_consistent" + str(int(compute)))
+
+
+#: the fields this effect introduces
+SPECS = (
+    FieldSpec("Ccorr", "tensor", "float64", "1", "correction matrix C_i of the consistent form, from the stage "
+              "before the pairs (ghosts and wall images receive it)"),
+)
 
 EFFECT = TensorialCorrection("tensorial_correction", __doc__.splitlines()[0], reads=("Cm", "Mm"),
-                             stage_arrays={"Cm": "tensor", "Mm": "matrix"}, scratch=9)
+                             stage_arrays={"Cm": "tensor", "Mm": "matrix", "Creset": "scalar"}, scratch=9,
+                             params={"form": "kinematic"}, field_specs=SPECS)

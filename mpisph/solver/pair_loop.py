@@ -45,6 +45,9 @@ the particle's sums. A wall that would pull is not: its sink is dropped, so a ri
 in tension. wall_an[i, k] = a_n (0 when not in contact) feeds friction and the strain pass. Adhesive walls keep
 every mirror term in sink 0.
 
+Interface pair term (an effect's `interface_pair`, the surface attraction of `mpisph.effects.contact`): with a
+gate, a momentum term of every pair within the support in `rates`, added whatever the gate decides.
+
 Pair gate (an effect's `pair_gate`, the contact between bodies, `mpisph.effects.contact`): for every pair within
 the support it says whether the pair counts in full (2), with its continuity and velocity-gradient terms only
 (1), or not at all (0), in `rates` and in `strain_rates` alike. With a gate the walls' sinks above are off: the
@@ -125,6 +128,14 @@ def _all_terms(i, j, vr, dx, r2, st):
 stable(_all_terms, "core.all_terms")
 
 
+@term
+def _no_interface_pair(i, j, r, hij, dx, st, accsi, accs):
+    return
+
+
+stable(_no_interface_pair, "core.no_interface_pair")
+
+
 @dataclass(frozen=True)
 class Loops:
     prepare: object
@@ -152,6 +163,11 @@ def make_loops(opts: Options) -> Loops:
         raise ValueError("two effects provide the pair gate")
     GATED = bool(gates)
     GATE = gates[0] if gates else _all_terms
+    inters = [t for t in (e.interface_pair(b) for e, _ in effs) if t is not None]
+    if len(inters) > 1:
+        raise ValueError("two effects provide the interface pair term")
+    INTER = bool(inters)
+    INTER_TERM = inters[0] if inters else _no_interface_pair
     before = []
     for e, o in effs:
         f = e.before_pairs(b)
@@ -256,6 +272,8 @@ def make_loops(opts: Options) -> Loops:
                 g = 2
                 if GATED:
                     g = GATE(i, j, vr, dx, r2, st)
+                    if INTER:
+                        INTER_TERM(i, j, r, hij, dx, st, Ai, accs)
                     if g == 0:
                         continue
                 if SINKS:

@@ -29,6 +29,20 @@ CASES = {
                 "bodies.lower.center=[0, 0, -0.27e-3]", "bodies.upper.velocity=[0, 0, -1.0]",
                 "bodies.lower.velocity=[0, 0, 1.0]", "effects.damage=true", "materials.dust.fracture_energy=0.03",
                 "materials.dust.work_of_separation=5e-5", "contact.weld_pressure=inf", "output.every_time=0"]),
+    # the surface attraction (docs/PHYSICS.md): the pair potential across ranks, between bodies and with wall images
+    "surface3d": ("jobs/two_aggregates.toml", 200,
+                  ["bodies.upper.radius=0.25e-3", "bodies.lower.radius=0.25e-3", "bodies.upper.center=[0, 0, 0.27e-3]",
+                   "bodies.lower.center=[0, 0, -0.27e-3]", "bodies.upper.velocity=[0, 0, -0.05]",
+                   "bodies.lower.velocity=[0, 0, 0.05]", "contact.adhesion=potential",
+                   "materials.dust.work_of_separation=5e-3", "contact.weld_pressure=inf", "output.every_time=0"]),
+    "surface_wall3d": ("jobs/default.toml", 200,
+                       ["bodies.aggregate.radius=0.25e-3", "bodies.aggregate.center=[0, 0, 0.27e-3]",
+                        "bodies.aggregate.velocity=[0, 0, -0.05]", "contact.adhesion=potential",
+                        "materials.dust.work_of_separation=5e-3", "output.every_time=0"]),
+    # the tensorial correction's consistent form: C from a stage before the pairs, on ghosts and mirrored on images
+    "consistent_wall3d": ("jobs/default.toml", 200,
+                          ["bodies.aggregate.radius=0.25e-3", "bodies.aggregate.center=[0, 0, 0.28e-3]",
+                           "tensorial_correction.form=consistent", "output.every_time=0"]),
     # 3D aggregate on the glass target (wall ghosts of halo particles, the contact effect on their images)
     "wall3d": ("jobs/default.toml", 200, ["bodies.aggregate.radius=0.25e-3", "bodies.aggregate.center=[0, 0, 0.28e-3]",
                                          "output.every_time=0"]),

@@ -182,3 +182,65 @@ def test_two_aggregates_bounce_off_each_other(two_body_and_plane):
     assert d["separated"], d
     assert d["contact_time_s"] is not None and d["contact_time_s"] > 0.0
     assert 0.15 <= d["coefficient_of_restitution"] <= 0.25, d["coefficient_of_restitution"]
+
+
+# ---- the surface attraction (contact.adhesion = "potential"; docs/PHYSICS.md, "The surface attraction") ----------
+W_DUST = 5.0e-5  # J/m^2
+
+
+def dust_blocks(work: float | None, shift: float = 0.0, adhesion: str = "potential"):
+    """Two 4 x 3 x 3 blocks of unstressed dust (the Sirono EOS at its reference density: p = 0, S = 0) touching
+    along x, block a moved by `shift` (m) along x. Returns the Simulation."""
+    box = {"shape": "box", "material": "dust", "spacing": DX, "size": [4 * DX * 0.999, 3 * DX * 0.999, 3 * DX * 0.999]}
+    bodies = [{**box, "name": "a", "center": [-2.0 * DX + shift, 0.0, 0.0]},
+              {**box, "name": "b", "center": [2.0 * DX, 0.0, 0.0]}]
+    dust = {"eos": "sirono", "K0": 1.0e4, **({"work_of_separation": work} if work is not None else {})}
+    return make_sim(3, bodies, materials={"dust": dust}, effects={"porosity": True, "contact": True},
+                    contact={"weld_pressure": float("inf"), "adhesion": adhesion})
+
+
+def interface_energy_of(sim) -> float:
+    """Sum of the pair potential over the interface pairs of a serial simulation, lists by brute force (J)."""
+    from mpisph.effects.contact import potential_normalisation
+    from mpisph.physics import adhesion
+    p, n = sim.p, sim.p.n_local
+    x = p.x[:n]
+    offsets, index = [0], []
+    for i in range(n):
+        d = np.linalg.norm(x - x[i], axis=1)
+        index += list(np.where((d < 2.0 * p.h[i]) & (d > 0.0))[0])
+        offsets.append(len(index))
+    w = adhesion.pair_work(list(sim.scene["materials"].values()))
+    return adhesion.interface_energy(x, p.m[:n], p.rho[:n], p.h[:n], p.piece[:n].astype(np.int64), p.mat[:n], w,
+                                     np.array(offsets, np.int64), np.array(index, np.int64), 3,
+                                     potential_normalisation(sim.scene))
+
+
+def test_the_surface_attraction_is_the_gradient_of_its_energy():
+    """Two unstressed dust blocks that touch pull each other together with the force -dE/dx of the interface
+    energy the diagnostics sum (a central difference: the force is conservative), the two forces cancel to
+    round-off, and without a work of separation there is no force at all."""
+    sim = dust_blocks(W_DUST)
+    _, k = rates_now(sim)
+    f_a = body_a_force(sim, k)
+    n = sim.p.n_local
+    total = np.sum(sim.p.m[:n, None] * k.dvdt, axis=0)
+    assert f_a[0] > 0.0  # block a is pulled towards block b
+    assert np.abs(total).max() <= 1e-12 * abs(f_a[0])
+    assert np.abs(f_a[1:]).max() <= 1e-12 * abs(f_a[0])
+    d = 1.0e-3 * DX
+    e_plus, e_minus = (interface_energy_of(dust_blocks(W_DUST, s)) for s in (d, -d))
+    assert interface_energy_of(sim) < 0.0
+    assert f_a[0] == pytest.approx(-(e_plus - e_minus) / (2.0 * d), rel=1e-5)
+    assert np.abs(rates_now(dust_blocks(None, adhesion="bond"))[1].dvdt).max() == 0.0
+
+
+def test_the_surface_attraction_scales_with_w_and_its_bad_values_are_refused():
+    f = [body_a_force(s, rates_now(s)[1])[0] for s in (dust_blocks(W_DUST), dust_blocks(2.0 * W_DUST))]
+    assert f[1] == pytest.approx(2.0 * f[0], rel=1e-12)
+    with pytest.raises(ConfigError, match="contact.adhesion = 'glue'"):
+        dust_blocks(W_DUST, adhesion="glue")
+    with pytest.raises(ConfigError, match="contact.adhesion = 'potential': needs a material with work_of_separation"):
+        dust_blocks(None)
+    with pytest.raises(ConfigError, match="materials.dust.work_of_separation = 5e-05: needs effects.damage = true"):
+        dust_blocks(W_DUST, adhesion="bond")
