@@ -62,7 +62,8 @@ def main(argv=None) -> None:
                     help="the interface bond (with damage) or the surface attraction (docs/PHYSICS.md)")
     ap.add_argument("--out", default="runs/bond_size")
     args = ap.parse_args(argv)
-    root = mpisph.world().rank == 0
+    w = mpisph.world()
+    root = w is None or w.rank == 0
     if root:
         print(f"adhesion {args.adhesion}")
         print("radius_mm speed_m_s per_radius W_J_m2 e status max_rebound_m_s steps wall_s cpu_s_rank0")

@@ -70,7 +70,8 @@ def main(argv=None) -> None:
                     help="a scene setting on top (e.g. effects.tensorial_correction=false)")
     ap.add_argument("--out", default="runs/sticking_speed")
     args = ap.parse_args(argv)
-    root = mpisph.world().rank == 0
+    w = mpisph.world()
+    root = w is None or w.rank == 0
     say = (lambda *a: print(*a, flush=True)) if root else (lambda *a: None)
     say("radius_mm per_radius W_J_m2 speed_m_s outcome e max_rebound_m_s wall_s cpu_s_rank0")
     result = []

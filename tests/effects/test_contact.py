@@ -244,3 +244,55 @@ def test_the_surface_attraction_scales_with_w_and_its_bad_values_are_refused():
         dust_blocks(None)
     with pytest.raises(ConfigError, match="materials.dust.work_of_separation = 5e-05: needs effects.damage = true"):
         dust_blocks(W_DUST, adhesion="bond")
+
+
+class _Recaptured:
+    """Stop once the bounce diagnostic's relative velocity, positive after the rebound, is back at <= 0 in contact
+    (jobs/studies/sticking_speed.py's rule)."""
+
+    every, collective, name = 32, True, "recaptured"
+
+    def start(self, sim, diagnostic=None):
+        self.diag = diagnostic
+
+    def __call__(self, sim):
+        start, end = self.diag.contact_times(sim)
+        vn = self.diag.series()["v_normal_m_s"]
+        return start is not None and end is None and len(vn) > 0 and vn.max() > 0.0 and vn[-1] <= 0.0
+
+    def __or__(self, other):
+        from mpisph.solver.stop import AnyOf
+        return AnyOf(self, other)
+
+
+def _slow_pair(tmp_path, radius: float, speed: float) -> dict:
+    """Two equal phi 0.15 aggregates of the two-body scene (6 per radius, W = 5e-5 J/m^2, the surface attraction,
+    no tensorial correction: docs/VALIDATION.md) head-on at `speed`; the bounce diagnostics and the stop rule
+    that ended the run (t_end, 1000 R / v, is far beyond either outcome: it must not be what ends it)."""
+    import mpisph
+    from mpisph import stop
+    dx = radius / 6
+    s = mpisph.Scene.load("two_aggregates")
+    for key, value in (("contact.weld_pressure", float("inf")), ("contact.adhesion", "potential"),
+                       ("materials.dust.work_of_separation", W_DUST), ("effects.tensorial_correction", False),
+                       ("output.every_time", 0.0), ("scene.t_end", 1000 * radius / speed)):
+        s.set(key, value)
+    for name, sign in (("upper", 1.0), ("lower", -1.0)):
+        s.set(f"bodies.{name}.radius", radius)
+        s.set(f"bodies.{name}.spacing", dx)
+        s.set(f"bodies.{name}.center", [0.0, 0.0, sign * (radius + 0.5 * dx)])
+        s.set(f"bodies.{name}.velocity", [0.0, 0.0, -sign * 0.5 * speed])
+    res = mpisph.run(s, tmp_path / f"pair_{radius:g}", stop=_Recaptured() | stop.separated(hold=0.3), quiet=True)
+    return {**res.summary["diagnostics"], "stopped_by": res.summary["stopped_by"]}
+
+
+@pytest.mark.slow
+def test_with_the_surface_attraction_small_bodies_stick_where_large_ones_bounce(tmp_path):
+    """A prediction of a material with a length: at one speed (5 mm/s) two 0.125 mm aggregates stick and two 2 mm
+    ones bounce, all else equal (the same particles per radius). W A over the impact energy falls as 1/R; without
+    W the two collisions are the same scaled (e is the same at every size, docs/VALIDATION.md). Measured: the
+    small pair is turned back in contact, the large one parts with e = 0.69."""
+    small = _slow_pair(tmp_path, 0.125e-3, 0.005)
+    large = _slow_pair(tmp_path, 2e-3, 0.005)
+    assert small["stopped_by"] == "recaptured" and small["max_rebound_velocity_m_s"] > 0.0  # rebounded, pulled back
+    assert large["stopped_by"] == "separated" and large["coefficient_of_restitution"] > 0.3
