@@ -23,37 +23,14 @@ from mpisph import stop
 import bond_size
 
 
-class Recaptured(stop.Stop):
-    """Stop once the relative velocity, positive after the rebound, is back at <= 0 while the bodies touch (the
-    attraction has turned the rebound back). Collective: it reads the bounce diagnostic's reduced series."""
-
-    collective = True
-    name = "recaptured"
-
-    def __init__(self, every: int = 32):
-        self.every = every
-        self.diag = None
-
-    def start(self, sim, diagnostic=None) -> None:
-        self.diag = diagnostic
-
-    def __call__(self, sim) -> bool:
-        start, end = self.diag.contact_times(sim)
-        vn = self.diag.series()["v_normal_m_s"]
-        return start is not None and end is None and len(vn) > 0 and vn.max() > 0.0 and vn[-1] <= 0.0
-
-
 def collide(radius: float, speed: float, per_radius: int, work: float, out: str,
             sets=()) -> tuple[bool, dict, float, float]:
     """(stuck, diagnostics, wall s, CPU s) of one collision; `sets`: KEY=VALUE scene settings on top."""
-    s = bond_size.scene(radius, speed, per_radius, work, 12.0, "potential")
-    for kv in sets:
-        key, value = kv.split("=", 1)
-        s.set(key, {"true": True, "false": False}.get(value, value))
+    s = bond_size.scene(radius, speed, per_radius, work, 12.0, "potential").apply(list(sets))
     reach = 2.0 * s.raw["numerics"]["h_over_dx"] * radius / per_radius  # 2h (m)
     s.set("scene.t_end", s.raw["scene"]["t_end"] + 3.0 * reach / speed)
     t0, c0 = time.perf_counter(), time.process_time()
-    res = mpisph.run(s, f"{out}/{s.raw['scene']['name']}", stop=stop.separated(hold=0.3) | Recaptured(),
+    res = mpisph.run(s, f"{out}/{s.raw['scene']['name']}", stop=stop.separated(hold=0.3) | stop.recaptured(),
                      overwrite=True, quiet=True)
     d = res.summary["diagnostics"]
     return d["restitution_status"] != "separated", d, time.perf_counter() - t0, time.process_time() - c0

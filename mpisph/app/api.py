@@ -80,10 +80,13 @@ class Scene:
         overrides ("section.key=value")."""
         from ..jobs import scene_file
         path = Path(scene_file(str(job)))
-        s = cls.from_toml(path.read_text(encoding="utf-8"))
+        return cls.from_toml(path.read_text(encoding="utf-8")).apply(overrides or [])
+
+    def apply(self, overrides: list[str]) -> "Scene":
+        """`--set`-style overrides ("section.key=value", the value in TOML) on top of this scene."""
         if overrides:
-            s.raw = scene_mod.apply_overrides(s.raw, list(overrides))
-        return s
+            self.raw = scene_mod.apply_overrides(self.raw, list(overrides))
+        return self
 
     def to_toml(self) -> str:
         """The resolved scene (every default filled in) as TOML: what a run writes as scene.toml (a body's map

@@ -108,31 +108,56 @@ class When(Stop):
         return bool(self.test(sim))
 
 
-class Separated(Stop):
-    """Stop once the bodies of a `bounce` diagnostic have separated and stayed apart for `hold` times their
-    contact duration (the restitution e is then final: free bodies keep their velocity). Needs the scene's
-    [diagnostics] kind = "bounce". Asked every `every` steps; the question is collective (the diagnostic reduces
-    its pending sums), so every rank gets the same answer."""
+class BounceRule(Stop):
+    """The base of the rules that read a `bounce` diagnostic (the scene's [diagnostics] kind = "bounce"): asked
+    every `every` steps; collective (the diagnostic reduces its pending sums), so every rank gets the same
+    answer. `needs` says what the rule reads of it, for the error when the scene has none."""
 
     collective = True
+    needs = ""
 
-    def __init__(self, hold: float = 0.1, every: int = 32):
-        if not (isinstance(hold, (int, float)) and math.isfinite(hold) and hold >= 0):
-            raise ValueError(f"separated(hold={hold!r}): allowed a finite number >= 0 (of the contact duration)")
-        self.hold, self.every = float(hold), int(every)
-        self.name = "separated"
+    def __init__(self, name: str, every: int):
+        self.name, self.every = name, int(every)
         self._diag = None
 
     def start(self, sim, diagnostic=None) -> None:
         if diagnostic is None or not hasattr(diagnostic, "contact_times"):
             from ..errors import ConfigError
-            raise ConfigError("stop rule 'separated': needs diagnostics.kind = 'bounce' (its contact times say "
-                              "when the bodies separate)")
+            raise ConfigError(f"stop rule {self.name!r}: needs diagnostics.kind = 'bounce' ({self.needs})")
         self._diag = diagnostic
+
+
+class Separated(BounceRule):
+    """Stop once the bodies of a `bounce` diagnostic have separated and stayed apart for `hold` times their
+    contact duration (the restitution e is then final: free bodies keep their velocity)."""
+
+    needs = "its contact times say when the bodies separate"
+
+    def __init__(self, hold: float = 0.1, every: int = 32):
+        if not (isinstance(hold, (int, float)) and math.isfinite(hold) and hold >= 0):
+            raise ValueError(f"separated(hold={hold!r}): allowed a finite number >= 0 (of the contact duration)")
+        super().__init__("separated", every)
+        self.hold = float(hold)
 
     def __call__(self, sim) -> bool:
         start, end = self._diag.contact_times(sim)
         return end is not None and sim.t - end >= self.hold * (end - start)
+
+
+class Recaptured(BounceRule):
+    """Stop once a `bounce` diagnostic's relative velocity, positive after the rebound, is back at <= 0 while the
+    bodies still touch: an attraction between them (the contact's surface attraction) has turned the rebound back,
+    and the pair has stuck."""
+
+    needs = "its relative velocity says when a rebound turns back"
+
+    def __init__(self, every: int = 32):
+        super().__init__("recaptured", every)
+
+    def __call__(self, sim) -> bool:
+        start, end = self._diag.contact_times(sim)
+        vn = self._diag.series()["v_normal_m_s"]
+        return start is not None and end is None and len(vn) > 0 and vn.max() > 0.0 and vn[-1] <= 0.0
 
 
 def after_steps(n: int) -> Stop:
@@ -143,6 +168,11 @@ def after_steps(n: int) -> Stop:
 def at_time(t: float) -> Stop:
     """Stop at simulated time `t` (s)."""
     return AtTime(t)
+
+
+def recaptured(every: int = 32) -> Stop:
+    """Stop once the bounce diagnostic's rebound has been turned back in contact (the bodies stuck)."""
+    return Recaptured(every)
 
 
 def when(test, every: int = 1, name: str | None = None) -> Stop:

@@ -92,10 +92,11 @@ def test_run_stops_at_its_rule_and_returns_arrays(tmp_path):
     assert res2.summary["simulated_time_s"] < 1.0e-3
 
 
-def test_separated_needs_a_bounce(tmp_path):
+@pytest.mark.parametrize("rule", ["separated", "recaptured"])
+def test_separated_and_recaptured_need_a_bounce(tmp_path, rule):
     s = _small().diagnostics("none")
-    with pytest.raises(ConfigError, match="separated"):
-        mpisph.run(s, tmp_path, stop=stop.separated())
+    with pytest.raises(ConfigError, match=f"stop rule '{rule}': needs diagnostics.kind = 'bounce'"):
+        mpisph.run(s, tmp_path, stop=getattr(stop, rule)())
 
 
 def readme_example() -> str:
