@@ -76,6 +76,25 @@ def potential_normalisation(scene) -> float:
     return adhesion.NORMALISATION[dim] / adhesion.flat_lattice_sum(dim, scene["numerics"]["h_over_dx"])
 
 
+def interface_test(effect, b: Build):
+    """njit (i, j, st) -> the wall index of j (-1 for a particle) where (i, j) is an interface pair (a particle of
+    another piece, or the image of a wall that is not adhesive), else -2: the one test of the gate and the surface
+    attraction."""
+    PIECE = b.at["piece"]
+
+    @njit(inline="always")
+    def interface_wall(i, j, st):
+        piece, wall_of, wall_tab = st[PIECE], st[WALL_OF], st[WALL_TAB]
+        wk = wall_of[j] if j < wall_of.shape[0] else -1
+        if wk < 0:
+            if piece[i] == piece[j]:
+                return -2
+        elif wall_tab[wk, 2] != 0.0:
+            return -2  # an adhesive wall is welded from the start: no interface
+        return wk
+    return effect.compiled(b, interface_wall)
+
+
 class Contact(Effect):
     def options(self, scene):
         extra = ("bond",) if bonded(scene) else (("potential", len(scene["materials"])) if attracts(scene) else ())
@@ -187,15 +206,14 @@ class Contact(Effect):
             return min(p_i, p_j) >= st[PARAMS][PW]
         self.compiled(b, welded)
 
+        interface_wall = interface_test(self, b)
+
         @term
         def gate(i, j, vr, dx, r2, st):
-            piece, wall_of, wall_tab = st[PIECE], st[WALL_OF], st[WALL_TAB]
-            wk = wall_of[j] if j < wall_of.shape[0] else -1
-            if wk < 0:
-                if piece[i] == piece[j]:
-                    return 2
-            elif wall_tab[wk, 2] != 0.0:
-                return 2  # an adhesive wall is welded from the start
+            wk = interface_wall(i, j, st)
+            if wk == -2:
+                return 2  # a pair of one body, or an adhesive wall's image
+            piece = st[PIECE]
             cnt = st[CNT]
             cnt[i] += 1.0
             cnt[j] += 1.0  # a wall image's count is never read
@@ -232,19 +250,15 @@ class Contact(Effect):
         opts = b.options["contact"]
         if "potential" not in opts:
             return None
-        DIM, PIECE, PW = b.dim, b.at["piece"], b.par["contact"]
+        DIM, PW = b.dim, b.par["contact"]
         NM = opts[opts.index("potential") + 1]
         HP = DIM + 2
+        interface_wall = interface_test(self, b)
 
         @term
         def interface_pair(i, j, r, hij, dx, st, accsi, accs):
-            piece, wall_of, wall_tab = st[PIECE], st[WALL_OF], st[WALL_TAB]
-            wk = wall_of[j] if j < wall_of.shape[0] else -1
-            if wk < 0:
-                if piece[i] == piece[j]:
-                    return
-            elif wall_tab[wk, 2] != 0.0:
-                return  # an adhesive wall is welded: no free surface
+            if interface_wall(i, j, st) == -2:
+                return
             mat, irho, m = st[MAT], st[IRHO], st[MASS]
             par = st[PARAMS]
             wij = par[PW + 2 + mat[i] * NM + mat[j]]
