@@ -22,6 +22,8 @@ from __future__ import annotations
 
 import math
 
+from numba import njit
+
 from ..errors import ConfigError
 from ..fieldspec import FieldSpec
 from ..physics.correction import safeguarded_inverse_transpose
@@ -38,6 +40,24 @@ FORMS = ("kinematic", "consistent")
 def consistent(opts) -> bool:
     """Whether the momentum equation reads the corrected gradient too (form "consistent")."""
     return len(opts) > 1 and opts[1] == "consistent"
+
+
+@njit(inline="always")
+def apply_correction(C, G, drs, tmp, dim):
+    """The corrected sums of a row from its raw ones (module docstring): div = sum_ab C^ab R^ab into drs[0] and
+    G^ac = sum_b G_raw^ab C^cb in place (R = -G_raw; tmp a d x d buffer)."""
+    div = 0.0
+    for a in range(dim):
+        for c in range(dim):
+            div -= C[a, c] * G[a, c]  # R = -G_raw
+            s = 0.0
+            for b_ in range(dim):
+                s += G[a, b_] * C[c, b_]
+            tmp[a, c] = s
+    drs[0] = div
+    for a in range(dim):
+        for c in range(dim):
+            G[a, c] = tmp[a, c]
 
 
 class TensorialCorrection(Effect):
@@ -155,19 +175,7 @@ class TensorialCorrection(Effect):
                         tmp[c, a] = tmp[a, c]
                 if safeguarded_inverse_transpose(tmp, DIM, C):
                     counters[0] += 1
-            G = Gs[0]
-            div = 0.0
-            for a in range(DIM):
-                for c in range(DIM):
-                    div -= C[a, c] * G[a, c]  # R = -G_raw
-                    s = 0.0
-                    for b_ in range(DIM):
-                        s += G[a, b_] * C[c, b_]
-                    tmp[a, c] = s
-            drs[0] = div
-            for a in range(DIM):
-                for c in range(DIM):
-                    G[a, c] = tmp[a, c]
+            apply_correction(C, Gs[0], drs, tmp, DIM)
         return self.compiled(b, correct, variant=str(int(compute)))
 
     def _apply_consistent(self, b: Build, compute: bool):
@@ -181,19 +189,7 @@ class TensorialCorrection(Effect):
             C, tmp = st[CC][i], st[MM][0]
             if COUNT and st[RS][i] != 0.0:
                 counters[0] += 1
-            G = Gs[0]
-            div = 0.0
-            for a in range(DIM):
-                for c in range(DIM):
-                    div -= C[a, c] * G[a, c]  # R = -G_raw
-                    s = 0.0
-                    for b_ in range(DIM):
-                        s += G[a, b_] * C[c, b_]
-                    tmp[a, c] = s
-            drs[0] = div
-            for a in range(DIM):
-                for c in range(DIM):
-                    G[a, c] = tmp[a, c]
+            apply_correction(C, Gs[0], drs, tmp, DIM)
         return self.compiled(b, correct, variant="_consistent" + str(int(compute)))
 
 
