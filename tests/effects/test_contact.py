@@ -218,8 +218,8 @@ def interface_energy_of(sim) -> float:
 
 def test_the_surface_attraction_is_the_gradient_of_its_energy():
     """Two unstressed dust blocks that touch pull each other together with the force -dE/dx of the interface
-    energy the diagnostics sum (a central difference: the force is conservative), the two forces cancel to
-    round-off, and without a work of separation there is no force at all."""
+    energy `adhesion.interface_energy` sums (a central difference: the force is conservative), the two forces
+    cancel to round-off, and without a work of separation there is no force at all."""
     sim = dust_blocks(W_DUST)
     _, k = rates_now(sim)
     f_a = body_a_force(sim, k)
@@ -246,25 +246,6 @@ def test_the_surface_attraction_scales_with_w_and_its_bad_values_are_refused():
         dust_blocks(W_DUST, adhesion="bond")
 
 
-class _Recaptured:
-    """Stop once the bounce diagnostic's relative velocity, positive after the rebound, is back at <= 0 in contact
-    (jobs/studies/sticking_speed.py's rule)."""
-
-    every, collective, name = 32, True, "recaptured"
-
-    def start(self, sim, diagnostic=None):
-        self.diag = diagnostic
-
-    def __call__(self, sim):
-        start, end = self.diag.contact_times(sim)
-        vn = self.diag.series()["v_normal_m_s"]
-        return start is not None and end is None and len(vn) > 0 and vn.max() > 0.0 and vn[-1] <= 0.0
-
-    def __or__(self, other):
-        from mpisph.solver.stop import AnyOf
-        return AnyOf(self, other)
-
-
 def _slow_pair(tmp_path, radius: float, speed: float) -> dict:
     """Two equal phi 0.15 aggregates of the two-body scene (6 per radius, W = 5e-5 J/m^2, the surface attraction,
     no tensorial correction: docs/VALIDATION.md) head-on at `speed`; the bounce diagnostics and the stop rule
@@ -282,7 +263,7 @@ def _slow_pair(tmp_path, radius: float, speed: float) -> dict:
         s.set(f"bodies.{name}.spacing", dx)
         s.set(f"bodies.{name}.center", [0.0, 0.0, sign * (radius + 0.5 * dx)])
         s.set(f"bodies.{name}.velocity", [0.0, 0.0, -sign * 0.5 * speed])
-    res = mpisph.run(s, tmp_path / f"pair_{radius:g}", stop=_Recaptured() | stop.separated(hold=0.3), quiet=True)
+    res = mpisph.run(s, tmp_path / f"pair_{radius:g}", stop=stop.recaptured() | stop.separated(hold=0.3), quiet=True)
     return {**res.summary["diagnostics"], "stopped_by": res.summary["stopped_by"]}
 
 
