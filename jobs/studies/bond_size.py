@@ -60,6 +60,8 @@ def main(argv=None) -> None:
     ap.add_argument("--hold", type=float, default=12.0, help="t_end in Hertz contact times")
     ap.add_argument("--adhesion", choices=("bond", "potential"), default="bond",
                     help="the interface bond (with damage) or the surface attraction (docs/PHYSICS.md)")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="a scene setting on top (e.g. effects.tensorial_correction=false)")
     ap.add_argument("--out", default="runs/bond_size")
     args = ap.parse_args(argv)
     w = mpisph.world()
@@ -68,7 +70,7 @@ def main(argv=None) -> None:
         print(f"adhesion {args.adhesion}")
         print("radius_mm speed_m_s per_radius W_J_m2 e status max_rebound_m_s steps wall_s cpu_s_rank0")
     for radius in args.radius:
-        s = scene(radius, args.speed, args.per_radius, args.work, args.hold, args.adhesion)
+        s = scene(radius, args.speed, args.per_radius, args.work, args.hold, args.adhesion).apply(args.set)
         t0, c0 = time.perf_counter(), time.process_time()
         res = mpisph.run(s, f"{args.out}/{s.raw['scene']['name']}", stop=stop.separated(hold=0.3), overwrite=True,
                          quiet=True)
