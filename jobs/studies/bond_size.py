@@ -80,6 +80,14 @@ def main(argv=None) -> None:
             print(f"{radius * 1e3:g} {args.speed:g} {args.per_radius} {args.work:g} "
                   f"{'-' if e is None else f'{e:.4f}'} {d['restitution_status']} {d['max_rebound_velocity_m_s']:.4g} "
                   f"{res.summary['steps']} {time.perf_counter() - t0:.1f} {time.process_time() - c0:.1f}", flush=True)
+            led = res.summary.get("energy_ledger")  # with --set diagnostics.energy_ledger=true
+            if led is not None:
+                parts = ", ".join(f"{k[:-2]} {v:+.4f}" for k, v in led["residual_parts_fraction"].items())
+                print(f"  energy ledger (of the initial kinetic energy): residual {led['residual_fraction']:+.4f} "
+                      f"({parts}); kinetic {led['kinetic_J'] / led['initial_kinetic_J']:.4f}, dissipated: compaction "
+                      f"{led['dissipated_compaction_J'] / led['initial_kinetic_J']:.4f}, shear flow "
+                      f"{led['dissipated_shear_flow_J'] / led['initial_kinetic_J']:.4f}, viscous "
+                      f"{led['dissipated_viscous_J'] / led['initial_kinetic_J']:.4f}", flush=True)
 
 
 if __name__ == "__main__":

@@ -201,17 +201,20 @@ def run_scene(scene: dict | None, out_dir: str | Path, comm=None, max_steps: int
     sim = _simulation(scene, domain, particles, meta, state)
     _announce(sim, out, meta, notes, quiet)
     diag = _diagnostic(sim, diagnostics, state)
-    writer = _snapshot_writer(scene, out, domain, resumed=meta, diag=diag)
+    ledger = _ledger(sim, state)
+    writer = _snapshot_writer(scene, out, domain, resumed=meta, diag=diag, ledger=ledger)
     progress = Progress(sim, t_end, max_steps, quiet, scene["output"]["log_every"])
-    clock = _step(sim, t_end, max_steps, _observers(progress, diag, writer, observe, every), writer, out, stop, diag,
-                  progress)
+    clock = _step(sim, t_end, max_steps, _observers(progress, diag, writer, observe, every, ledger), writer, out, stop,
+                  diag, progress)
     progress.close()
     if writer is not None:
         writer(sim, force=True)
     summary = _summary(sim, clock, meta)
     if diag is not None:
         summary["diagnostics"] = diag.result(sim)
-    _publish(sim, out, summary, diag, quiet, clock)
+    if ledger is not None:
+        summary["energy_ledger"] = ledger.result(sim)
+    _publish(sim, out, summary, diag, quiet, clock, ledger)
     return Run(summary, sim, diag, out, clock["stopped_by"])
 
 
@@ -296,15 +299,29 @@ def _diagnostic(sim: Simulation, diagnostics, state):
     return diag
 
 
-def _observers(progress, diag, writer, observe, every: int):
-    """The per-step callback: progress, the diagnostic's sample, the snapshot schedule; the user's observer every
-    `every` steps of the run."""
+def _ledger(sim: Simulation, state):
+    """The energy ledger where the scene asks for it (`mpisph.diagnostics.energy_ledger`), with a resumed run's
+    history; else None."""
+    if not sim.scene["diagnostics"]["energy_ledger"]:
+        return None
+    from ..diagnostics.energy_ledger import EnergyLedger
+    ledger = EnergyLedger(sim)
+    if state is not None and state.get("energy_ledger") is not None:
+        ledger.restore(state["energy_ledger"])
+    return ledger
+
+
+def _observers(progress, diag, writer, observe, every: int, ledger=None):
+    """The per-step callback: progress, the diagnostic's sample (and the energy ledger's), the snapshot schedule;
+    the user's observer every `every` steps of the run."""
     counter = {"k": 0}
 
     def callback(s):
         progress(s)
         if diag is not None:
             diag.update(s)
+        if ledger is not None:
+            ledger.update(s)
         if writer is not None:
             writer(s)
         counter["k"] += 1
@@ -384,13 +401,16 @@ def _summary(sim: Simulation, clock: dict, meta) -> dict:
     }
 
 
-def _publish(sim: Simulation, out: Path, summary: dict, diag, quiet: bool, clock: dict) -> None:
-    """Rank 0 writes summary.json and the diagnostic's CSV and plots, and prints the closing lines."""
+def _publish(sim: Simulation, out: Path, summary: dict, diag, quiet: bool, clock: dict, ledger=None) -> None:
+    """Rank 0 writes summary.json and the diagnostic's CSV and plots (and energy.csv), and prints the closing
+    lines."""
     if not sim.domain.is_root:
         return
     (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
     if diag is not None and hasattr(diag, "write_outputs"):  # time series CSV and comparison PNGs, beside the data
         diag.write_outputs(sim, out, summary["diagnostics"])
+    if ledger is not None:
+        ledger.write_outputs(out)
     if not quiet:
         print(f"done: {sim.step} steps to t = {sim.t:.4e} s in {summary['wall_time_s']:.1f} s "
               f"({summary['particle_steps_per_s'] or 0:.3g} particle-steps/s); summary: {out / 'summary.json'}",
@@ -469,7 +489,7 @@ class OutputSchedule:
         self._last_step = step
 
 
-def _snapshot_writer(scene: dict, out: Path, domain, resumed: dict | None = None, diag=None):
+def _snapshot_writer(scene: dict, out: Path, domain, resumed: dict | None = None, diag=None, ledger=None):
     """A callable writing snapshots at the scene's output cadence, or None when output is off. Before each
     snapshot rank 0 publishes its run state (`snap_N.state.json`: step, time, the summed event counters and the
     diagnostics' history, collective), which a resume needs besides the particles."""
@@ -495,7 +515,8 @@ def _snapshot_writer(scene: dict, out: Path, domain, resumed: dict | None = None
                 "dt_next": sim.dt_next if sim.dt_next is not None else -1.0,
                 "solid_density_by_material": [float(r) for r in sim.pl.table[:, 1]]}
         run_state = {"step": sim.step, "time": sim.t, "counters": sim.counters(),
-                     "diagnostics": diag.state(sim) if diag is not None and hasattr(diag, "state") else None}
+                     "diagnostics": diag.state(sim) if diag is not None and hasattr(diag, "state") else None,
+                     "energy_ledger": ledger.state(sim) if ledger is not None else None}
         failed = None
         if domain.is_root:
             try:

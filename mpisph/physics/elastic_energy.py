@@ -16,6 +16,10 @@ exact integral, not p^2 / (2 K): the benchmark checks that the integrator conser
 exact integral of the EOS closes.) mu is the material's shear modulus as the stress rate uses it
 (`mpisph.physics.strength.shear_modulus`: the fixed `mu` of a dense solid, MU_RATIO K for Sirono dust); mu <= 0
 or K <= 0 stores nothing. A particle's elastic energy (J, in 2D J/m) is its volume m / rho times w.
+
+Murnaghan (seed eq. 14), p = (K0 / n) ((rho / rho0)^n - 1), is not linear in the density; its w_bulk is the same
+integral of its own branch, rho (K0 / n) [(rho^(n-1) - rho0^(n-1)) / ((n - 1) rho0^n) + 1 / rho - 1 / rho0]
+(`murnaghan_bulk_density`).
 """
 from __future__ import annotations
 
@@ -34,6 +38,13 @@ def bulk_density(p, K):
         return 0.0
     x = p / K
     return K * ((1.0 + x) * math.log1p(x) - x)
+
+
+@njit(cache=True)
+def murnaghan_bulk_density(rho, rho0, K0, n):
+    """rho int_{rho0}^{rho} p / rho'^2 drho' (J/m^3) of the Murnaghan branch p = (K0 / n) ((rho / rho0)^n - 1),
+    n != 1 (module docstring)."""
+    return rho * K0 / n * ((rho ** (n - 1.0) - rho0 ** (n - 1.0)) / ((n - 1.0) * rho0 ** n) + 1.0 / rho - 1.0 / rho0)
 
 
 @njit(cache=True)

@@ -83,10 +83,30 @@ def _body(scene: dict, key: str) -> dict:
     return scene["bodies"][names.index(name) if name else 0]
 
 
+def check_energy_ledger(scene: dict) -> None:
+    """The energy ledger (`mpisph.diagnostics.energy_ledger`) accounts for what its power meter sees: refuse the
+    scenes whose velocity changes outside the rates it meters."""
+    if not scene["diagnostics"]["energy_ledger"]:
+        return
+    if scene["numerics"]["integrator"] != "predictor_corrector":
+        raise ConfigError(f"diagnostics.energy_ledger = true: numerics.integrator = "
+                          f"{scene['numerics']['integrator']!r} is not accounted; allowed 'predictor_corrector' (the "
+                          "ledger integrates the power of the step's second evaluation)")
+    for k, w in enumerate(scene["walls"]):
+        if w["friction"] > 0:
+            raise ConfigError(f"diagnostics.energy_ledger = true: walls[{k}].friction = {w['friction']!r} changes "
+                              "velocities after the step, which the ledger does not meter; allowed 0")
+    for b in scene["bodies"]:
+        if scene["materials"][b["material"]]["rigid"]:
+            raise ConfigError(f"diagnostics.energy_ledger = true: bodies.{b['name']} is rigid (its motion is projected "
+                              "after the pair loop, which the ledger does not meter); allowed deformable bodies only")
+
+
 def check_diagnostics(scene: dict) -> None:
     """Diagnostics keys name existing bodies and are read by the kind; the projectile approaches its target."""
     d = scene["diagnostics"]
     kind = d["kind"]
+    check_energy_ledger(scene)
     if kind == "none":
         for key in ("projectile", "target"):
             if d[key]:

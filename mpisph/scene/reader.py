@@ -27,7 +27,7 @@ SCHEMA: dict[str, dict] = {
     "effects": {},  # derived from the effect registry (`schema()`)
     "output": {"dir": "", "every_time": 0.0, "every_steps": 0, "log_every": 100},
     "decomposition": {"method": "orb", "axis": "auto", "rebalance_threshold": 1.1, "weights": "neighbours"},
-    "diagnostics": {"kind": "none", "target": "", "projectile": ""},
+    "diagnostics": {"kind": "none", "target": "", "projectile": "", "energy_ledger": False},
 }
 BODY_SCHEMA = {"name": "", "shape": "", "material": "", "center": None, **shapes.KEYS, "spacing": 0.0,
                "lattice": "cubic", "velocity": None, "angular_velocity": 0.0, "boundary_bottom": 0.0,

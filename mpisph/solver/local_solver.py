@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import neighbours
+from . import neighbours, power_meter
 from ..materials import RIGID as _RIGID
 from .pair_loop import make_loops, state, work_arrays
 from ..fieldspec import is_shape, shape_of
@@ -46,6 +46,7 @@ class Derivatives:
     mu_max: np.ndarray  # largest |mu_ij| of approaching pairs with viscosity, m/s
     wall_an: np.ndarray | None = None  # (n, n_walls) push of each non-adhesive wall, m/s^2 (0: no contact)
     extra: dict = field(default_factory=dict)  # rates of the effects' integrated fields (Effect.rates), owned rows
+    power: np.ndarray | None = None  # with the ledger: (n, channels) the power meter's channels, W (power_meter)
     n_pairs: int = 0
     timings: dict = field(default_factory=dict)
 
@@ -68,6 +69,9 @@ class Evaluation:
         kinds = {name: stage_kind(kind) for name, kind in {**CORE_STAGE_ARRAYS, **pl.stage_arrays}.items()}
         for name, kind in kinds.items():  # a row no stage writes reads as NaN, never as stale memory
             arrays[name] = np.full(field_shape_of(kind, n_all, dim), np.nan)
+        if pl.options.ledger:  # the power meter's channels (`mpisph.solver.power_meter`), zeroed by each rates call
+            loops = make_loops(pl.options)
+            arrays["ledger_power"] = np.zeros((n_all, loops.n_sinks, len(loops.channels)))
         for name in dict(pl.options.at):
             if name not in arrays:
                 arrays[name] = p.arrays[name]
@@ -179,8 +183,14 @@ class PairStage:
         ev.mu_max = np.empty(n)
         ev.wall_an = np.empty((n, opts.n_walls))
         boundary = p.boundary if opts.boundary else np.zeros(0, dtype=np.int8)
+        if opts.ledger:
+            ev.arrays["ledger_power"][:] = 0.0
         solver.pair_loop(n, ev.st, boundary, ev.dxdt, ev.dvdt, ev.drho, ev.dS, ev.mu_max, ev.wall_an,
                          solver.counters, ev.work)
+        if opts.ledger:  # the power meter's row channels (`mpisph.solver.power_meter`)
+            a = ev.arrays
+            power_meter.finish(a["ledger_power"], n, p.m, p.v, ev.dvdt, a["vol"], a["pressure"], ev.drho, p.rho,
+                               ev.work[0][:, 0], a.get("Slim"), ev.wall_an if opts.n_walls else None)
 
 
 class RigidStage:
@@ -269,7 +279,9 @@ class LocalSolver:
         n = p.n_local
         return Derivatives(ev.dxdt, ev.dvdt, ev.drho, ev.dS if self.solid else None,
                            ev.arrays["c"][:n], ev.mu_max, ev.wall_an if self.opts.n_walls else None,
-                           {f: ev.arrays[a][:n] for f, a in self.pl.rates.items()}, n_pairs=int(self.nb[0][-1]))
+                           {f: ev.arrays[a][:n] for f, a in self.pl.rates.items()},
+                           power=ev.arrays["ledger_power"][:n, 0] if self.opts.ledger else None,
+                           n_pairs=int(self.nb[0][-1]))
 
     def _wall_rows(self, walls):
         """(wall_of, wall_tab) for the loops: empty unless a wall is non-adhesive or has a contact alpha."""

@@ -65,6 +65,7 @@ from numba import njit
 from ..effects import (IRHO, MAT, P, RHO, SEQ, TABLE, UP_IDX, UP_OFF, VOL, WALL_OF, WALL_TAB, Build, C, H, M, V, X,
                        by_name)
 from ..effects.compose import compose, stable, term
+from . import power_meter
 from .loop_compiler import NoAliasCompiler
 from ..physics.kernels import SUPPORT, dw_dr, dw_shape, norm, w, w_shape
 from ..physics.eos import p_wave_speed, pressure
@@ -91,6 +92,7 @@ class Options:
     sc: tuple = ()
     par: tuple = ()
     n_scratch: int = 0
+    ledger: bool = False  # meter the power of each momentum term (`mpisph.solver.power_meter`)
 
     def on(self, name: str) -> bool:
         return any(n == name for n, _ in self.effects)
@@ -143,6 +145,7 @@ class Loops:
     rates: object
     strain_rates: object
     n_sinks: int  # sinks per row of the work arrays (`work_arrays`)
+    channels: tuple = ()  # with the ledger: the names of the power meter's channels (`mpisph.solver.power_meter`)
 
 
 @functools.lru_cache(maxsize=None)
@@ -168,6 +171,17 @@ def make_loops(opts: Options) -> Loops:
         raise ValueError("two effects provide the interface pair term")
     INTER = bool(inters)
     INTER_TERM = inters[0] if inters else _no_interface_pair
+    PRESSURE = not any(e.absorbs_pressure for e, _ in effs)  # the core pressure force, unless an effect's has it
+    channels = ()
+    if opts.ledger:  # every momentum term metered on a channel of its own, chosen here: the loop is the same code
+        pairs = [(e.name, t) for e, t in ((e, e.pair(b)) for e, _ in effs) if t is not None]
+        channels = power_meter.channels(PRESSURE, [n for n, _ in pairs], [e.name for e, _ in effs
+                                                                           if e.interface_pair(b) is not None])
+        core = [("pressure", power_meter.core_pressure_term(b))] if PRESSURE else []
+        PAIR = compose("pair", [power_meter.metered_pair(t, channels.index(n), b) for n, t in core + pairs])
+        PRESSURE = False  # now a metered pair term
+        if INTER:
+            INTER_TERM = power_meter.metered_interface(INTER_TERM, len(channels) - 1, b)
     before = []
     for e, o in effs:
         f = e.before_pairs(b)
@@ -182,7 +196,6 @@ def make_loops(opts: Options) -> Loops:
     NS = NW + 1 if SINKS else 1
     BOUND = opts.boundary
     NEEDS_W = any(e.needs_w for e, _ in effs)  # W(r, h_ij) once per pair for every effect that reads it
-    PRESSURE = not any(e.absorbs_pressure for e, _ in effs)  # the core pressure force, unless an effect's has it
 
     NSC = max(opts.n_scratch, 1)
 
@@ -394,7 +407,7 @@ def make_loops(opts: Options) -> Loops:
             drho[i] = rho[i] * D[0]
             KFIN(i, st, sci, G[0], kout)
 
-    return Loops(prepare, tuple(before), rates, strain_rates, NS)
+    return Loops(prepare, tuple(before), rates, strain_rates, NS, channels)
 
 
 def work_arrays(opts: Options, n_rows: int) -> tuple:

@@ -93,6 +93,11 @@ def build(scene: dict) -> Pipeline:
         stages.append("rigid")
     if scene["walls"]:
         stages.append("walls")
+    ledger = bool(scene["diagnostics"]["energy_ledger"])
+    if ledger:  # the power meter's array (`mpisph.solver.power_meter`) and the deviator its shear channel reads
+        for name in ("ledger_power", "Slim"):
+            if name not in at and (name != "Slim" or "Slim" in stage_arrays):
+                at[name] = len(at)
     opts = Options(
         dim=dim,
         kernel=kernels.KERNELS[scene["numerics"]["kernel"]],
@@ -100,7 +105,7 @@ def build(scene: dict) -> Pipeline:
         n_walls=len(scene["walls"]) if (any(not w["adhesion"] or w["alpha"] > 0 for w in scene["walls"])
                                         or any(e.reads_walls for e, _ in enabled)) else 0,
         effects=tuple((e.name, o) for e, o in enabled),
-        at=tuple(at.items()), sc=tuple(sc.items()), par=tuple(par.items()), n_scratch=n_scratch,
+        at=tuple(at.items()), sc=tuple(sc.items()), par=tuple(par.items()), n_scratch=n_scratch, ledger=ledger,
     )
     for name in ghost_arrays:
         kind = CORE_STAGE_ARRAYS.get(name, stage_arrays.get(name))

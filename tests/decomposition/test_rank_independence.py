@@ -1,5 +1,6 @@
 """Parallel correctness as a physics fact: a run on 1, 2, 3, 4, 5 or 8 ranks gives the same numbers to the last bit
-(positions, velocities, densities, stresses, Sirono state) with slab and with ORB decomposition.
+(positions, velocities, densities, stresses, Sirono state; the energy ledger's entries where a case has it) with slab
+and with ORB decomposition.
 
 Every run of every scene happens in ONE mpiexec launch (run_scene_dump.py --plan): COMM_WORLD is split into
 sub-communicators of 1, 2, ... ranks that run side by side, oversubscribing the 2-core machine, which only costs
@@ -35,10 +36,12 @@ CASES = {
                    "bodies.lower.center=[0, 0, -0.27e-3]", "bodies.upper.velocity=[0, 0, -0.05]",
                    "bodies.lower.velocity=[0, 0, 0.05]", "contact.adhesion=potential",
                    "materials.dust.work_of_separation=5e-3", "contact.weld_pressure=inf", "output.every_time=0"]),
+    # ... with the energy ledger: its power meter in the loops, its exact sums (the ledger's entries compared too)
     "surface_wall3d": ("jobs/default.toml", 200,
                        ["bodies.aggregate.radius=0.25e-3", "bodies.aggregate.center=[0, 0, 0.27e-3]",
                         "bodies.aggregate.velocity=[0, 0, -0.05]", "contact.adhesion=potential",
-                        "materials.dust.work_of_separation=5e-3", "output.every_time=0"]),
+                        "materials.dust.work_of_separation=5e-3", "output.every_time=0",
+                        "diagnostics.energy_ledger=true"]),
     # the tensorial correction's consistent form: C from a stage before the pairs, on ghosts and mirrored on images
     "consistent_wall3d": ("jobs/default.toml", 200,
                           ["bodies.aggregate.radius=0.25e-3", "bodies.aggregate.center=[0, 0, 0.28e-3]",

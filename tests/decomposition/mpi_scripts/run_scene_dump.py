@@ -32,18 +32,31 @@ def dump(path: str, steps: int, out: str, sets: list[str], comm) -> None:
     dom = make_domain(sc, comm if comm.size > 1 else None)
     sim = Simulation(sc, dom)
     fewest = [sim.p.n_local]
+    ledger = None
+    if sc["diagnostics"]["energy_ledger"]:  # its entries are dumped too (exact sums: the same bits on any rank count)
+        from mpisph.diagnostics.energy_ledger import EnergyLedger
+        ledger = EnergyLedger(sim)
 
     def track(s):
         fewest[0] = min(fewest[0], s.p.n_local)
+        if ledger is not None:
+            ledger.update(s)
 
     sim.run(t_end=np.inf, max_steps=steps, callback=track)
+    extra = {}
+    if ledger is not None:
+        res = ledger.result(sim)
+        extra = {"ledger_work": np.array(list(res["work_by_channel_J"].values())),
+                 "ledger_entries": np.array([res[k] for k in ("kinetic_J", "elastic_J", "dissipated_compaction_J",
+                                                               "dissipated_shear_flow_J", "dissipated_viscous_J",
+                                                               "interface_J", "residual_J")])}
     fewest_all = comm.gather(fewest[0], root=0)
     g = sim.gather()
     tot = sim.totals()
     counts = json.dumps(sim.counters()["effects"])
     if dom.is_root:
         np.savez(out, t=sim.t, step=sim.step, momentum=tot["momentum"], kinetic=tot["kinetic_energy"], counts=counts,
-                 fewest_owned=np.array(fewest_all), **{k: g.arrays[k] for k in g.names})
+                 fewest_owned=np.array(fewest_all), **extra, **{k: g.arrays[k] for k in g.names})
 
 
 def rounds(sizes: list[int], world: int, cores: int) -> list[list[int]]:

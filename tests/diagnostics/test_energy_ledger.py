@@ -1,0 +1,157 @@
+"""The energy ledger (mpisph/diagnostics/energy_ledger.py, docs/PHYSICS.md "The energy ledger") closes where the
+discretisation conserves energy and says where it does not.
+
+Physical facts asserted:
+- The momentum form (sigma_i + sigma_j)/(rho_i rho_j) is the energy conjugate of the volume-form continuity and
+  velocity gradient (mpisph/solver/pair_loop.py): in an elastic collision the stress forces' work and the work
+  the material receives cancel pair by pair, so their sum (the stress mismatch) is round-off: each step's power
+  sums are exact and rounded once, ~1e-16 of the energy per step, < 1e-12 after 700 steps. The tensorial
+  correction's consistent form keeps this; the kinematic form, which corrects the gradient alone, does not (it
+  gained 9 % of the energy in tests/effects/test_tensorial_correction.py).
+- What is left of the residual is the time integration: (K - K0) - W_forces, second order in dt per step
+  (measured 1.1e-3 of the energy over this collision at courant 0.3; bound 5e-3).
+- Artificial viscosity only dissipates: its work is negative and the ledger still closes with it.
+- Free-slip wall images are pair-conjugate (the image system is the mirror image of the body), no-slip images
+  (v' = -v with the stress reflected) are not: they shear the first layer without a tangential force.
+- The ledger observes: the run's bits are those of the run without it.
+"""
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mpisph import jobs
+from mpisph.app.run import run_scene
+from mpisph.diagnostics.energy_ledger import EnergyLedger, state_columns
+from mpisph.errors import ConfigError
+from mpisph.physics import elastic_energy
+from mpisph.scene import reader as scene
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "solver"))  # solver_helpers, the collision scene
+from solver_helpers import make_sim  # noqa: E402
+
+ROUND_OFF = 1e-12  # of the initial energy, after 700 steps (module docstring)
+INTEGRATION = 5e-3  # of the initial energy: the predictor-corrector's second-order error over the collision
+
+
+def collision_ledger(steps=700, **sections) -> dict:
+    """The ledger of the oblique collision of two elastic discs of tests/solver/test_collision_conservation.py (2D,
+    predictor-corrector) after `steps` steps (through contact: they touch at ~100 and part at ~580)."""
+    import test_collision_conservation as collision
+
+    def with_ledger(dim, bodies, **kw):
+        return make_sim(dim, bodies, diagnostics={"energy_ledger": True}, **{**kw, **sections})
+    plain, collision.make_sim = collision.make_sim, with_ledger
+    try:
+        sim, _ = collision.colliding_pair(2, "predictor_corrector")
+    finally:
+        collision.make_sim = plain
+    ledger = EnergyLedger(sim)
+    while sim.step < steps:
+        sim.advance()
+        ledger.update(sim)
+    return ledger.result(sim)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("sections", [{}, {"effects": {"solid_stress": True, "tensorial_correction": True},
+                                           "tensorial_correction": {"form": "consistent"}}],
+                         ids=["plain", "consistent"])
+def test_elastic_collision_ledger_closes(sections):
+    r = collision_ledger(**sections)
+    parts = r["residual_parts_fraction"]
+    assert abs(parts["stress_mismatch_J"]) < ROUND_OFF
+    assert abs(parts["body_forces_J"]) < ROUND_OFF and parts["other_forces_J"] == 0.0
+    assert abs(r["residual_fraction"]) < INTEGRATION
+    assert r["residual_fraction"] == pytest.approx(parts["integration_J"], abs=ROUND_OFF)
+    # elastic: what the material received it stores (the dissipation entries are the integration error, either sign)
+    assert abs(r["dissipated_compaction_J"]) + abs(r["dissipated_shear_flow_J"]) < INTEGRATION * r["initial_kinetic_J"]
+    assert r["elastic_J"] > 0.1 * r["initial_kinetic_J"]  # mid-collision: much of it is elastic (measured 0.33)
+
+
+@pytest.mark.slow
+def test_viscous_dissipation_closes_the_ledger():
+    r = collision_ledger(effects={"solid_stress": True, "viscosity": "all"},
+                         materials={"el": {"eos": "linear", "rho0": 1000.0, "K0": 1e6, "mu": 5e5, "alpha": 1.0}})
+    assert r["work_by_channel_J"]["viscosity"] < 0
+    assert r["dissipated_viscous_J"] > 0.1 * r["initial_kinetic_J"]  # measured 0.80
+    assert abs(r["residual_parts_fraction"]["stress_mismatch_J"]) < ROUND_OFF
+    assert abs(r["residual_fraction"]) < INTEGRATION
+
+
+@pytest.mark.slow
+def test_kinematic_correction_work_is_the_stress_mismatch():
+    r = collision_ledger(effects={"solid_stress": True, "tensorial_correction": True})
+    parts = r["residual_parts_fraction"]
+    assert parts["stress_mismatch_J"] > 0.01  # measured 0.054: the correction's energy
+    assert abs(parts["integration_J"]) < INTEGRATION
+
+
+def default_scene(out, *sets) -> dict:
+    """The default scene at 4 particles per radius (251 particles) to 2 ms, through contact: summary.json."""
+    sc = scene.load(jobs.path("default"), ["bodies.aggregate.spacing=1.25e-4", "scene.t_end=2e-3",
+                                            "output.every_time=0", *sets])
+    run_scene(sc, out, quiet=True)
+    return json.loads((out / "summary.json").read_text())
+
+
+@pytest.mark.slow
+def test_ledger_leaves_the_run_as_it_is_and_finds_the_no_slip_images(tmp_path):
+    plain = default_scene(tmp_path / "plain")
+    noslip = default_scene(tmp_path / "noslip", "diagnostics.energy_ledger=true")
+    slip = default_scene(tmp_path / "slip", "diagnostics.energy_ledger=true", "walls.0.slip=true",
+                         "effects.tensorial_correction=false")
+    assert "energy_ledger" not in plain
+    assert noslip["diagnostics"]["normal_velocity_ratio_end"] == plain["diagnostics"]["normal_velocity_ratio_end"]
+    assert noslip["diagnostics"]["max_filling_factor"] == plain["diagnostics"]["max_filling_factor"]
+    assert (tmp_path / "noslip" / "energy.csv").exists()
+    led, free = noslip["energy_ledger"], slip["energy_ledger"]
+    assert led["dissipated_viscous_J"] > 0 and led["dissipated_compaction_J"] > 0  # the contact alpha, Sirono flow
+    # free slip (and no correction): the images are pair-conjugate, the ledger closes to the integration error
+    assert abs(free["residual_parts_fraction"]["stress_mismatch_J"]) < 1e-3
+    assert abs(free["residual_fraction"]) < INTEGRATION
+    # no slip (the seed scenes' target): the images shear the first layer without a tangential force
+    assert led["residual_parts_fraction"]["stress_mismatch_J"] > 0.02
+
+
+def test_murnaghan_bulk_density_is_the_integral_of_its_branch():
+    rho0, K0, n = 2540.0, 3.9e10, 4.0  # glass (the seed's Murnaghan target)
+    w = lambda rho: elastic_energy.murnaghan_bulk_density(rho, rho0, K0, n)  # noqa: E731
+    for rho in (0.97 * rho0, rho0, 1.02 * rho0):
+        d = 1e-6 * rho0
+        dudrho = (w(rho + d) / (rho + d) - w(rho - d) / (rho - d)) / (2 * d)  # d(w/rho)/drho = p/rho^2
+        p = K0 / n * ((rho / rho0) ** n - 1.0)
+        assert dudrho == pytest.approx(p / rho ** 2, rel=1e-5, abs=1e-6 * K0 / rho0 ** 2)
+    assert w(rho0) == 0.0
+
+
+def test_state_columns_of_a_linear_solid():
+    from mpisph.materials import material_table, resolve_material
+    table = material_table([resolve_material("el", {"eos": "linear", "rho0": 1000.0, "K0": 1e6, "mu": 5e5})])
+    S = np.zeros((1, 2, 2))
+    S[0, 0, 1] = S[0, 1, 0] = 1e3
+    cols = state_columns(np.array([2.0]), np.array([[3.0, 4.0]]), np.array([[0.0, 5.0]]), np.array([1010.0]),
+                         np.zeros(1, dtype=np.int64), table, np.zeros(0), np.zeros(0), S, np.array([0.0, -9.81]))
+    vol = 2.0 / 1010.0
+    assert cols[0, 0] == 25.0  # m v^2 / 2
+    assert cols[0, 1] == pytest.approx(vol * elastic_energy.bulk_density(1e6 * 0.01, 1e6), rel=1e-14)
+    assert cols[0, 2] == pytest.approx(vol * 2e6 / (4 * 5e5), rel=1e-14)  # S:S / (4 mu)
+    assert cols[0, 3] == pytest.approx(2.0 * 9.81 * 5.0, rel=1e-14)  # -m g . x
+
+
+@pytest.mark.parametrize("sets, words", [
+    (["numerics.integrator=leapfrog"], "numerics.integrator = 'leapfrog'"),
+    (["walls.0.friction=0.3", "effects.contact=false"], "walls[0].friction = 0.3"),
+])
+def test_ledger_refuses_what_it_does_not_meter(sets, words):
+    with pytest.raises(ConfigError) as e:
+        scene.load(jobs.path("default"), ["diagnostics.energy_ledger=true", *sets])
+    msg = str(e.value)
+    assert "\n" not in msg and "diagnostics.energy_ledger" in msg and words in msg and "allowed" in msg
+
+
+def test_ledger_refuses_rigid_bodies():
+    with pytest.raises(ConfigError, match=r"diagnostics.energy_ledger = true: bodies.bead is rigid.*allowed"):
+        scene.load(jobs.path("bead_drop_2d"), ["diagnostics.energy_ledger=true", "materials.glass.rigid=true"])
