@@ -17,7 +17,7 @@ The ledger's entries then are
 - dissipated in shear flow D_shear = W_shear - (E_shear - E_shear(0)) (von Mises);
 - dissipated by artificial viscosity D_visc = -W_viscosity;
 - interface energy U = -W_interface (the surface attraction is conservative: its force is the gradient of U;
-  U is counted from 0 at the start, where the bodies are apart);
+  U is counted from its value at the start, 0 where the bodies start apart);
 - residual R = K + E_el + E_grav + U + D_bulk + D_shear + D_visc - (K + E_el + E_grav)(0), which a closed ledger
   keeps near 0. Since E_el drops out of R, R does not depend on the elastic energy's definition; it is the sum of
   four parts, each reported:
@@ -138,7 +138,8 @@ class EnergyLedger(Resumable):
         inter = sum((v for c, v in w.items() if c.endswith(".interface")), 0.0)
         stress = sum((w.get(c, 0.0) for c in STRESS), 0.0)
         pairs = [c for c in self.channels if c not in ("forces", "bulk", "shear")]
-        other = sum(w[c] for c in pairs if c not in STRESS and c != "viscosity" and not c.endswith(".interface"))
+        other = sum((w[c] for c in pairs if c not in STRESS and c != "viscosity" and not c.endswith(".interface")),
+                    0.0)
         parts = {
             "integration_J": (k - k0) - w["forces"],
             "stress_mismatch_J": stress + w["bulk"] + w["shear"],

@@ -155,3 +155,17 @@ def test_ledger_refuses_what_it_does_not_meter(sets, words):
 def test_ledger_refuses_rigid_bodies():
     with pytest.raises(ConfigError, match=r"diagnostics.energy_ledger = true: bodies.bead is rigid.*allowed"):
         scene.load(jobs.path("bead_drop_2d"), ["diagnostics.energy_ledger=true", "materials.glass.rigid=true"])
+
+
+@pytest.mark.slow
+def test_resumed_run_keeps_the_whole_ledger(tmp_path):
+    sets = ["bodies.aggregate.spacing=1.25e-4", "scene.t_end=1.5e-3", "output.every_time=2e-4",
+            "diagnostics.energy_ledger=true"]
+    straight, cut = tmp_path / "straight", tmp_path / "cut"
+    run_scene(scene.load(jobs.path("default"), sets), straight, quiet=True)
+    run_scene(scene.load(jobs.path("default"), sets), cut, quiet=True, max_steps=300)
+    run_scene(None, cut, quiet=True, resume=cut)
+    a, b = (json.loads((d / "summary.json").read_text()) for d in (straight, cut))
+    assert b["resumed_from"] is not None and a["steps"] == b["steps"]
+    assert a["energy_ledger"] == b["energy_ledger"]  # JSON floats: the same bits
+    assert (straight / "energy.csv").read_bytes() == (cut / "energy.csv").read_bytes()  # the history from t = 0
