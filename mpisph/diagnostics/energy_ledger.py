@@ -193,7 +193,33 @@ class EnergyLedger(Resumable):
         return {k: np.asarray(v) for k, v in cols.items()}
 
     def write_outputs(self, out) -> None:
-        """energy.csv beside summary.json (rank 0)."""
+        """energy.csv beside summary.json, and energy.png: the entries stacked over time as fractions of the
+        initial kinetic plus elastic energy, with the residual apart (rank 0)."""
         from ..csv_table import write_csv
-        write_csv(out / "energy.csv", self.series(),
+        cols = self.series()
+        write_csv(out / "energy.csv", cols,
                   comments=("energy ledger (J; J/m in 2D) after each step: docs/PHYSICS.md, 'The energy ledger'",))
+        if cols and self.scale() > 0:
+            plot(cols, self.scale(), out / "energy.png")
+
+
+#: the stacked entries of energy.png (energy.csv's columns) and their labels
+PLOTTED = (("kinetic_J", "kinetic"), ("elastic_J", "elastic"), ("interface_J", "interface"),
+           ("dissipated_compaction_J", "dissipated: compaction, tensile flow"),
+           ("dissipated_shear_flow_J", "dissipated: shear flow"), ("dissipated_viscous_J", "dissipated: viscosity"))
+
+
+def plot(cols: dict, scale: float, png) -> None:
+    """The ledger's entries over time, stacked, as fractions of `scale` (J); the residual as a line."""
+    from ..plotting import pyplot
+    plt = pyplot()
+    t = cols["t_s"] * 1e3
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ax.stackplot(t, *[cols[k] / scale for k, _ in PLOTTED], labels=[lab for _, lab in PLOTTED], alpha=0.8)
+    ax.plot(t, cols["residual_J"] / scale, "k--", label="residual (of which: stress mismatch, integration, ...)")
+    ax.set_xlabel("t (ms)")
+    ax.set_ylabel("energy / initial kinetic + elastic")
+    ax.legend(fontsize=7, loc="upper right")
+    fig.tight_layout()
+    fig.savefig(png, dpi=100)
+    plt.close(fig)

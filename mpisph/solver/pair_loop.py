@@ -52,6 +52,11 @@ Pair gate (an effect's `pair_gate`, the contact between bodies, `mpisph.effects.
 the support it says whether the pair counts in full (2), with its continuity and velocity-gradient terms only
 (1), or not at all (0), in `rates` and in `strain_rates` alike. With a gate the walls' sinks above are off: the
 gate decides for the mirror rows too, pair by pair.
+
+Power meter (`Options.ledger`, the energy ledger's `[diagnostics] energy_ledger`): each momentum term (the core
+pressure as a pair term of its own, each effect's pair term, the interface term) is wrapped when the loop is
+composed so that its power on both rows goes to a channel of `ledger_power` (`mpisph.solver.power_meter`); the
+loop's own code does not change, and neither do the run's bits.
 """
 from __future__ import annotations
 

@@ -106,7 +106,7 @@ def test_ledger_leaves_the_run_as_it_is_and_finds_the_no_slip_images(tmp_path):
     assert "energy_ledger" not in plain
     assert noslip["diagnostics"]["normal_velocity_ratio_end"] == plain["diagnostics"]["normal_velocity_ratio_end"]
     assert noslip["diagnostics"]["max_filling_factor"] == plain["diagnostics"]["max_filling_factor"]
-    assert (tmp_path / "noslip" / "energy.csv").exists()
+    assert (tmp_path / "noslip" / "energy.csv").exists() and (tmp_path / "noslip" / "energy.png").exists()
     led, free = noslip["energy_ledger"], slip["energy_ledger"]
     assert led["dissipated_viscous_J"] > 0 and led["dissipated_compaction_J"] > 0  # the contact alpha, Sirono flow
     # free slip (and no correction): the images are pair-conjugate, the ledger closes to the integration error
