@@ -6,8 +6,12 @@ State energies, summed over the particles after each step (J; J/m in 2D):
 - elastic E_el = sum V w(p, K, S, mu), the energy the elastic branch gives back on unloading
   (`mpisph.physics.elastic_energy`; its bulk part E_bulk and shear part E_shear apart);
 - gravity E_grav = -sum m g . x (with effects.gravity).
-Work, integrated over the steps from the power meter of the pair loop (`mpisph.solver.power_meter`; dt times
-the power of the step's second evaluation, the one the predictor-corrector step advances with):
+Work, integrated over the steps from the power meter of the pair loop (`mpisph.solver.power_meter`): dt times
+the power of the step's second evaluation, the one the predictor-corrector step advances with; with the leapfrog,
+dt times the power at the step's mean velocity (v_n + v_(n+1))/2 (the forces of its one evaluation, the work on
+the material the mean of that evaluation's (v_n) and the strain pass's (v_(n+1))), which makes the kinetic
+energy's change the forces' work exactly, so that its time-integration error shows in the dissipation entries
+(what the material received against its elastic energy) instead:
 - W_bulk, W_shear: the work done on the material by the pressure and by the deviatoric stress;
 - the work of each momentum term: pressure, solid_stress, viscosity, the interface term, ...;
 - W_forces: the work of all accelerations.
@@ -30,7 +34,8 @@ The ledger's entries then are
     potential: ~0).
 The fractions divide by the initial kinetic plus elastic energy. All sums are exact and rounded once per step
 (`Domain.exact_totals`): the same bits on any rank count. Not metered (the scene checks refuse them): wall
-friction and rigid bodies, which change velocities after the rates, and the leapfrog integrator.
+friction and rigid bodies, which change velocities after the rates. The leapfrog's first half step of rho and S
+(its staggered start, before any contact in a collision scene) is not counted.
 """
 from __future__ import annotations
 
@@ -109,11 +114,29 @@ class EnergyLedger(Resumable):
         return sim.domain.exact_partial(self._state(sim))
 
     def update(self, sim):
-        power = sim.last_rates.power
+        power = self._power(sim)
         cols = np.concatenate([self._state(sim), power], axis=1)
         self._pending.append((sim.t, sim.dt, sim.domain.exact_partial(cols)))
         if len(self._pending) >= FLUSH_STEPS:
             self._flush(sim)
+
+    def _power(self, sim) -> np.ndarray:
+        """The step's power per row and channel (W): the predictor-corrector's second evaluation as the meter
+        took it; for the leapfrog, at the step's mean velocity v = (v_n + v_(n+1))/2 (module docstring)."""
+        k = sim.last_rates
+        if sim.scene["numerics"]["integrator"] != "leapfrog":
+            return k.power
+        p, dt = sim.p, sim.dt
+        n = p.n_local
+        m = p.m[:n]
+        vbar = p.v[:n] - 0.5 * dt * k.dvdt  # v_(n+1) - dt/2 a = (v_n + v_(n+1))/2
+        power = np.empty_like(k.power)
+        power[:, 3:] = m[:, None] * np.einsum("ica,ia->ic", k.channel_acc[:, 3:], vbar)
+        power[:, 0] = m * np.einsum("ia,ia->i", k.dvdt, vbar)
+        bulk, shear = sim.solver.last.strain_material  # with v_(n+1); the evaluation's with v_n
+        power[:, 1] = 0.5 * (k.power[:, 1] + bulk)
+        power[:, 2] = 0.5 * (k.power[:, 2] + shear)
+        return power
 
     def before_state(self, sim) -> None:
         self._flush(sim)

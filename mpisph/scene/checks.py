@@ -88,10 +88,6 @@ def check_energy_ledger(scene: dict) -> None:
     scenes whose velocity changes outside the rates it meters."""
     if not scene["diagnostics"]["energy_ledger"]:
         return
-    if scene["numerics"]["integrator"] != "predictor_corrector":
-        raise ConfigError(f"diagnostics.energy_ledger = true: numerics.integrator = "
-                          f"{scene['numerics']['integrator']!r} is not accounted; allowed 'predictor_corrector' (the "
-                          "ledger integrates the power of the step's second evaluation)")
     for k, w in enumerate(scene["walls"]):
         if w["friction"] > 0:
             raise ConfigError(f"diagnostics.energy_ledger = true: walls[{k}].friction = {w['friction']!r} changes "

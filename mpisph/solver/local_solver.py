@@ -47,6 +47,7 @@ class Derivatives:
     wall_an: np.ndarray | None = None  # (n, n_walls) push of each non-adhesive wall, m/s^2 (0: no contact)
     extra: dict = field(default_factory=dict)  # rates of the effects' integrated fields (Effect.rates), owned rows
     power: np.ndarray | None = None  # with the ledger: (n, channels) the power meter's channels, W (power_meter)
+    channel_acc: np.ndarray | None = None  # with the ledger: (n, channels, d) the pair channels' accelerations, m/s^2
     n_pairs: int = 0
     timings: dict = field(default_factory=dict)
 
@@ -71,7 +72,7 @@ class Evaluation:
             arrays[name] = np.full(field_shape_of(kind, n_all, dim), np.nan)
         if pl.options.ledger:  # the power meter's channels (`mpisph.solver.power_meter`), zeroed by each rates call
             loops = make_loops(pl.options)
-            arrays["ledger_power"] = np.zeros((n_all, loops.n_sinks, len(loops.channels)))
+            arrays["ledger_acc"] = np.zeros((n_all, loops.n_sinks, len(loops.channels), dim))
         for name in dict(pl.options.at):
             if name not in arrays:
                 arrays[name] = p.arrays[name]
@@ -184,13 +185,14 @@ class PairStage:
         ev.wall_an = np.empty((n, opts.n_walls))
         boundary = p.boundary if opts.boundary else np.zeros(0, dtype=np.int8)
         if opts.ledger:
-            ev.arrays["ledger_power"][:] = 0.0
+            ev.arrays["ledger_acc"][:] = 0.0
         solver.pair_loop(n, ev.st, boundary, ev.dxdt, ev.dvdt, ev.drho, ev.dS, ev.mu_max, ev.wall_an,
                          solver.counters, ev.work)
         if opts.ledger:  # the power meter's row channels (`mpisph.solver.power_meter`)
             a = ev.arrays
-            power_meter.finish(a["ledger_power"], n, p.m, p.v, ev.dvdt, a["vol"], a["pressure"], ev.drho, p.rho,
-                               ev.work[0][:, 0], a.get("Slim"), ev.wall_an if opts.n_walls else None)
+            ev.power, ev.channel_acc = power_meter.finish(
+                a["ledger_acc"], n, p.m, p.v, ev.dvdt, a["vol"], a["pressure"], ev.drho, p.rho, ev.work[0][:, 0],
+                a.get("Slim"), ev.wall_an if opts.n_walls else None)
 
 
 class RigidStage:
@@ -280,7 +282,8 @@ class LocalSolver:
         return Derivatives(ev.dxdt, ev.dvdt, ev.drho, ev.dS if self.solid else None,
                            ev.arrays["c"][:n], ev.mu_max, ev.wall_an if self.opts.n_walls else None,
                            {f: ev.arrays[a][:n] for f, a in self.pl.rates.items()},
-                           power=ev.arrays["ledger_power"][:n, 0] if self.opts.ledger else None,
+                           power=ev.power if self.opts.ledger else None,
+                           channel_acc=ev.channel_acc if self.opts.ledger else None,
                            n_pairs=int(self.nb[0][-1]))
 
     def _wall_rows(self, walls):
@@ -302,6 +305,10 @@ class LocalSolver:
         self.strain_loop(n, ev.st, ev.wall_an, drho, dS, self.counters, ev.work)
         if self.pl.rigid_bodies:
             self._freeze_rigid(p, drho, dS)
+        if self.opts.ledger:  # the work rates on the material with these velocities (`mpisph.solver.power_meter`)
+            a = ev.arrays
+            ev.strain_material = power_meter.material(n, a["vol"], a["pressure"], drho, p.rho, ev.work[0][:, 0],
+                                                      a.get("Slim"))
         return drho, dS if self.solid else None
 
     def _freeze_rigid(self, p, drho, dS) -> None:

@@ -55,7 +55,8 @@ gate decides for the mirror rows too, pair by pair.
 
 Power meter (`Options.ledger`, the energy ledger's `[diagnostics] energy_ledger`): each momentum term (the core
 pressure as a pair term of its own, each effect's pair term, the interface term) is wrapped when the loop is
-composed so that its power on both rows goes to a channel of `ledger_power` (`mpisph.solver.power_meter`); the
+composed so that what it adds to both rows' accelerations also goes to a channel of `ledger_acc`
+(`mpisph.solver.power_meter`); the
 loop's own code does not change, and neither do the run's bits.
 """
 from __future__ import annotations

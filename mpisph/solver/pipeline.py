@@ -95,7 +95,7 @@ def build(scene: dict) -> Pipeline:
         stages.append("walls")
     ledger = bool(scene["diagnostics"]["energy_ledger"])
     if ledger:  # the power meter's array (`mpisph.solver.power_meter`) and the deviator its shear channel reads
-        for name in ("ledger_power", "Slim"):
+        for name in ("ledger_acc", "Slim"):
             if name not in at and (name != "Slim" or "Slim" in stage_arrays):
                 at[name] = len(at)
     opts = Options(

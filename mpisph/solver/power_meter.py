@@ -1,7 +1,7 @@
 """The pair loop's power meter: what the energy ledger (`mpisph.diagnostics.energy_ledger`) integrates, compiled
 into the loops only when a scene asks for the ledger (`[diagnostics] energy_ledger = true`; `Options.ledger`).
 
-Per owned row i of an evaluation, into the array `ledger_power` (rows, sinks, channels), in W (W/m in 2D):
+Per owned row i of an evaluation, in W (W/m in 2D):
 - channel "forces": the power of everything that accelerates it, m_i a_i . v_i (a_i the row's dv/dt as the
   integrator takes it: pair terms, wall images, finishing terms such as gravity);
 - "bulk": the work rate of the pressure on its material, V_i p_i (d rho_i/dt) / rho_i (J/s; V = m/rho, p
@@ -9,8 +9,11 @@ Per owned row i of an evaluation, into the array `ledger_power` (rows, sinks, ch
 - "shear": the work rate of the deviatoric stress, V_i S_i : G_i (G_i = dv/dx, the velocity gradient the stress
   rate takes, corrections applied; S the stage deviator the momentum terms read);
 - one channel per momentum pair term: "pressure" (the core's, where no effect absorbs it), each effect's
-  `pair` term by the effect's name, and the interface term (`<effect>.interface`). A pair term's power on row i
-  is m_i (change of i's acceleration sum) . v_i, measured around the term, and likewise on its partner j.
+  `pair` term by the effect's name, and the interface term (`<effect>.interface`). What a term adds to row i's
+  acceleration sum is added to that channel's acceleration a_c,i (the array `ledger_acc`, rows x sinks x channels
+  x d: minus the sum before the term, plus the sum after it), and likewise on its partner j; its power is
+  m_i a_c,i . v_i with the velocities of the evaluation (the predictor-corrector's), or with others (the
+  leapfrog's, `mpisph.diagnostics.energy_ledger`).
 A pair's terms act on both its rows with opposite signs, so a channel's total over the rows is the pair forces'
 power m_i F_ij . (v_i - v_j). For the stress channels this is minus the work rate on the material: the momentum
 form (sigma_i + sigma_j)/(rho_i rho_j) is the energy conjugate of the volume-form continuity and velocity gradient
@@ -30,7 +33,7 @@ from ..effects.compose import _ident, stable, term
 
 
 def channels(core_pressure: bool, pair_effects: list, interface_effects: list) -> tuple:
-    """The channel names, in the order of the `ledger_power` columns (module docstring)."""
+    """The channel names, in the order of the power columns and of `ledger_acc` (module docstring)."""
     out = ["forces", "bulk", "shear"]
     if core_pressure:
         out.append("pressure")
@@ -39,42 +42,22 @@ def channels(core_pressure: bool, pair_effects: list, interface_effects: list) -
     return tuple(out)
 
 
-@njit(inline="always")
-def dots(Ai, sk, Aj, v, i, j, dim):
-    """(Ai[sk] . v_i, Aj . v_j): the two rows' acceleration sums against their velocities (m^2/s^3)."""
-    pi = 0.0
-    pj = 0.0
-    for a in range(dim):
-        pi += Ai[sk, a] * v[i, a]
-        pj += Aj[a] * v[j, a]
-    return pi, pj
-
-
-@njit(inline="always")
-def add(pw, Ai, sk, Aj, v, m, i, j, ch, p0i, p0j, dim):
-    """Add to channel `ch` of rows i (sink sk) and j (sink 0) the power of what a term added to their sums since
-    `dots` gave (p0i, p0j): m (A_after - A_before) . v (W)."""
-    p1i, p1j = dots(Ai, sk, Aj, v, i, j, dim)
-    pw[i, sk, ch] += m[i] * (p1i - p0i)
-    pw[j, 0, ch] += m[j] * (p1j - p0j)
-
-
-stable(dots, "power_meter.dots")
-stable(add, "power_meter.add")
-
-
 def metered_pair(f, ch: int, b):
-    """The pair term `f` with its power metered on channel `ch` (module docstring)."""
-    DIM, LP = b.dim, b.at["ledger_power"]
+    """The pair term `f` with what it adds to both rows' accelerations also added to channel `ch` of
+    `ledger_acc` (module docstring): minus the sums before the term, plus the sums after it."""
+    DIM, LA = b.dim, b.at["ledger_acc"]
 
     @term
     def h(i, j, sk, r, r2, hij, wr, inv_rr, dx, dv, gw, st, sci, sc, accsi, accs):
-        v, m = st[V], st[M]
-        aj = accs[j, 0]
-        p0i, p0j = dots(accsi, sk, aj, v, i, j, DIM)
+        la = st[LA]
+        for a in range(DIM):
+            la[i, sk, ch, a] -= accsi[sk, a]
+            la[j, 0, ch, a] -= accs[j, 0, a]
         f(i, j, sk, r, r2, hij, wr, inv_rr, dx, dv, gw, st, sci, sc, accsi, accs)
-        add(st[LP], accsi, sk, aj, v, m, i, j, ch, p0i, p0j, DIM)
-    return stable(h, f"power_meter.pair:{ch}:d{DIM}:lp{LP}({_ident(f)})")
+        for a in range(DIM):
+            la[i, sk, ch, a] += accsi[sk, a]
+            la[j, 0, ch, a] += accs[j, 0, a]
+    return stable(h, f"power_meter.pair:{ch}:d{DIM}:la{LA}({_ident(f)})")
 
 
 def core_pressure_term(b):
@@ -94,29 +77,42 @@ def core_pressure_term(b):
 
 
 def metered_interface(f, ch: int, b):
-    """The interface pair term `f` (its sink is 0) with its power metered on channel `ch`."""
-    DIM, LP = b.dim, b.at["ledger_power"]
+    """The interface pair term `f` (its sink is 0), metered on channel `ch` as `metered_pair` meters a pair term."""
+    DIM, LA = b.dim, b.at["ledger_acc"]
 
     @term
     def h(i, j, r, hij, dx, st, accsi, accs):
-        v, m = st[V], st[M]
-        aj = accs[j, 0]
-        p0i, p0j = dots(accsi, 0, aj, v, i, j, DIM)
+        la = st[LA]
+        for a in range(DIM):
+            la[i, 0, ch, a] -= accsi[0, a]
+            la[j, 0, ch, a] -= accs[j, 0, a]
         f(i, j, r, hij, dx, st, accsi, accs)
-        add(st[LP], accsi, 0, aj, v, m, i, j, ch, p0i, p0j, DIM)
-    return stable(h, f"power_meter.interface:{ch}:d{DIM}:lp{LP}({_ident(f)})")
+        for a in range(DIM):
+            la[i, 0, ch, a] += accsi[0, a]
+            la[j, 0, ch, a] += accs[j, 0, a]
+    return stable(h, f"power_meter.interface:{ch}:d{DIM}:la{LA}({_ident(f)})")
 
 
-def finish(pw, n, m, v, dvdt, vol, p, drho, rho, G, Slim, wall_an):
-    """After the pair loop, on the owned rows 0..n-1 of `pw` (rows, sinks, channels): the sinks of the walls in
-    contact (wall_an > 0) joined to sink 0 as the loop joins their sums, then the channels "forces" m a . v,
-    "bulk" V p (d rho/dt)/rho and "shear" V S : G (G the rows' corrected velocity gradients, sink 0 of the loop's
-    sums; Slim None without solid stress). numpy row by row: the same bits on any decomposition."""
-    if wall_an is not None and pw.shape[1] > 1:
+def finish(la, n, m, v, dvdt, vol, p, drho, rho, G, Slim, wall_an):
+    """After the pair loop, on the owned rows 0..n-1 of `la` (rows, sinks, channels, d): the sinks of the walls in
+    contact (wall_an > 0) joined to sink 0 as the loop joins their sums. Returns (power, acc): acc the channels'
+    accelerations (n, channels, d; m/s^2), power (n, channels; W) their power m a_c . v with the rows' velocities
+    v, and the channels "forces" m a . v, "bulk" and "shear" (`material`). numpy row by row: the same bits on any
+    decomposition."""
+    if wall_an is not None and la.shape[1] > 1:
         for k in range(wall_an.shape[1]):
             on = wall_an[:n, k] > 0.0
-            pw[:n, 0][on] += pw[:n, 1 + k][on]
-    own = pw[:n, 0]
-    own[:, 0] = m[:n] * np.einsum("ia,ia->i", dvdt, v[:n])
-    own[:, 1] = vol[:n] * p[:n] * (drho / rho[:n])
-    own[:, 2] = vol[:n] * np.einsum("iab,iab->i", Slim[:n], G[:n]) if Slim is not None else 0.0
+            la[:n, 0][on] += la[:n, 1 + k][on]
+    acc = la[:n, 0]
+    power = m[:n, None] * np.einsum("ica,ia->ic", acc, v[:n])
+    power[:, 0] = m[:n] * np.einsum("ia,ia->i", dvdt, v[:n])
+    power[:, 1], power[:, 2] = material(n, vol, p, drho, rho, G, Slim)
+    return power, acc
+
+
+def material(n, vol, p, drho, rho, G, Slim):
+    """The work rates on the material of rows 0..n-1 (W): bulk V p (d rho/dt)/rho and shear V S : G (G the rows'
+    corrected velocity gradients, sink 0 of the loop's sums; Slim None without solid stress: 0)."""
+    bulk = vol[:n] * p[:n] * (drho[:n] / rho[:n])
+    shear = vol[:n] * np.einsum("iab,iab->i", Slim[:n], G[:n]) if Slim is not None else np.zeros(n)
+    return bulk, shear

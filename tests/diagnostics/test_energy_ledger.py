@@ -36,16 +36,16 @@ ROUND_OFF = 1e-12  # of the initial energy, after 700 steps (module docstring)
 INTEGRATION = 5e-3  # of the initial energy: the predictor-corrector's second-order error over the collision
 
 
-def collision_ledger(steps=700, **sections) -> dict:
-    """The ledger of the oblique collision of two elastic discs of tests/solver/test_collision_conservation.py (2D,
-    predictor-corrector) after `steps` steps (through contact: they touch at ~100 and part at ~580)."""
+def collision_ledger(steps=700, integrator="predictor_corrector", **sections) -> dict:
+    """The ledger of the oblique collision of two elastic discs of tests/solver/test_collision_conservation.py (2D)
+    after `steps` steps (through contact: they touch at ~100 and part at ~580)."""
     import test_collision_conservation as collision
 
     def with_ledger(dim, bodies, **kw):
         return make_sim(dim, bodies, diagnostics={"energy_ledger": True}, **{**kw, **sections})
     plain, collision.make_sim = collision.make_sim, with_ledger
     try:
-        sim, _ = collision.colliding_pair(2, "predictor_corrector")
+        sim, _ = collision.colliding_pair(2, integrator)
     finally:
         collision.make_sim = plain
     ledger = EnergyLedger(sim)
@@ -60,7 +60,7 @@ def collision_ledger(steps=700, **sections) -> dict:
                                            "tensorial_correction": {"form": "consistent"}}],
                          ids=["plain", "consistent"])
 def test_elastic_collision_ledger_closes(sections):
-    r = collision_ledger(**sections)
+    r = collision_ledger(**sections)  # the predictor-corrector
     parts = r["residual_parts_fraction"]
     assert abs(parts["stress_mismatch_J"]) < ROUND_OFF
     assert abs(parts["body_forces_J"]) < ROUND_OFF and parts["other_forces_J"] == 0.0
@@ -69,6 +69,19 @@ def test_elastic_collision_ledger_closes(sections):
     # elastic: what the material received it stores (the dissipation entries are the integration error, either sign)
     assert abs(r["dissipated_compaction_J"]) + abs(r["dissipated_shear_flow_J"]) < INTEGRATION * r["initial_kinetic_J"]
     assert r["elastic_J"] > 0.1 * r["initial_kinetic_J"]  # mid-collision: much of it is elastic (measured 0.33)
+
+
+@pytest.mark.slow
+def test_leapfrog_ledger_closes_to_round_off():
+    """With the leapfrog the powers are taken at the step's mean velocity: the kinetic energy's change is the forces'
+    work exactly, and the residual is the stress mismatch, round-off; the time integration's error is in the
+    dissipation entries (the leapfrog's staggered rho and S: ~2 % of E over this collision,
+    tests/solver/test_collision_conservation.py)."""
+    r = collision_ledger(integrator="leapfrog")
+    parts = r["residual_parts_fraction"]
+    assert abs(parts["integration_J"]) < ROUND_OFF and abs(parts["stress_mismatch_J"]) < ROUND_OFF
+    assert abs(r["residual_fraction"]) < ROUND_OFF
+    assert abs(r["dissipated_compaction_J"]) + abs(r["dissipated_shear_flow_J"]) < 0.04 * r["initial_kinetic_J"]
 
 
 @pytest.mark.slow
@@ -142,7 +155,6 @@ def test_state_columns_of_a_linear_solid():
 
 
 @pytest.mark.parametrize("sets, words", [
-    (["numerics.integrator=leapfrog"], "numerics.integrator = 'leapfrog'"),
     (["walls.0.friction=0.3", "effects.contact=false"], "walls[0].friction = 0.3"),
 ])
 def test_ledger_refuses_what_it_does_not_meter(sets, words):
