@@ -20,12 +20,14 @@ The ledger's entries then are
   that the elastic branch does not give back (the Sirono flow; a damaged particle's share is in it);
 - dissipated in shear flow D_shear = W_shear - (E_shear - E_shear(0)) (von Mises);
 - dissipated by artificial viscosity D_visc = -W_viscosity;
+- dissipated by wall friction D_fric: what the Coulomb friction of `mpisph.solver.walls` takes from the kinetic
+  energy after each step (its own channel, "friction");
 - interface energy U = -W_interface (the surface attraction is conservative: its force is the gradient of U;
   U is counted from its value at the start, 0 where the bodies start apart);
-- residual R = K + E_el + E_grav + U + D_bulk + D_shear + D_visc - (K + E_el + E_grav)(0), which a closed ledger
+- residual R = K + E_el + E_grav + U + D_bulk + D_shear + D_visc + D_fric - (K + E_el + E_grav)(0), which a closed ledger
   keeps near 0. Since E_el drops out of R, R does not depend on the elastic energy's definition; it is the sum of
   four parts, each reported:
-  - integration: (K - K(0)) - W_forces, the time integration's share (second order in dt);
+  - integration: (K - K(0)) - W_forces + D_fric, the time integration's share (second order in dt);
   - stress mismatch: W_pressure + W_solid_stress + W_bulk + W_shear, the work of the stress forces that the
     material did not receive (0 to round-off for the energy-conjugate pair form; a correction of the gradient
     alone, a contact gate that lets a pair compress without pushing, and wall images put energy here);
@@ -33,8 +35,8 @@ The ledger's entries then are
   - body forces: W_forces minus the pair terms' work, plus E_grav - E_grav(0) (gravity's work against its
     potential: ~0).
 The fractions divide by the initial kinetic plus elastic energy. All sums are exact and rounded once per step
-(`Domain.exact_totals`): the same bits on any rank count. Not metered (the scene checks refuse them): wall
-friction and rigid bodies, which change velocities after the rates. The leapfrog's first half step of rho and S
+(`Domain.exact_totals`): the same bits on any rank count. Not metered (the scene checks refuse them): rigid
+bodies, whose motion is projected after the rates. The leapfrog's first half step of rho and S
 (its staggered start, before any contact in a collision scene) is not counted.
 """
 from __future__ import annotations
@@ -92,7 +94,9 @@ class EnergyLedger(Resumable):
     RESUMED = ("initial", "work", "rows")
 
     def __init__(self, sim):
-        self.channels = tuple(sim.solver.loops.channels)
+        # the friction at walls changes velocities after the step: its energy per row is a channel of its own
+        self.friction = bool(sim.ledger_friction)
+        self.channels = tuple(sim.solver.loops.channels) + (("friction",) if self.friction else ())
         dim = sim.scene["scene"]["dim"]
         self.g = np.asarray(sim.scene["gravity"]["g"], dtype=float) if sim.scene["effects"]["gravity"] else \
             np.zeros(dim)
@@ -115,6 +119,10 @@ class EnergyLedger(Resumable):
 
     def update(self, sim):
         power = self._power(sim)
+        if self.friction:
+            n = sim.p.n_local
+            fr = sim.friction_energy if sim.friction_energy is not None else np.zeros(n)
+            power = np.concatenate([power, (fr / sim.dt)[:, None]], axis=1)  # times dt in the flush: the energy
         cols = np.concatenate([self._state(sim), power], axis=1)
         self._pending.append((sim.t, sim.dt, sim.domain.exact_partial(cols)))
         if len(self._pending) >= FLUSH_STEPS:
@@ -160,11 +168,12 @@ class EnergyLedger(Resumable):
         visc = w.get("viscosity", 0.0)
         inter = sum((v for c, v in w.items() if c.endswith(".interface")), 0.0)
         stress = sum((w.get(c, 0.0) for c in STRESS), 0.0)
-        pairs = [c for c in self.channels if c not in ("forces", "bulk", "shear")]
+        fric = w.get("friction", 0.0)
+        pairs = [c for c in self.channels if c not in ("forces", "bulk", "shear", "friction")]
         other = sum((w[c] for c in pairs if c not in STRESS and c != "viscosity" and not c.endswith(".interface")),
                     0.0)
         parts = {
-            "integration_J": (k - k0) - w["forces"],
+            "integration_J": (k - k0) - w["forces"] - fric,
             "stress_mismatch_J": stress + w["bulk"] + w["shear"],
             "other_forces_J": other,
             "body_forces_J": w["forces"] - sum(w[c] for c in pairs) + (eg - eg0),
@@ -175,9 +184,10 @@ class EnergyLedger(Resumable):
             "dissipated_compaction_J": w["bulk"] - (eb - eb0),
             "dissipated_shear_flow_J": w["shear"] - (es - es0),
             "dissipated_viscous_J": -visc,
+            "dissipated_friction_J": -fric,
         }
         out["residual_J"] = (k + eb + es + eg - inter + out["dissipated_compaction_J"] + out["dissipated_shear_flow_J"]
-                             + out["dissipated_viscous_J"] - (k0 + eb0 + es0 + eg0))
+                             + out["dissipated_viscous_J"] + out["dissipated_friction_J"] - (k0 + eb0 + es0 + eg0))
         return {**out, "residual_parts": parts}
 
     def scale(self) -> float:
@@ -229,7 +239,8 @@ class EnergyLedger(Resumable):
 #: the stacked entries of energy.png (energy.csv's columns) and their labels
 PLOTTED = (("kinetic_J", "kinetic"), ("elastic_J", "elastic"), ("interface_J", "interface"),
            ("dissipated_compaction_J", "dissipated: compaction, tensile flow"),
-           ("dissipated_shear_flow_J", "dissipated: shear flow"), ("dissipated_viscous_J", "dissipated: viscosity"))
+           ("dissipated_shear_flow_J", "dissipated: shear flow"), ("dissipated_viscous_J", "dissipated: viscosity"),
+           ("dissipated_friction_J", "dissipated: wall friction"))
 
 
 def plot(cols: dict, scale: float, png) -> None:

@@ -132,9 +132,9 @@ class Contact(Effect):
             warnings.warn("effects.contact = true: one body and no wall with adhesion = false: nothing to be in "
                           "contact with (the effect does no work)", SceneWarning, stacklevel=2)
         for k, w in enumerate(scene["walls"]):
-            if w["friction"] > 0.0:
-                raise ConfigError(f"walls[{k}].friction = {w['friction']!r}: not with effects.contact (the contact "
-                                  f"decides pair by pair); allowed 0 (use slip = false for a wall that holds)")
+            if w["friction"] > 0.0 and (w["adhesion"] or not w["slip"]):
+                raise ConfigError(f"walls[{k}].friction = {w['friction']!r}: Coulomb friction acts on a free-slip, "
+                                  f"non-adhesive wall (slip = true, adhesion = false); allowed 0 here")
         mode = scene["contact"]["adhesion"]
         if mode == "potential" and not attracts(scene):
             raise ConfigError("contact.adhesion = 'potential': needs a material with work_of_separation (J/m^2, > 0)")

@@ -88,10 +88,6 @@ def check_energy_ledger(scene: dict) -> None:
     scenes whose velocity changes outside the rates it meters."""
     if not scene["diagnostics"]["energy_ledger"]:
         return
-    for k, w in enumerate(scene["walls"]):
-        if w["friction"] > 0:
-            raise ConfigError(f"diagnostics.energy_ledger = true: walls[{k}].friction = {w['friction']!r} changes "
-                              "velocities after the step, which the ledger does not meter; allowed 0")
     for b in scene["bodies"]:
         if scene["materials"][b["material"]]["rigid"]:
             raise ConfigError(f"diagnostics.energy_ledger = true: bodies.{b['name']} is rigid (its motion is projected "

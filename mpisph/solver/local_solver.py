@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import neighbours, power_meter
+from ..effects.base import WALL_TAB
 from ..materials import RIGID as _RIGID
 from .pair_loop import make_loops, state, work_arrays
 from ..fieldspec import is_shape, shape_of
@@ -70,6 +71,8 @@ class Evaluation:
         kinds = {name: stage_kind(kind) for name, kind in {**CORE_STAGE_ARRAYS, **pl.stage_arrays}.items()}
         for name, kind in kinds.items():  # a row no stage writes reads as NaN, never as stale memory
             arrays[name] = np.full(field_shape_of(kind, n_all, dim), np.nan)
+        if pl.options.wall_push:  # each wall's push from its image pairs (`mpisph.solver.power_meter.wall_pushed`)
+            arrays["wall_acc"] = np.zeros((n_all, max(pl.options.n_walls, 1), dim))
         if pl.options.ledger:  # the power meter's channels (`mpisph.solver.power_meter`), zeroed by each rates call
             loops = make_loops(pl.options)
             arrays["ledger_acc"] = np.zeros((n_all, loops.n_sinks, len(loops.channels), dim))
@@ -186,8 +189,15 @@ class PairStage:
         boundary = p.boundary if opts.boundary else np.zeros(0, dtype=np.int8)
         if opts.ledger:
             ev.arrays["ledger_acc"][:] = 0.0
+        if opts.wall_push:
+            ev.arrays["wall_acc"][:] = 0.0
         solver.pair_loop(n, ev.st, boundary, ev.dxdt, ev.dvdt, ev.drho, ev.dS, ev.mu_max, ev.wall_an,
                          solver.counters, ev.work)
+        if opts.wall_push:  # the normal push of each wall (m/s^2, > 0 into the body; 0 where it would pull)
+            tab = ev.st[WALL_TAB]
+            for k in range(opts.n_walls):
+                an = ev.arrays["wall_acc"][:n, k, int(tab[k, 0])] * tab[k, 1]
+                ev.wall_an[:, k] = np.where(an > 0.0, an, 0.0)
         if opts.ledger:  # the power meter's row channels (`mpisph.solver.power_meter`)
             a = ev.arrays
             ev.power, ev.channel_acc = power_meter.finish(

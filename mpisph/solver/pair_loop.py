@@ -99,6 +99,7 @@ class Options:
     par: tuple = ()
     n_scratch: int = 0
     ledger: bool = False  # meter the power of each momentum term (`mpisph.solver.power_meter`)
+    wall_push: bool = False  # sum each wall's push from its image pairs (the contact's Coulomb friction at walls)
 
     def on(self, name: str) -> bool:
         return any(n == name for n, _ in self.effects)
@@ -188,6 +189,8 @@ def make_loops(opts: Options) -> Loops:
         PRESSURE = False  # now a metered pair term
         if INTER:
             INTER_TERM = power_meter.metered_interface(INTER_TERM, len(channels) - 1, b)
+    if opts.wall_push:  # what the image pairs of each wall add to a row's acceleration (`power_meter.wall_pushed`)
+        PAIR = power_meter.wall_pushed(PAIR, b)
     before = []
     for e, o in effs:
         f = e.before_pairs(b)

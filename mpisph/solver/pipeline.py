@@ -98,6 +98,10 @@ def build(scene: dict) -> Pipeline:
         for name in ("ledger_acc", "Slim"):
             if name not in at and (name != "Slim" or "Slim" in stage_arrays):
                 at[name] = len(at)
+    # Coulomb friction at a wall under the contact effect: the push of its images, summed pair by pair
+    wall_push = bool(scene["effects"].get("contact")) and any(w["friction"] > 0 for w in scene["walls"])
+    if wall_push:
+        at["wall_acc"] = len(at)
     opts = Options(
         dim=dim,
         kernel=kernels.KERNELS[scene["numerics"]["kernel"]],
@@ -106,6 +110,7 @@ def build(scene: dict) -> Pipeline:
                                         or any(e.reads_walls for e, _ in enabled)) else 0,
         effects=tuple((e.name, o) for e, o in enabled),
         at=tuple(at.items()), sc=tuple(sc.items()), par=tuple(par.items()), n_scratch=n_scratch, ledger=ledger,
+        wall_push=wall_push,
     )
     for name in ghost_arrays:
         kind = CORE_STAGE_ARRAYS.get(name, stage_arrays.get(name))

@@ -28,7 +28,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..effects import M, P, V
+from ..effects import M, P, V, WALL_OF
 from ..effects.compose import _ident, stable, term
 
 
@@ -58,6 +58,27 @@ def metered_pair(f, ch: int, b):
             la[i, sk, ch, a] += accsi[sk, a]
             la[j, 0, ch, a] += accs[j, 0, a]
     return stable(h, f"power_meter.pair:{ch}:d{DIM}:la{LA}({_ident(f)})")
+
+
+def wall_pushed(f, b):
+    """The pair term `f` with what it adds to row i's acceleration from the image of wall k (j an image: wall_of[j]
+    = k; i, the lower id, is the particle) also added to `wall_acc`[i, k] (m/s^2): the wall's push on the particle,
+    whose normal part the Coulomb friction at the wall reads (`mpisph.solver.walls.Walls.apply_friction`)."""
+    DIM, WA = b.dim, b.at["wall_acc"]
+
+    @term
+    def h(i, j, sk, r, r2, hij, wr, inv_rr, dx, dv, gw, st, sci, sc, accsi, accs):
+        wk = st[WALL_OF][j]
+        if wk < 0:
+            f(i, j, sk, r, r2, hij, wr, inv_rr, dx, dv, gw, st, sci, sc, accsi, accs)
+            return
+        wa = st[WA]
+        for a in range(DIM):
+            wa[i, wk, a] -= accsi[sk, a]
+        f(i, j, sk, r, r2, hij, wr, inv_rr, dx, dv, gw, st, sci, sc, accsi, accs)
+        for a in range(DIM):
+            wa[i, wk, a] += accsi[sk, a]
+    return stable(h, f"power_meter.wall_pushed:d{DIM}:wa{WA}({_ident(f)})")
 
 
 def core_pressure_term(b):

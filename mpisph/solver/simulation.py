@@ -154,6 +154,10 @@ class Simulation:
         self.dt_limits = tuple((e.name, functools.partial(e.dt_limit, table=self.pl.table, opts=o))
                                for e, o in self.pl.effect_options() if type(e).dt_limit is not Effect.dt_limit)
         self.n_reflected = 0  # particles put back across a wall plane (Walls.keep_inside)
+        #: with the energy ledger and wall friction: what the friction changed each owned row's kinetic energy by in
+        #: the last step (J, <= 0; `Walls.apply_friction`)
+        self.ledger_friction = bool(scene["diagnostics"]["energy_ledger"]) and self.walls.has_friction
+        self.friction_energy = None
         self.n_pairs = 0
         self.timings = {"rates": 0.0, "halo": 0.0, "commit": 0.0}
         self.last_rates = None
@@ -346,7 +350,12 @@ class Simulation:
     def advance(self) -> float:
         dt = self.integrate(self)
         if self.walls and self.last_rates is not None:
+            if self.ledger_friction:  # the energy the friction takes, per row (J), for the energy ledger
+                n = self.p.n_local
+                e0 = np.einsum("ia,ia->i", self.p.v[:n], self.p.v[:n])
             self.walls.apply_friction(self.p, self.last_rates.wall_an, dt)
+            if self.ledger_friction:
+                self.friction_energy = 0.5 * self.p.m[:n] * (np.einsum("ia,ia->i", self.p.v[:n], self.p.v[:n]) - e0)
         self.dt = dt
         self.t += dt
         self.step += 1

@@ -14,7 +14,9 @@ Contact (default `adhesion = false`): a rigid target pushes and never pulls. The
 terms apart and keeps them only for a particle the wall pushes (normal acceleration a_n > 0, see
 `mpisph.solver.pair_loop`); `adhesion = true` keeps every mirror term, so the target holds the body with the body's own
 tensile strength (the symmetric two-body collision of seed 5.1.1). Optional Coulomb friction (`friction` = mu_f)
-acts after each step on particles in contact: |dv_t| = min(|v_t|, mu_f a_n dt) against the sliding velocity.
+acts after each step on particles in contact: |dv_t| = min(|v_t|, mu_f a_n dt) against the sliding velocity, a_n
+the wall's push (from its sinks; under the contact effect, on a free-slip wall, from its image pairs,
+`mpisph.solver.power_meter.wall_pushed`).
 A wall's `alpha` puts Monaghan-Gingold viscosity on the particles within reach of its mirrors (`viscosity =
 "contact"`: the seed's rule, alpha on the target and on every particle interacting with it).
 """

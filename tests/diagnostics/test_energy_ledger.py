@@ -154,16 +154,6 @@ def test_state_columns_of_a_linear_solid():
     assert cols[0, 3] == pytest.approx(2.0 * 9.81 * 5.0, rel=1e-14)  # -m g . x
 
 
-@pytest.mark.parametrize("sets, words", [
-    (["walls.0.friction=0.3", "effects.contact=false"], "walls[0].friction = 0.3"),
-])
-def test_ledger_refuses_what_it_does_not_meter(sets, words):
-    with pytest.raises(ConfigError) as e:
-        scene.load(jobs.path("default"), ["diagnostics.energy_ledger=true", *sets])
-    msg = str(e.value)
-    assert "\n" not in msg and "diagnostics.energy_ledger" in msg and words in msg and "allowed" in msg
-
-
 def test_ledger_refuses_rigid_bodies():
     with pytest.raises(ConfigError, match=r"diagnostics.energy_ledger = true: bodies.bead is rigid.*allowed"):
         scene.load(jobs.path("bead_drop_2d"), ["diagnostics.energy_ledger=true", "materials.glass.rigid=true"])
@@ -181,3 +171,37 @@ def test_resumed_run_keeps_the_whole_ledger(tmp_path):
     assert b["resumed_from"] is not None and a["steps"] == b["steps"]
     assert a["energy_ledger"] == b["energy_ledger"]  # JSON floats: the same bits
     assert (straight / "energy.csv").read_bytes() == (cut / "energy.csv").read_bytes()  # the history from t = 0
+
+
+@pytest.mark.slow
+def test_wall_friction_is_a_ledger_entry_and_decelerates_at_mu_g():
+    """A 2D elastic block (8 x 2 mm, 64 particles) sliding at 0.5 m/s on a free-slip wall with Coulomb friction
+    mu_f = 0.3 under gravity and the contact effect (the wall's push from its image pairs): it decelerates at
+    mu_f g while it slides, and the friction's energy is the ledger's, which closes. Artificial viscosity settles the
+    block's ringing after it lands (undamped, the per-particle push oscillates through 0 and the friction, which
+    acts only where the wall pushes, takes 3x mu_f g on average)."""
+    from mpisph.scene import reader as scene_mod
+    from mpisph.solver.simulation import Simulation
+    mu = 0.3
+    raw = {"scene": {"name": "slide", "dim": 2},
+           "effects": {"solid_stress": True, "contact": True, "gravity": True, "viscosity": "all"},
+           "materials": {"el": {"eos": "linear", "rho0": 1000.0, "K0": 1e6, "mu": 5e5, "alpha": 1.0}},
+           "bodies": [{"name": "block", "shape": "rectangle", "material": "el", "size": [8e-3, 2e-3],
+                       "spacing": 5e-4, "center": [0.0, 1.25e-3], "velocity": [0.5, 0.0]}],
+           "walls": [{"axis": "y", "position": 0.0, "side": "below", "slip": True, "friction": mu}],
+           "contact": {"weld_pressure": float("inf")}, "diagnostics": {"energy_ledger": True}}
+    sim = Simulation(scene_mod.resolve(raw))
+    ledger = EnergyLedger(sim)
+    t, v = [], []
+    while sim.t < 0.04:  # 0.04 s, ~7,900 steps: it slows from 0.5 to 0.38 m/s
+        sim.advance()
+        ledger.update(sim)
+        t.append(sim.t)
+        v.append(np.sum(sim.p.m * sim.p.v[:, 0]) / np.sum(sim.p.m))
+    t, v = np.array(t), np.array(v)
+    after = t > 5e-3  # once it has landed
+    slope = np.polyfit(t[after], v[after], 1)[0]
+    assert slope == pytest.approx(-mu * 9.81, rel=1e-3)  # measured: 1 + 4e-8
+    r = ledger.result(sim)
+    assert r["dissipated_friction_J"] > 0.3 * r["initial_kinetic_J"]  # measured 0.415
+    assert abs(r["residual_fraction"]) < 1e-4  # measured 2.5e-7

@@ -143,7 +143,7 @@ def test_contact_with_nothing_to_touch_warns_and_bad_values_are_refused():
     with pytest.raises(ConfigError, match="contact.weld_pressure = -1.0"):
         make_sim(3, [box, {**box, "name": "b", "center": [4 * DX, 0, 0]}], materials={"el": elastic()}, effects=ON,
                  contact={"weld_pressure": -1.0})
-    wall = [{"axis": "x", "position": -3.0 * DX, "side": "below", "friction": 0.3}]
+    wall = [{"axis": "x", "position": -3.0 * DX, "side": "below", "friction": 0.3, "slip": False}]
     with pytest.raises(ConfigError, match=r"walls\[0\].friction = 0.3"):
         make_sim(3, [box], materials={"el": elastic()}, effects=ON, walls=wall)
 

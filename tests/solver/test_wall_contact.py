@@ -1,5 +1,6 @@
 """Contact with a rigid wall (mpisph.solver.walls): a non-adhesive target pushes and never pulls; Coulomb friction
-takes mu_f times the normal impulse from the sliding momentum."""
+takes mu_f times the normal impulse from the sliding momentum, without the contact effect (the wall's own sinks say
+how hard it pushes) and with it (the push of its image pairs, `mpisph.solver.power_meter.wall_pushed`)."""
 import numpy as np
 import pytest
 from solver_helpers import elastic, make_sim, momentum
@@ -8,13 +9,14 @@ DX = 1.0e-3  # m
 G = 9.81  # m/s^2
 
 
-def block_on_wall(adhesion: bool, friction: float = 0.0, gravity: bool = False, vx: float = 0.0):
+def block_on_wall(adhesion: bool, friction: float = 0.0, gravity: bool = False, vx: float = 0.0,
+                  contact: bool = False):
     """A 2D elastic block 12 x 4 DX whose bottom layer sits 0.6 DX above the wall y = 0 (inside the mirrors'
     reach, 1.3 DX): it touches the wall from the start."""
     block = {"name": "block", "shape": "rectangle", "material": "el", "spacing": DX, "size": [12 * DX, 4 * DX],
              "center": [0.0, 2.6 * DX], "velocity": [vx, 0.0]}
     wall = {"axis": "y", "position": 0.0, "adhesion": adhesion, "friction": friction}
-    return make_sim(2, [block], walls=[wall], effects={"gravity": gravity})
+    return make_sim(2, [block], walls=[wall], effects={"gravity": gravity, "contact": contact})
 
 
 @pytest.mark.parametrize("adhesion", [False, True])
@@ -40,9 +42,10 @@ def test_wall_never_pulls_a_block_in_tension(adhesion):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("friction", [0.0, 0.4])
-def test_coulomb_friction_takes_mu_times_the_normal_impulse(friction):
+@pytest.mark.parametrize("contact", [False, True])
+def test_coulomb_friction_takes_mu_times_the_normal_impulse(friction, contact):
     vx = 0.05  # m/s: still sliding at the end (mu_f g t = 8e-3 m/s after 2 ms)
-    sim = block_on_wall(False, friction, gravity=True, vx=vx)
+    sim = block_on_wall(False, friction, gravity=True, vx=vx, contact=contact)
     sim.p.x[:, 1] += 0.35 * DX  # start 0.95 DX above the wall: it settles onto the wall under gravity
     p0 = momentum(sim.p)
     mass = np.sum(sim.p.m)
