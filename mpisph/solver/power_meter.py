@@ -18,15 +18,17 @@ A pair's terms act on both its rows with opposite signs, so a channel's total ov
 power m_i F_ij . (v_i - v_j). For the stress channels this is minus the work rate on the material: the momentum
 form (sigma_i + sigma_j)/(rho_i rho_j) is the energy conjugate of the volume-form continuity and velocity gradient
 (`mpisph.solver.pair_loop`), so pressure + solid_stress + bulk + shear sums to round-off where nothing breaks that
-pairing; what does (a correction of the gradient alone, a contact gate that lets a pair compress without a
-force) shows up in that sum. The meter reads the sums before and after each term and changes none of them, and the
+pairing; what does (a correction of the gradient alone, no-slip wall images, a contact gate that lets a pair
+compress without a force) shows up in that sum. The meter reads the sums before and after each term and changes none of them, and the
 loop is the same code with and without it (the metered terms are chosen when the loop is composed; the three
 row channels are numpy after the loop, `finish`): the run's bits are those of the run without the ledger.
+
+The same wrapping serves the Coulomb friction at a wall under the contact effect (`wall_pushed`): what the image
+pairs of each wall add to a particle's acceleration, the wall's push, whose normal part the friction reads.
 """
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from ..effects import M, P, V, WALL_OF
 from ..effects.compose import _ident, stable, term
