@@ -165,25 +165,25 @@ def make_loops(opts: Options) -> Loops:
         raise ValueError("two effects provide the EOS state")
     b = _build(opts, eos[0] if eos else _no_eos_state)
     EOS = b.eos_state
-    PREP, ROW, KPAIR, PAIR, CORR, KCORR, KFIN, FIN = (
+    PREP, ROW, KPAIR, CORR, KCORR, KFIN, FIN = (
         compose(k, [t for t in (getattr(e, k)(b) for e, _ in effs) if t is not None]) for k in
-        ("prepare", "row", "kinematic_pair", "pair", "correct", "kinematic_correct", "kinematic_finish", "finish"))
+        ("prepare", "row", "kinematic_pair", "correct", "kinematic_correct", "kinematic_finish", "finish"))
+    pairs = [(e.name, t) for e, t in ((e, e.pair(b)) for e, _ in effs) if t is not None]  # (effect, its pair term)
+    PAIR = compose("pair", [t for _, t in pairs])
     gates = [g for g in (e.pair_gate(b) for e, _ in effs) if g is not None]
     if len(gates) > 1:
         raise ValueError("two effects provide the pair gate")
     GATED = bool(gates)
     GATE = gates[0] if gates else _all_terms
-    inters = [t for t in (e.interface_pair(b) for e, _ in effs) if t is not None]
+    inters = [(e.name, t) for e, t in ((e, e.interface_pair(b)) for e, _ in effs) if t is not None]
     if len(inters) > 1:
         raise ValueError("two effects provide the interface pair term")
     INTER = bool(inters)
-    INTER_TERM = inters[0] if inters else _no_interface_pair
+    INTER_TERM = inters[0][1] if inters else _no_interface_pair
     PRESSURE = not any(e.absorbs_pressure for e, _ in effs)  # the core pressure force, unless an effect's has it
     channels = ()
     if opts.ledger:  # every momentum term metered on a channel of its own, chosen here: the loop is the same code
-        pairs = [(e.name, t) for e, t in ((e, e.pair(b)) for e, _ in effs) if t is not None]
-        channels = power_meter.channels(PRESSURE, [n for n, _ in pairs], [e.name for e, _ in effs
-                                                                           if e.interface_pair(b) is not None])
+        channels = power_meter.channels(PRESSURE, [n for n, _ in pairs], [n for n, _ in inters])
         core = [("pressure", power_meter.core_pressure_term(b))] if PRESSURE else []
         PAIR = compose("pair", [power_meter.metered_pair(t, channels.index(n), b) for n, t in core + pairs])
         PRESSURE = False  # now a metered pair term

@@ -95,9 +95,9 @@ def build(scene: dict) -> Pipeline:
         stages.append("walls")
     ledger = bool(scene["diagnostics"]["energy_ledger"])
     if ledger:  # the power meter's array (`mpisph.solver.power_meter`) and the deviator its shear channel reads
-        for name in ("ledger_acc", "Slim"):
-            if name not in at and (name != "Slim" or "Slim" in stage_arrays):
-                at[name] = len(at)
+        at["ledger_acc"] = len(at)
+        if "Slim" in stage_arrays:
+            at.setdefault("Slim", len(at))
     # Coulomb friction at a wall under the contact effect: the push of its images, summed pair by pair
     wall_push = bool(scene["effects"].get("contact")) and any(w["friction"] > 0 for w in scene["walls"])
     if wall_push:

@@ -29,6 +29,7 @@ pairs of each wall add to a particle's acceleration, the wall's push, whose norm
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from ..effects import M, P, V, WALL_OF
 from ..effects.compose import _ident, stable, term
@@ -44,6 +45,18 @@ def channels(core_pressure: bool, pair_effects: list, interface_effects: list) -
     return tuple(out)
 
 
+@njit(inline="always")
+def _tally(la, i, sk, j, ch, accsi, accs, sign, dim):
+    """la[i, sk, ch] += sign * (row i's sums in sink sk), la[j, 0, ch] += sign * (row j's sums in sink 0): sign -1
+    before a metered term, +1 after it (-x is exact, so the tally is what the term added)."""
+    for a in range(dim):
+        la[i, sk, ch, a] += sign * accsi[sk, a]
+        la[j, 0, ch, a] += sign * accs[j, 0, a]
+
+
+stable(_tally, "power_meter.tally")
+
+
 def metered_pair(f, ch: int, b):
     """The pair term `f` with what it adds to both rows' accelerations also added to channel `ch` of
     `ledger_acc` (module docstring): minus the sums before the term, plus the sums after it."""
@@ -51,14 +64,9 @@ def metered_pair(f, ch: int, b):
 
     @term
     def h(i, j, sk, r, r2, hij, wr, inv_rr, dx, dv, gw, st, sci, sc, accsi, accs):
-        la = st[LA]
-        for a in range(DIM):
-            la[i, sk, ch, a] -= accsi[sk, a]
-            la[j, 0, ch, a] -= accs[j, 0, a]
+        _tally(st[LA], i, sk, j, ch, accsi, accs, -1.0, DIM)
         f(i, j, sk, r, r2, hij, wr, inv_rr, dx, dv, gw, st, sci, sc, accsi, accs)
-        for a in range(DIM):
-            la[i, sk, ch, a] += accsi[sk, a]
-            la[j, 0, ch, a] += accs[j, 0, a]
+        _tally(st[LA], i, sk, j, ch, accsi, accs, 1.0, DIM)
     return stable(h, f"power_meter.pair:{ch}:d{DIM}:la{LA}({_ident(f)})")
 
 
@@ -105,14 +113,9 @@ def metered_interface(f, ch: int, b):
 
     @term
     def h(i, j, r, hij, dx, st, accsi, accs):
-        la = st[LA]
-        for a in range(DIM):
-            la[i, 0, ch, a] -= accsi[0, a]
-            la[j, 0, ch, a] -= accs[j, 0, a]
+        _tally(st[LA], i, 0, j, ch, accsi, accs, -1.0, DIM)
         f(i, j, r, hij, dx, st, accsi, accs)
-        for a in range(DIM):
-            la[i, 0, ch, a] += accsi[0, a]
-            la[j, 0, ch, a] += accs[j, 0, a]
+        _tally(st[LA], i, 0, j, ch, accsi, accs, 1.0, DIM)
     return stable(h, f"power_meter.interface:{ch}:d{DIM}:la{LA}({_ident(f)})")
 
 
