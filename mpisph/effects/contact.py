@@ -126,6 +126,12 @@ class Contact(Effect):
                               "(the interface bond, or the surface attraction)")
         return table
 
+    def check_off(self, scene):
+        for k, w in enumerate(scene["walls"]):
+            if w["cohesion"] > 0.0:
+                raise ConfigError(f"walls[{k}].cohesion = {w['cohesion']!r}: the welded contact's tangential hold "
+                                  "needs effects.contact = true (welding); allowed 0 here")
+
     def check(self, scene):
         walls = [w for w in scene["walls"] if not w["adhesion"]]
         if len(scene["bodies"]) < 2 and not walls:
@@ -135,6 +141,10 @@ class Contact(Effect):
             if w["friction"] > 0.0 and (w["adhesion"] or not w["slip"]):
                 raise ConfigError(f"walls[{k}].friction = {w['friction']!r}: Coulomb friction acts on a free-slip, "
                                   f"non-adhesive wall (slip = true, adhesion = false); allowed 0 here")
+        for k, w in enumerate(scene["walls"]):
+            if w["cohesion"] > 0.0 and not math.isfinite(scene["contact"]["weld_pressure"]):
+                raise ConfigError(f"walls[{k}].cohesion = {w['cohesion']!r}: it holds welded particles, and "
+                                  "contact.weld_pressure = inf never welds; allowed 0 here (or a finite weld_pressure)")
         mode = scene["contact"]["adhesion"]
         if mode == "potential" and not attracts(scene):
             raise ConfigError("contact.adhesion = 'potential': needs a material with work_of_separation (J/m^2, > 0)")

@@ -35,7 +35,7 @@ BODY_SCHEMA = {"name": "", "shape": "", "material": "", "center": None, **shapes
                # the initial filling factor as a field of position (`mpisph.scene.initial_fields`; 0 / "": homogeneous)
                "phi_std": 0.0, "phi_correlation_length": 0.0, "phi_seed": 0, "phi_file": ""}
 WALL_SCHEMA = {"axis": "z", "position": 0.0, "side": "below", "slip": True, "adhesion": False, "friction": 0.0,
-               "alpha": 0.0}
+               "cohesion": 0.0, "alpha": 0.0}
 #: body shapes and lattice kinds allowed in each dimension (`mpisph.scene.shapes`)
 SHAPES = {d: shapes.names(d) for d in (2, 3)}
 LATTICES = {d: shapes.lattice_names(d) for d in (2, 3)}
@@ -278,6 +278,13 @@ def _resolve_wall(i: int, spec: dict, dim: int) -> dict:
         raise ConfigError(f"{where}.friction = {f!r} with adhesion = true: friction acts only on a non-adhesive "
                           "wall (an adhesive mirror wall already holds the surface)")
     wl["friction"] = f
+    c = _typed(f"{where}.cohesion", 0.0, wl["cohesion"])
+    if not (math.isfinite(c) and c >= 0.0):
+        raise ConfigError(f"{where}.cohesion = {c!r}: allowed a tangential strength >= 0 Pa (0: none)")
+    if c > 0.0 and (wl["adhesion"] or not wl["slip"]):
+        raise ConfigError(f"{where}.cohesion = {c!r}: the welded contact's tangential hold acts on a free-slip, "
+                          "non-adhesive wall (slip = true, adhesion = false); allowed 0 here")
+    wl["cohesion"] = c
     a = _typed(f"{where}.alpha", 0.0, wl["alpha"])
     if not (math.isfinite(a) and a >= 0.0):
         raise ConfigError(f"{where}.alpha = {a!r}: allowed a viscosity alpha >= 0 (the target's, for "

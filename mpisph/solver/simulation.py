@@ -158,6 +158,9 @@ class Simulation:
         #: the last step (J, <= 0; `Walls.apply_friction`)
         self.ledger_friction = bool(scene["diagnostics"]["energy_ledger"]) and self.walls.has_friction
         self.friction_energy = None
+        #: the contact effect's weld pressure (Pa), which a wall's cohesion reads (inf without the effect)
+        contact = scene.get("contact", {}) if scene["effects"].get("contact") else {}
+        self.weld_pressure = float(contact.get("weld_pressure", np.inf))
         self.n_pairs = 0
         self.timings = {"rates": 0.0, "halo": 0.0, "commit": 0.0}
         self.last_rates = None
@@ -353,7 +356,7 @@ class Simulation:
             if self.ledger_friction:  # the energy the friction takes, per row (J), for the energy ledger
                 n = self.p.n_local
                 e0 = np.einsum("ia,ia->i", self.p.v[:n], self.p.v[:n])
-            self.walls.apply_friction(self.p, self.last_rates.wall_an, dt)
+            self.walls.apply_friction(self.p, self.last_rates.wall_an, dt, self.weld_pressure)
             if self.ledger_friction:
                 self.friction_energy = 0.5 * self.p.m[:n] * (np.einsum("ia,ia->i", self.p.v[:n], self.p.v[:n]) - e0)
         self.dt = dt

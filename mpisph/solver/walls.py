@@ -16,7 +16,10 @@ terms apart and keeps them only for a particle the wall pushes (normal accelerat
 tensile strength (the symmetric two-body collision of seed 5.1.1). Optional Coulomb friction (`friction` = mu_f)
 acts after each step on particles in contact: |dv_t| = min(|v_t|, mu_f a_n dt) against the sliding velocity, a_n
 the wall's push (from its sinks; under the contact effect, on a free-slip wall, from its image pairs,
-`mpisph.solver.power_meter.wall_pushed`).
+`mpisph.solver.power_meter.wall_pushed`). Under the contact effect a wall's `cohesion` c (Pa) adds the tangential
+hold of a welded contact: a particle that has welded (p_peak >= weld_pressure) and lies within its own thickness
+l = (m/rho)^(1/d) of the plane (the first layer) is held by the traction c on its area l^(d-1), on top of the
+friction: |dv_t| = min(|v_t|, (mu_f a_n + c / (rho l)) dt) (Coulomb's law with cohesion, |tau| <= c + mu_f sigma_n).
 A wall's `alpha` puts Monaghan-Gingold viscosity on the particles within reach of its mirrors (`viscosity =
 "contact"`: the seed's rule, alpha on the target and on every particle interacting with it).
 """
@@ -42,7 +45,9 @@ class Walls:
                                 float(w.get("alpha", 0.0))]
                                for (a, _, below, _), w in zip(self.walls, walls)]).reshape(len(walls), 4)
         self.friction = np.array([float(w.get("friction", 0.0)) for w in walls])
-        self.has_friction = bool((self.friction > 0).any())
+        self.cohesion = np.array([float(w.get("cohesion", 0.0)) for w in walls])  # Pa
+        #: True where a wall changes tangential velocities after the step (friction or a welded contact's hold)
+        self.has_friction = bool((self.friction > 0).any() or (self.cohesion > 0).any())
         self.dim = dim
         self.stages: list[tuple[int, np.ndarray]] = []  # per wall: (first mirror row, source rows)
         self.wall_of = np.zeros(0, dtype=np.int8)  # per row of the last `add`: k for wall k's mirrors, else -1
@@ -68,21 +73,29 @@ class Walls:
             self.wall_of[start:start + len(src)] = k
         return q
 
-    def apply_friction(self, p: Particles, wall_an: np.ndarray | None, dt: float) -> None:
-        """Coulomb friction on owned rows in contact: v_t -= min(|v_t|, mu_f a_n dt) v_t/|v_t| (wall_an in m/s^2)."""
+    def apply_friction(self, p: Particles, wall_an: np.ndarray | None, dt: float,
+                       weld_pressure: float = np.inf) -> None:
+        """Coulomb friction with cohesion on owned rows in contact: v_t -= min(|v_t|, (mu_f a_n + c/(rho l)) dt)
+        v_t/|v_t| (wall_an in m/s^2; c the wall's cohesion in Pa, on welded first-layer rows only, module doc)."""
         if wall_an is None or not self.has_friction:
             return
         n = p.n_local
-        for k, (a, _, _, _) in enumerate(self.walls):
-            mu_f = self.friction[k]
-            if mu_f <= 0.0:
+        for k, (a, pos, below, _) in enumerate(self.walls):
+            mu_f, coh = self.friction[k], self.cohesion[k]
+            if mu_f <= 0.0 and coh <= 0.0:
                 continue
             vt = p.v[:n].copy()
             vt[:, a] = 0.0
             speed = np.sqrt(np.einsum("ij,ij->i", vt, vt))
             cut = mu_f * wall_an[:, k] * dt
-            scale = np.where(speed > cut, 1.0 - cut / np.where(speed > 0, speed, 1.0), 0.0)
             touching = wall_an[:, k] > 0.0
+            if coh > 0.0:
+                thick = (p.m[:n] / p.rho[:n]) ** (1.0 / self.dim)  # l (m)
+                gap = p.x[:n, a] - pos if below else pos - p.x[:n, a]
+                held = (p.p_peak[:n] >= weld_pressure) & (gap >= 0.0) & (gap < thick)
+                cut = cut + np.where(held, coh / (p.rho[:n] * thick), 0.0) * dt
+                touching = touching | held
+            scale = np.where(speed > cut, 1.0 - cut / np.where(speed > 0, speed, 1.0), 0.0)
             p.v[:n][touching] -= (vt * (1.0 - scale)[:, None])[touching]
 
     def keep_inside(self, p: Particles, n: int) -> int:

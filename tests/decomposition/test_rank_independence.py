@@ -46,6 +46,12 @@ CASES = {
     "consistent_wall3d": ("jobs/default.toml", 200,
                           ["bodies.aggregate.radius=0.25e-3", "bodies.aggregate.center=[0, 0, 0.28e-3]",
                            "tensorial_correction.form=consistent", "output.every_time=0"]),
+    # 8.4 m/s onto a free-slip target with the welded contact's tangential hold (walls.cohesion: the weld record of
+    # owned rows, the push of the images, the cut after the step) and the ledger's friction entry
+    "hold_wall3d": ("jobs/fragmentation.toml", 200,
+                    ["bodies.aggregate.radius=0.25e-3", "bodies.aggregate.center=[0, 0, 0.27e-3]",
+                     "walls.0.slip=true", "walls.0.cohesion=1e3", "walls.0.alpha=0", "effects.viscosity=off",
+                     "tensorial_correction.form=consistent", "output.every_time=0", "diagnostics.energy_ledger=true"]),
     # 3D aggregate on the glass target (wall ghosts of halo particles, the contact effect on their images)
     "wall3d": ("jobs/default.toml", 200, ["bodies.aggregate.radius=0.25e-3", "bodies.aggregate.center=[0, 0, 0.28e-3]",
                                          "output.every_time=0"]),

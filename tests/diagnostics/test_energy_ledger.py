@@ -30,7 +30,7 @@ from mpisph.physics import elastic_energy
 from mpisph.scene import reader as scene
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "solver"))  # solver_helpers, the collision scene
-from solver_helpers import make_sim  # noqa: E402
+from solver_helpers import make_sim, sliding_block_scene  # noqa: E402
 
 ROUND_OFF = 1e-12  # of the initial energy, after 700 steps (module docstring)
 INTEGRATION = 5e-3  # of the initial energy: the predictor-corrector's second-order error over the collision
@@ -175,7 +175,7 @@ def test_resumed_run_keeps_the_whole_ledger(tmp_path):
 
 @pytest.mark.slow
 def test_wall_friction_is_a_ledger_entry_and_decelerates_at_mu_g():
-    """A 2D elastic block (8 x 2 mm, 64 particles) sliding at 0.5 m/s on a free-slip wall with Coulomb friction
+    """A 2D elastic block (8 x 2 mm, 85 particles) sliding at 0.5 m/s on a free-slip wall with Coulomb friction
     mu_f = 0.3 under gravity and the contact effect (the wall's push from its image pairs): it decelerates at
     mu_f g while it slides, and the friction's energy is the ledger's, which closes. Artificial viscosity settles the
     block's ringing after it lands (undamped, the per-particle push oscillates through 0 and the friction, which
@@ -183,14 +183,7 @@ def test_wall_friction_is_a_ledger_entry_and_decelerates_at_mu_g():
     from mpisph.scene import reader as scene_mod
     from mpisph.solver.simulation import Simulation
     mu = 0.3
-    raw = {"scene": {"name": "slide", "dim": 2},
-           "effects": {"solid_stress": True, "contact": True, "gravity": True, "viscosity": "all"},
-           "materials": {"el": {"eos": "linear", "rho0": 1000.0, "K0": 1e6, "mu": 5e5, "alpha": 1.0}},
-           "bodies": [{"name": "block", "shape": "rectangle", "material": "el", "size": [8e-3, 2e-3],
-                       "spacing": 5e-4, "center": [0.0, 1.25e-3], "velocity": [0.5, 0.0]}],
-           "walls": [{"axis": "y", "position": 0.0, "side": "below", "slip": True, "friction": mu}],
-           "contact": {"weld_pressure": float("inf")}, "diagnostics": {"energy_ledger": True}}
-    sim = Simulation(scene_mod.resolve(raw))
+    sim = Simulation(scene_mod.resolve(sliding_block_scene({"friction": mu})))
     ledger = EnergyLedger(sim)
     t, v = [], []
     while sim.t < 0.04:  # 0.04 s, ~7,900 steps: it slows from 0.5 to 0.38 m/s

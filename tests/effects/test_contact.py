@@ -146,6 +146,16 @@ def test_contact_with_nothing_to_touch_warns_and_bad_values_are_refused():
     wall = [{"axis": "x", "position": -3.0 * DX, "side": "below", "friction": 0.3, "slip": False}]
     with pytest.raises(ConfigError, match=r"walls\[0\].friction = 0.3"):
         make_sim(3, [box], materials={"el": elastic()}, effects=ON, walls=wall)
+    # a welded contact's tangential hold: only on a free-slip, non-adhesive wall, under the contact effect, with a
+    # weld pressure that can be reached
+    held = {"axis": "x", "position": -3.0 * DX, "side": "below", "cohesion": 1e3}
+    for wall, effects, contact, match in (
+            ({**held, "slip": False}, ON, {}, r"walls\[0\].cohesion = 1000.0: .*free-slip"),
+            ({**held, "cohesion": -1.0}, ON, {}, r"walls\[0\].cohesion = -1.0: allowed"),
+            (held, {}, {}, r"walls\[0\].cohesion = 1000.0: .*needs effects.contact"),
+            (held, ON, {"weld_pressure": float("inf")}, r"walls\[0\].cohesion = 1000.0: .*never welds")):
+        with pytest.raises(ConfigError, match=match):
+            make_sim(3, [box], materials={"el": elastic()}, effects=effects, walls=[wall], contact=contact)
 
 
 def _bounce_history(tmp_path, job: str, sets: list[str]):

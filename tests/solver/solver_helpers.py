@@ -110,3 +110,16 @@ def rotation_matrix(theta) -> np.ndarray:
     k = th / a
     kx = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
     return np.eye(3) + np.sin(a) * kx + (1.0 - np.cos(a)) * kx @ kx
+
+
+def sliding_block_scene(wall: dict, weld_pressure: float = float("inf")) -> dict:
+    """A raw 2D scene: an elastic block 8 x 2 mm (85 particles, spacing 0.5 mm) sliding at 0.5 m/s along the wall
+    y = 0 (`wall`: its extra keys, e.g. friction or cohesion) under gravity and the contact effect, with the energy
+    ledger; artificial viscosity (alpha 1 on all of it) settles its ringing after it lands."""
+    return {"scene": {"name": "slide", "dim": 2},
+            "effects": {"solid_stress": True, "contact": True, "gravity": True, "viscosity": "all"},
+            "materials": {"el": elastic(alpha=1.0)},
+            "bodies": [{"name": "block", "shape": "rectangle", "material": "el", "size": [8e-3, 2e-3],
+                        "spacing": 5e-4, "center": [0.0, 1.25e-3], "velocity": [0.5, 0.0]}],
+            "walls": [{"axis": "y", "position": 0.0, "side": "below", "slip": True, **wall}],
+            "contact": {"weld_pressure": weld_pressure}, "diagnostics": {"energy_ledger": True}}

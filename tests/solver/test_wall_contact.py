@@ -3,7 +3,7 @@ takes mu_f times the normal impulse from the sliding momentum, without the conta
 how hard it pushes) and with it (the push of its image pairs, `mpisph.solver.power_meter.wall_pushed`)."""
 import numpy as np
 import pytest
-from solver_helpers import elastic, make_sim, momentum
+from solver_helpers import elastic, make_sim, momentum, sliding_block_scene
 
 DX = 1.0e-3  # m
 G = 9.81  # m/s^2
@@ -61,3 +61,43 @@ def test_coulomb_friction_takes_mu_times_the_normal_impulse(friction, contact):
     # so the identity holds to the few particles whose contact the non-adhesive test switches on and off
     dpx = p1[0] - p0[0]
     assert abs(dpx + friction * normal_impulse) < 1e-3 * mass * G * sim.t
+
+
+def sliding_welded_block(weld_pressure: float, cohesion: float, t_end: float = 0.02):
+    """The ledger's sliding block (`solver_helpers.sliding_block_scene`) with a welded contact's tangential hold:
+    (t, centre-of-mass v_x, the simulation, its energy ledger)."""
+    from mpisph.diagnostics.energy_ledger import EnergyLedger
+    from mpisph.scene import reader as scene_mod
+    from mpisph.solver.simulation import Simulation
+    sim = Simulation(scene_mod.resolve(sliding_block_scene({"cohesion": cohesion}, weld_pressure)))
+    ledger = EnergyLedger(sim)
+    t, v = [], []
+    while sim.t < t_end:
+        sim.advance()
+        ledger.update(sim)
+        t.append(sim.t)
+        v.append(np.sum(sim.p.m * sim.p.v[:, 0]) / np.sum(sim.p.m))
+    return np.array(t), np.array(v), sim, ledger
+
+
+def test_welded_first_layer_is_held_by_the_cohesion_and_the_rest_is_not():
+    """A wall's cohesion c holds a welded particle within its own thickness l of the plane with the traction c on
+    its area: the block's first layer (17 of its 85 particles, l = 0.5 mm: 8.5 mm of contact) welds under its own
+    weight (~20 Pa at the bottom, weld pressure 5 Pa), so the block decelerates at c L / M while it slides, and the
+    hold's energy is the ledger's friction entry. A block that never welds (weld pressure 1 kPa) slides on
+    unheld."""
+    c = 0.2  # Pa
+    t, v, sim, ledger = sliding_welded_block(5.0, c)
+    p = sim.p
+    thick = np.sqrt(p.m / p.rho)
+    held = (p.p_peak >= 5.0) & (p.x[:, 1] < thick)
+    assert held.sum() == 17  # the first layer, all of it: 17 x 0.5 mm = 8.5 mm of contact
+    after = t > 5e-3  # once it has landed and welded
+    slope = np.polyfit(t[after], v[after], 1)[0]
+    assert slope == pytest.approx(-c * np.sum(thick[held]) / np.sum(p.m), rel=0.01)
+    r = ledger.result(sim)
+    assert r["dissipated_friction_J"] > 0.0
+    assert abs(r["residual_fraction"]) < 1e-4
+    t, v, sim, _ = sliding_welded_block(1e3, c)
+    assert sim.p.p_peak.max() < 1e3
+    assert v[-1] == pytest.approx(0.5, abs=1e-6)
