@@ -1,9 +1,9 @@
 """The 8.4 m/s fragmentation (seed 5.1.2) over a resolution ladder: the shipped `fragmentation` scene (or another
 fragmentation scene) at several particles per radius, each to the same end time, with settings on top. Prints one
-row per resolution (stuck and sliding fractions, the stuck mass in the first particle layer, fragments, largest
-piece, power-law index, median ejection angle, the energy ledger's residual, steps and cost) and, for the two
-finest, the issue's convergence checks: stuck fractions within 0.05, power-law index within 0.15, largest fragment
-within 25 %.
+row per resolution (stuck and sliding fractions, the mass of the stuck particles in the first particle layer,
+fragments, largest piece, power-law index, median ejection angle, the energy ledger's residual, steps and cost)
+and, for the two finest, the issue's convergence checks: stuck fractions within 0.05, power-law index within
+0.15, largest fragment within 25 %.
 
     mpirun -n 2 python jobs/studies/fragmentation_ladder.py --per-radius 7.5 10 12.5 15 --t-end 2e-3 \
         --set walls.0.slip=true --set tensorial_correction.form=consistent [--set effects.damage=true ...]
@@ -33,7 +33,7 @@ def one(scene: str, per_radius: float, t_end: float, sets: list, seed, out: str)
     t0, c0 = time.perf_counter(), time.process_time()
     res = mpisph.run(s, f"{out}/{name}", overwrite=True, quiet=True)
     d, led = res.summary["diagnostics"], res.summary["energy_ledger"]
-    layer = first_layer(res.particles(), s.raw, RADIUS / per_radius, 0.05 * d["impact_velocity_m_s"])
+    layer = first_layer(res.particles(), res.simulation.scene, RADIUS / per_radius, d["impact_velocity_m_s"])
     return {"per_radius": per_radius, "seed": seed, "particles": res.summary["particles"],
             "stuck": d["sticking_mass_fraction"], "sliding": d["sliding_mass_fraction"],
             "fragments": d["n_fragments"], "largest": d["largest_fragment_mass_fraction"],
@@ -44,18 +44,19 @@ def one(scene: str, per_radius: float, t_end: float, sets: list, seed, out: str)
             "steps": res.summary["steps"], "wall": time.perf_counter() - t0, "cpu": time.process_time() - c0}
 
 
-def first_layer(p, raw: dict, dx: float, slow: float):
-    """The stuck mass that lies in the first particle layer (within one spacing dx of the target plane), as a
-    fraction of the projectile's mass: the diagnostic's stuck rule (within 2 h of the target, slower than `slow`
-    m/s in every direction) applied per particle. None off rank 0 (the particles are gathered there)."""
+def first_layer(p, scene: dict, dx: float, v0: float):
+    """The mass of the stuck particles in the first particle layer (within one spacing dx of the target plane), as
+    a fraction of the projectile's mass (`scene`: the run's resolved scene, its target a wall). Per particle, not
+    per piece: a particle counts when it touches the target (`fragments.Wall.touching`, within 2 h) and moves
+    slower than `fragments.STUCK_SPEED` v0 along every axis. None off rank 0 (the particles are gathered there)."""
     if p is None:
         return None
     import numpy as np
-    w = raw["walls"][0]
-    a = "xyz".index(w.get("axis", "z"))
-    gap = p["x"][:, a] - w.get("position", 0.0)
-    gap = gap if w.get("side", "below") == "below" else -gap
-    stuck = (gap < 2.0 * p["h"]) & (np.abs(p["v"]).max(axis=1) < slow)
+    from mpisph.diagnostics import fragments
+    names = [b["name"] for b in scene["bodies"]]
+    wall, _ = fragments.choose_target(scene, names.index(scene["diagnostics"]["projectile"]))
+    stuck = wall.touching(p["x"], p["h"]) & (np.abs(p["v"]).max(axis=1) < fragments.STUCK_SPEED * v0)
+    gap = (p["x"][:, wall.axis] - wall.plane) * wall.sign
     return float(p["m"][stuck & (gap < dx)].sum() / p["m"].sum())
 
 

@@ -138,10 +138,10 @@ class Contact(Effect):
             warnings.warn("effects.contact = true: one body and no wall with adhesion = false: nothing to be in "
                           "contact with (the effect does no work)", SceneWarning, stacklevel=2)
         for k, w in enumerate(scene["walls"]):
-            if w["friction"] > 0.0 and (w["adhesion"] or not w["slip"]):
-                raise ConfigError(f"walls[{k}].friction = {w['friction']!r}: Coulomb friction acts on a free-slip, "
-                                  f"non-adhesive wall (slip = true, adhesion = false); allowed 0 here")
-        for k, w in enumerate(scene["walls"]):
+            for key, what in (("friction", "Coulomb friction"), ("cohesion", "the welded contact's tangential hold")):
+                if w[key] > 0.0 and (w["adhesion"] or not w["slip"]):
+                    raise ConfigError(f"walls[{k}].{key} = {w[key]!r}: {what} acts on a free-slip, non-adhesive wall "
+                                      "(slip = true, adhesion = false); allowed 0 here")
             if w["cohesion"] > 0.0 and not math.isfinite(scene["contact"]["weld_pressure"]):
                 raise ConfigError(f"walls[{k}].cohesion = {w['cohesion']!r}: it holds welded particles, and "
                                   "contact.weld_pressure = inf never welds; allowed 0 here (or a finite weld_pressure)")

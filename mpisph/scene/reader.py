@@ -281,9 +281,6 @@ def _resolve_wall(i: int, spec: dict, dim: int) -> dict:
     c = _typed(f"{where}.cohesion", 0.0, wl["cohesion"])
     if not (math.isfinite(c) and c >= 0.0):
         raise ConfigError(f"{where}.cohesion = {c!r}: allowed a tangential strength >= 0 Pa (0: none)")
-    if c > 0.0 and (wl["adhesion"] or not wl["slip"]):
-        raise ConfigError(f"{where}.cohesion = {c!r}: the welded contact's tangential hold acts on a free-slip, "
-                          "non-adhesive wall (slip = true, adhesion = false); allowed 0 here")
     wl["cohesion"] = c
     a = _typed(f"{where}.alpha", 0.0, wl["alpha"])
     if not (math.isfinite(a) and a >= 0.0):

@@ -99,7 +99,7 @@ def build(scene: dict) -> Pipeline:
         if "Slim" in stage_arrays:
             at.setdefault("Slim", len(at))
     # Coulomb friction at a wall under the contact effect: the push of its images, summed pair by pair
-    wall_push = bool(scene["effects"].get("contact")) and any(w["friction"] > 0 or w.get("cohesion", 0.0) > 0
+    wall_push = bool(scene["effects"].get("contact")) and any(w["friction"] > 0 or w["cohesion"] > 0
                                                               for w in scene["walls"])
     if wall_push:
         at["wall_acc"] = len(at)

@@ -159,8 +159,7 @@ class Simulation:
         self.ledger_friction = bool(scene["diagnostics"]["energy_ledger"]) and self.walls.has_friction
         self.friction_energy = None
         #: the contact effect's weld pressure (Pa), which a wall's cohesion reads (inf without the effect)
-        contact = scene.get("contact", {}) if scene["effects"].get("contact") else {}
-        self.weld_pressure = float(contact.get("weld_pressure", np.inf))
+        self.weld_pressure = float(scene["contact"]["weld_pressure"]) if scene["effects"].get("contact") else np.inf
         self.n_pairs = 0
         self.timings = {"rates": 0.0, "halo": 0.0, "commit": 0.0}
         self.last_rates = None
