@@ -12,6 +12,7 @@ and aborts all ranks.
 from __future__ import annotations
 
 import logging
+import pickle
 import time
 from dataclasses import dataclass
 from typing import Callable
@@ -29,6 +30,7 @@ from .errors import run_guarded  # re-exported
 from .ghosts import ghost_send_lists, owner_of
 from .orb import bisect_boxes, quantize_weights, weight_stats
 from .slab import AXIS_NAMES, parse_axis, slab_boxes
+from .traffic import Traffic
 
 __all__ = ["MPIDomain", "CommReduce", "HaloPlan", "run_guarded", "error_line"]
 
@@ -38,19 +40,25 @@ METHODS = ("orb", "slab")
 
 
 class CommReduce:
-    """`orb.Reduce` over an MPI communicator (Allreduce; exact for integers and for min)."""
+    """`orb.Reduce` over an MPI communicator (Allreduce; exact for integers and for min); each call is counted in
+    `traffic` (purpose 'reduce') when one is given."""
 
-    def __init__(self, comm):
+    def __init__(self, comm, traffic: Traffic | None = None):
         self.comm = comm
+        self.traffic = traffic
 
     def sum(self, a: np.ndarray) -> np.ndarray:
         out = np.ascontiguousarray(a).copy()
         self.comm.Allreduce(MPI.IN_PLACE, out, op=MPI.SUM)
+        if self.traffic is not None:
+            self.traffic.collective("reduce", out.nbytes)
         return out
 
     def min(self, a: np.ndarray) -> np.ndarray:
         out = np.ascontiguousarray(a).copy()
         self.comm.Allreduce(MPI.IN_PLACE, out, op=MPI.MIN)
+        if self.traffic is not None:
+            self.traffic.collective("reduce", out.nbytes)
         return out
 
 
@@ -74,7 +82,8 @@ class MPIDomain:
     Attributes: `boxes` (lo, hi) each (size, dim) or None before the first `decompose`; `last_imbalance`
     (max/mean work of the boxes in use after the last `decompose`); `n_rebalances` (box recomputations after
     the first); `timings` (seconds accumulated: 'migrate' in `decompose`, 'halo' in `build_halo`/`refresh`,
-    'wait' in barrier, bcast and reductions, where the load imbalance of the preceding work shows up).
+    'wait' in barrier, bcast and reductions, where the load imbalance of the preceding work shows up);
+    `traffic` (`decomposition.traffic.Traffic`: calls, messages and bytes this rank sent, by purpose).
     """
 
     def __init__(self, comm, method: str = "orb", axis="auto", rebalance_threshold: float = 1.1,
@@ -98,7 +107,8 @@ class MPIDomain:
         self.last_imbalance = float("nan")
         self.n_rebalances = 0
         self.timings = {"migrate": 0.0, "halo": 0.0, "wait": 0.0}
-        self._reduce = CommReduce(comm)
+        self.traffic = Traffic(self.rank)
+        self._reduce = CommReduce(comm, self.traffic)
         self._plan: HaloPlan | None = None
         self._programs: dict[tuple, exchange.RefreshProgram] = {}  # prepared refreshes of the plan, by fields
 
@@ -133,9 +143,10 @@ class MPIDomain:
         leave = leave[np.argsort(owner[leave], kind="stable")]  # grouped by destination
         send_counts = np.bincount(owner[leave], minlength=self.size).astype(np.int64)
         lay = exchange.layout(owned.arrays, owned.names)
-        recv_counts = exchange.exchange_counts(self.comm, send_counts)
+        recv_counts = self._exchange_counts(send_counts)
         rows = exchange.alltoallv_rows(self.comm, exchange.pack_rows(owned.arrays, lay, leave), send_counts,
                                        recv_counts)
+        self.traffic.rows("migrate", send_counts, exchange.row_bytes(lay))
         if len(leave) == 0 and len(rows) == 0:
             arrays = {k: a.copy() for k, a in owned.arrays.items()}
         else:
@@ -159,6 +170,7 @@ class MPIDomain:
                 raise ValueError(f"particles lack field {k!r}: the domain needs 'gid' and 'x'")
         sig = (p.dim, tuple((k, a.dtype.str, a.shape[1:]) for k, a in p.arrays.items()))
         sigs = self.comm.allgather(sig)
+        self.traffic.collective("layout", len(pickle.dumps(sig)))
         if any(s != sigs[0] for s in sigs):
             bad = next(r for r, s in enumerate(sigs) if s != sigs[0])
             raise ValueError(f"particle fields differ between ranks: rank 0 has {sigs[0]!r}, rank {bad} {sigs[bad]!r}")
@@ -210,10 +222,11 @@ class MPIDomain:
         lists = ghost_send_lists(np.ascontiguousarray(p.x[:n]), lo, hi, self.rank, float(reach))
         send_idx = np.concatenate(lists).astype(np.int64)
         send_counts = np.array([len(a) for a in lists], dtype=np.int64)
-        recv_counts = exchange.exchange_counts(self.comm, send_counts)
+        recv_counts = self._exchange_counts(send_counts)
         lay = exchange.layout(p.arrays, p.names)
         rows = exchange.alltoallv_rows(self.comm, exchange.pack_rows(p.arrays, lay, send_idx), send_counts,
                                        recv_counts)
+        self.traffic.rows("halo", send_counts, exchange.row_bytes(lay))
         ghosts = exchange.unpack_rows(rows, lay)
         self._set_plan(HaloPlan(send_idx, send_counts, recv_counts, n))
         out = Particles(p.dim, {k: np.concatenate([a[:n], ghosts[k]]) for k, a in p.arrays.items()}, n)
@@ -244,6 +257,7 @@ class MPIDomain:
             lay = exchange.layout(p.arrays, names)
             rows = exchange.alltoallv_rows(self.comm, exchange.pack_rows(p.arrays, lay, plan.send_idx),
                                            plan.send_counts, plan.recv_counts)
+            self.traffic.rows("refresh", plan.send_counts, exchange.row_bytes(lay))
             for k, a in exchange.unpack_rows(rows, lay).items():
                 p.arrays[k][plan.n_local:plan.n_local + plan.n_ghost] = a
         self.timings["halo"] += time.perf_counter() - t0
@@ -257,6 +271,12 @@ class MPIDomain:
             prog = self._programs[key] = exchange.RefreshProgram(self.comm, width, plan.send_counts,
                                                                   plan.recv_counts)
         prog.run(views, plan.send_idx, plan.n_local)
+        self.traffic.rows("refresh", plan.send_counts, 8 * prog.send.shape[1])
+
+    def _exchange_counts(self, send_counts: np.ndarray) -> np.ndarray:
+        """`exchange.exchange_counts`, counted (purpose 'counts': one int64 to each rank)."""
+        self.traffic.collective("counts", 8 * self.size)
+        return exchange.exchange_counts(self.comm, send_counts)
 
     def _set_plan(self, plan: HaloPlan | None) -> None:
         for prog in self._programs.values():
@@ -314,6 +334,7 @@ class MPIDomain:
         t0 = time.perf_counter()
         acc = np.concatenate(partials) if partials else np.zeros((0, exact.WIDTH), dtype=np.int64)
         self.comm.Allreduce(MPI.IN_PLACE, acc, op=MPI.SUM)
+        self.traffic.collective("reduce", acc.nbytes)
         out = split_totals(partials, acc)
         self._waited(t0)
         return out
@@ -329,11 +350,13 @@ class MPIDomain:
     def barrier(self) -> None:
         t0 = time.perf_counter()
         self.comm.Barrier()
+        self.traffic.collective("sync", 0)
         self._waited(t0)
 
     def bcast(self, obj):
         t0 = time.perf_counter()
         out = self.comm.bcast(obj, root=0)
+        self.traffic.collective("sync", 0)  # small Python objects (verdicts, diagnostics): their size not counted
         self._waited(t0)
         return out
 

@@ -80,7 +80,6 @@ def test_bench_scaling_runs_from_another_directory(tmp_path, mpi):
     for key in ("one_rank_s_per_step", "two_copies_s_per_step", "ceiling_speedup"):
         assert math.isfinite(res[key]) and res[key] > 0, (key, res[key])
     assert all(c["s_per_step"] > 0 for c in res["cases"].values())
-    assert 0 < res["weak_scaling_model"]["ranks_64"]["halo_fraction_of_step"] < 1
     # the figures are the ratios they are documented as, round by round (one round here)
     r = res["rounds"][0]
     assert r["ceiling_speedup"] == 2 * r["one_rank_s_per_step"] / r["two_copies_s_per_step"]

@@ -10,8 +10,10 @@ recorded beside them.
 - `solver.py`: pair rate of the pair loop, step rate, time per stage and memory on an elastic block;
 - `effects.py`: cost per particle-step of each effect, and an effect that is off against one never named;
 - `integrators.py`: predictor_corrector vs leapfrog, cost and energy error (`energy.py`);
-- `scaling.py`: 1 vs 2 ranks against the machine's ceiling and a weak-scaling model (multi-rank subprocesses);
+- `scaling.py`: 1 vs 2 ranks against the machine's ceiling (multi-rank subprocesses);
   `--interleaved` steps the three runs in turn in one 2-rank job (`interleaved.py`).
+- `traffic.py`, `scaling_model.py`: counts per rank on many (oversubscribed) ranks, and the scaling model to
+  1,024 ranks that they and a one-rank calibration give (`bench traffic`, `bench model`).
 - `peer.py`: mpisph against PySPH 1.0b2 on PySPH's rings example (both as one-core subprocesses, alternated).
 
 The scenes are built in code (`scenes.py`); `scaling` finds its shipped scene through `mpisph.jobs`, so every
@@ -69,10 +71,14 @@ def _parser() -> argparse.ArgumentParser:
     i.add_argument("--courant", type=_positive_float, default=0.3, help="Courant number C (default 0.3)")
     sub.add_parser("all", parents=[common], help="solver, effects and integrators with their defaults")
     # run by their own modules (main below hands them the rest of the command line): listed here for --help only
-    sub.add_parser("scaling", add_help=False, help="1 vs 2 ranks against the machine's ceiling and a weak-scaling "
-                   "model, multi-rank subprocesses (bench scaling --help)")
+    sub.add_parser("scaling", add_help=False, help="1 vs 2 ranks against the machine's ceiling, multi-rank "
+                   "subprocesses (bench scaling --help)")
     sub.add_parser("peer", add_help=False, help="mpisph against PySPH 1.0b2 on PySPH's rings example "
                    "(bench peer --help)")
+    sub.add_parser("traffic", add_help=False, help="ghosts, pairs, messages and bytes per rank on several rank counts "
+                   "(bench traffic --help)")
+    sub.add_parser("model", add_help=False, help="strong and weak scaling to 1,024 ranks from traffic counts "
+                   "(bench model --help)")
     return ap
 
 
@@ -81,6 +87,9 @@ def main(argv: list[str]) -> int:
     if argv and argv[0] == "scaling":  # multi-rank runs as subprocesses: mpisph.app.bench.scaling
         from .scaling import main as scaling_main
         return scaling_main(argv[1:])
+    if argv and argv[0] in ("traffic", "model"):  # multi-rank counts and the model: mpisph.app.bench.scaling_model
+        from .scaling_model import main as model_main
+        return model_main(argv)
     if argv and argv[0] == "peer":  # PySPH 1.0b2 and mpisph as subprocesses: mpisph.app.bench.peer
         from .peer import main as peer_main
         return peer_main(argv[1:], str(DEFAULT_OUT))

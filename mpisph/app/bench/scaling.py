@@ -1,5 +1,5 @@
-"""`python -m mpisph bench scaling`: strong scaling at 1 and 2 ranks against the machine's own ceiling, and a
-weak-scaling model to 64 and 1,024 ranks from the measured per-particle and per-ghost costs.
+"""`python -m mpisph bench scaling`: strong scaling at 1 and 2 ranks against the machine's own ceiling (the model
+to 1,024 ranks is `bench model`, `scaling_model.py`).
 
 Runs the bouncing aggregate (the shipped scene bouncing_aggregate, ~33,400 particles; `--set` to reduce) for a fixed
 number of steps: one rank; two ranks with ORB and with slab; and two independent one-rank copies at once,
@@ -67,26 +67,6 @@ def _wait(procs, outs) -> list[dict]:
 
 def _per_step(s: dict) -> float:
     return (s["wall_time_s"] - s["first_step_s"]) / max(s["steps"] - 1, 1)
-
-
-def weak_scaling_model(per_particle_s: float, per_ghost_s: float, n_per_rank: int, reach_over_dx: float,
-                       latency_s: float = 2e-6, bandwidth_B_s: float = 1e10, bytes_per_ghost: float = 172.0,
-                       exchanges_per_step: int = 3, reductions_per_step: int = 6) -> dict:
-    """Fraction of a step spent on halo traffic when every rank holds `n_per_rank` particles in a cube.
-
-    Ghosts of a cube of side L = n^(1/3) dx: (L + 2 reach)^3 - L^3; each exchange costs 26 messages of latency,
-    the bytes over the bandwidth, and the measured packing cost per ghost; reductions cost log2(P) latencies.
-    """
-    side = n_per_rank ** (1 / 3)
-    ghosts = (side + 2 * reach_over_dx) ** 3 - side ** 3
-    compute = per_particle_s * n_per_rank
-    out = {"n_per_rank": n_per_rank, "ghosts_per_rank": ghosts, "compute_s": compute}
-    for ranks in (64, 1024):
-        halo = exchanges_per_step * (26 * latency_s + ghosts * bytes_per_ghost / bandwidth_B_s + ghosts * per_ghost_s)
-        red = reductions_per_step * math.ceil(math.log2(ranks)) * latency_s
-        out[f"ranks_{ranks}"] = {"halo_s": halo, "reductions_s": red,
-                                 "halo_fraction_of_step": (halo + red) / (compute + halo + red)}
-    return out
 
 
 def _round(job: str, steps: int, sets: list[str], tmp: Path) -> dict:
@@ -172,16 +152,11 @@ def main(argv: list[str]) -> int:
         res["cases"][name]["per_round_fraction_of_ceiling"] = [r["figures"]["cases"][name]["fraction_of_ceiling"]
                                                                for r in rounds]
         res["cases"][name]["imbalance"] = first[name].get("imbalance")
-    one, orb = first["one"], first["orb"]
+    one = first["one"]
     t1 = first["figures"]["one_rank_s_per_step"]
     n = one["particles"]
     steps = max(one["steps"] - 1, 1)
     rates = one["timings_s"].get("rates", 0.0)
-    per_particle = t1 / n
-    dom = orb.get("domain_timings_s") or {}
-    ghosts = orb.get("ghosts_per_rank") or 1.0
-    per_ghost = (dom.get("halo", 0.0) / max(orb["steps"], 1)) / max(ghosts, 1.0) / 3
-    res["weak_scaling_model"] = weak_scaling_model(per_particle, per_ghost, 30000, 2.73)
     res["compute_share_one_rank"] = rates / steps / t1 if t1 > 0 else None
     res["bench_wall_s"] = time.perf_counter() - t0
     out = Path(args.out)
@@ -198,9 +173,5 @@ def main(argv: list[str]) -> int:
     for name, c in res["cases"].items():
         print(f"  2 ranks {name:4s}: {c['s_per_step']:.4f} s/step, speed-up {c['speedup']:.2f}x = "
               f"{c['fraction_of_ceiling']:.2f} of the ceiling; imbalance {c['imbalance']}")
-    m = res["weak_scaling_model"]
-    print(f"  weak-scaling model, 30,000 particles per rank ({m['ghosts_per_rank']:.0f} ghosts): halo share "
-          f"{m['ranks_64']['halo_fraction_of_step']:.3f} at 64 ranks, {m['ranks_1024']['halo_fraction_of_step']:.3f} "
-          f"at 1,024 ranks")
     print(f"written: {out}")
     return 0

@@ -2,7 +2,9 @@
 
 Usage: mpiexec -n N python mpi_ghosts.py DIM METHOD SEED   (prints 'ghosts ok <n ghosts>' on rank 0)
 Checks ghost gids and order (source rank, source index), all ghost fields bitwise equal to the owner's rows,
-and that owned rows are untouched.
+that owned rows are untouched, and that the domain's traffic counts (`decomposition.traffic`) are what the halo and
+a refresh of x moved: over all ranks, the bytes sent are the ghosts received times the row's (or x's) bytes, and
+the messages the (source, destination) rank pairs with at least one ghost.
 """
 import sys
 
@@ -41,6 +43,16 @@ def main() -> None:
         check(g.arrays[k].dtype == p.arrays[k].dtype, f"dtype of {k} changed")
     n_ghosts = comm.allreduce(len(g) - g.n_local)
     check(n_ghosts > 0, "no ghosts at all: the test is vacuous")
+    row_bytes = sum(a.dtype.itemsize * int(np.prod(a.shape[1:])) for a in p.arrays.values())
+    links = comm.allreduce(len(np.unique(everyone["src_rank"][expect])))  # ranks this rank receives ghosts from
+    halo = dom.traffic.as_dict()["halo"]
+    check(halo["calls"] == 1, f"halo calls {halo['calls']}, expected 1")
+    check(comm.allreduce(halo["bytes"]) == n_ghosts * row_bytes, "halo bytes sent differ from the ghosts' rows")
+    check(comm.allreduce(halo["messages"]) == links, "halo messages differ from the rank pairs with ghosts")
+    dom.refresh(g, "x")
+    ref = dom.traffic.as_dict()["refresh"]
+    check(comm.allreduce(ref["bytes"]) == n_ghosts * 8 * dim, "refresh bytes differ from the ghosts' x")
+    check(comm.allreduce(ref["messages"]) == links and ref["calls"] == 1, "refresh messages or calls differ")
     if rank == 0:
         print(f"ghosts ok {n_ghosts}", flush=True)
 
