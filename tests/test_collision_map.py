@@ -180,6 +180,68 @@ def test_the_flat_target_is_a_wide_box_and_the_impact_parameter_turns_the_veloci
     assert b == two_body(["target_radius=flat", "impact_parameter=0.5", "relative_speed=2"])[0]
 
 
+def test_a_truncated_target_keeps_the_region_around_the_first_contact_and_holds_its_cut():
+    """target_truncation=3, ratio 4, b = 0.5: the target is built only within 3 R1 of the point the projectile
+    first touches (on the line of centres at contact, R2 from the target's centre), and its particles within one
+    kernel support 2 h of the cut are boundary particles (held fixed); `none` is the whole sphere. The same on the
+    flat target, about its face's point under the projectile."""
+    from mpisph.scene import geometry
+    b, sc = two_body(["size_ratio=4", "impact_parameter=0.5", "target_truncation=3"])
+    p, t = b["projectile"], b["target"]
+    touch = np.array(p["center"]) - [0, 0, GAP]  # the projectile's centre at contact
+    contact = touch * 4 * R1 / (5 * R1)
+    assert t["keep_center"] == pytest.approx(list(contact), rel=1e-10) and t["keep_radius"] == pytest.approx(3 * R1)
+    rim = 2 * sc["numerics"]["h_over_dx"] * t["spacing"]
+    assert t["keep_rim"] == pytest.approx(rim)
+    d = geometry.build_bodies(sc)
+    tgt = d["piece"] == 1
+    dist = np.linalg.norm(d["x"][tgt] - contact, axis=1)
+    assert dist.max() <= 3 * R1 and np.linalg.norm(d["x"][tgt], axis=1).max() <= 4 * R1 + 1e-12
+    assert np.array_equal(d["boundary"][tgt] == 1, dist > 3 * R1 - rim)
+    assert not d["boundary"][~tgt].any()  # the projectile is free
+    _, whole = two_body(["size_ratio=4", "impact_parameter=0.5", "target_truncation=none"])
+    full = geometry.build_bodies(whole)
+    assert (full["piece"] == 1).sum() > 4 * tgt.sum() and not full["boundary"].any()
+    near = np.linalg.norm(full["x"][full["piece"] == 1] - contact, axis=1) <= 3 * R1  # the same lattice points
+    assert np.array_equal(full["x"][full["piece"] == 1][near], d["x"][tgt])
+    b, _ = two_body(["size_ratio=flat", "target_truncation=2"])
+    top = shapes.extent(b["target"], 2)[1]
+    assert b["target"]["keep_center"] == pytest.approx([0.0, 0.0, top], abs=1e-15)
+
+
+@pytest.mark.slow
+def test_the_held_rim_of_a_truncated_target_stays_put_while_the_impact_loads_the_rest():
+    """Ratio 4 at 2 m/s, the target cut at L = 2 R1 (1,111 particles): over the first 0.2 ms (the contact and its
+    wave, ~1 mm at the dust's sound speed) the rim particles keep v = 0 and their positions to the bit, while the
+    target particles inside the rim are set moving."""
+    import math
+    from mpisph.solver.simulation import Simulation
+    _, sc = two_body(["size_ratio=4", "relative_speed=2", "target_truncation=2"])
+    sim = Simulation(sc)
+    tgt = sim.p.piece == 1
+    rim = tgt & (sim.p.boundary == 1)
+    x0 = {int(g): x.copy() for g, x in zip(sim.p.gid[rim], sim.p.x[rim])}
+    sim.run(t_end=2e-4, max_steps=100000)
+    p = sim.p
+    rim = (p.piece == 1) & (p.boundary == 1)
+    assert rim.sum() == len(x0) > 0
+    assert np.all(p.v[rim] == 0.0)
+    assert all(np.array_equal(x, x0[int(g)]) for g, x in zip(p.gid[rim], p.x[rim]))
+    inner = (p.piece == 1) & (p.boundary == 0)
+    assert np.abs(p.v[inner]).max() > 0.05  # m/s: the impact reached the target's free part
+    assert math.isclose(sim.t, 2e-4, rel_tol=0.05)
+
+
+@pytest.mark.parametrize("settings, words", [
+    (["size_ratio=4", "target_truncation=0.5"], ["target_truncation=0.5", "kernel support", "k > 0.65"]),
+    (["size_ratio=4", "target_truncation=wide"], ["target_truncation=wide", "> 0", "none"]),
+    (["bodies.target.keep_rim=1e-4"], ["bodies.target.keep_rim", "keep_radius > 0"]),
+    (["bodies.target.keep_radius=1e-3", "bodies.target.keep_rim=2e-3"], ["keep_rim", "< keep_radius"]),
+])
+def test_bad_truncations_are_refused_in_one_line(settings, words):
+    one_line_naming(lambda: two_body(settings), words)
+
+
 def test_filling_factors_set_each_bodys_material():
     _, sc = two_body(["projectile_phi=0.35", "target_phi=0.2"])
     assert sc["materials"]["dust"]["phi0"] == 0.35 and sc["materials"]["target_dust"]["phi0"] == 0.2

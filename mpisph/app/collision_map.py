@@ -12,8 +12,9 @@ scene key (`materials.dust.phi0`, `bodies.aggregate.spacing`, ...) the derived k
 velocity in the job), `projectile_radius` (m, the sphere's radius with its centre moved so that the gap to the
 wall stays the job's) and `phi` / `projectile_phi`; against a body target the two-body geometry (`_two_bodies`):
 `size_ratio` or `target_radius` (`flat`: the flat target), `impact_parameter` b / (R1 + R2), `relative_speed`
-(the target at rest), `projectile_radius`, and the filling factors `phi` (both bodies), `projectile_phi`,
-`target_phi`, each checked against its material's compressive strength curve (`_phi_settings`).
+(the target at rest), `projectile_radius`, `target_truncation` (the target built only within that many projectile
+radii of the first contact, its cut held fixed; `none`: whole), and the filling factors `phi` (both bodies),
+`projectile_phi`, `target_phi`, each checked against its material's compressive strength curve (`_phi_settings`).
 
 Under `mpirun -n N` the cases run side by side on split communicators (as `study`): min(N, cases left) groups.
 Every finished case writes `OUT/case_NNN/outcome.json` (atomically); a map started again on the same OUT keeps
@@ -39,8 +40,11 @@ from .study import cases, parse_vary
 
 #: the map's derived keys (expanded into scene keys by `expand`): the projectile's, and the two-body geometry's
 DERIVED = ("impact_speed", "relative_speed", "projectile_radius", "target_radius", "size_ratio",
-           "impact_parameter", "phi", "projectile_phi", "target_phi")
-TWO_BODY_KEYS = ("relative_speed", "target_radius", "size_ratio", "impact_parameter", "target_phi")
+           "impact_parameter", "phi", "projectile_phi", "target_phi", "target_truncation")
+TWO_BODY_KEYS = ("relative_speed", "target_radius", "size_ratio", "impact_parameter", "target_phi",
+                 "target_truncation")
+#: `target_truncation=none`: the whole target
+NO_TRUNCATION = "none"
 PHI_KEYS = ("phi", "projectile_phi", "target_phi")
 #: the flat target (`target_radius=flat` or `size_ratio=flat`): a box of the target's dust, FLAT_WIDTH projectile
 #: diameters wide across the velocity and FLAT_DEPTH deep along it (the issue's 4 x 4 x 2 mm for the 1 mm aggregate)
@@ -112,6 +116,8 @@ def check_value(key: str, val: str, where: str = "") -> float | str:
     naming key, value and what is allowed otherwise."""
     if key in ("target_radius", "size_ratio") and val.strip() == FLAT:
         return FLAT
+    if key == "target_truncation" and val.strip() == NO_TRUNCATION:
+        return NO_TRUNCATION
     try:
         x = float(val)
     except ValueError:
@@ -124,7 +130,8 @@ def check_value(key: str, val: str, where: str = "") -> float | str:
             raise ConfigError(f"{where}{key}={val}: a filling factor, allowed 0 < phi < 1 (and on the material's "
                               f"compressive strength curve)")
     elif not (x > 0 and math.isfinite(x)):
-        allowed = " or flat (the flat target)" if key in ("target_radius", "size_ratio") else ""
+        allowed = (" or flat (the flat target)" if key in ("target_radius", "size_ratio") else
+                   f" or {NO_TRUNCATION} (the whole target)" if key == "target_truncation" else "")
         raise ConfigError(f"{where}{key}={val}: {key} must be a number > 0{allowed}")
     return x
 
@@ -226,7 +233,12 @@ def _two_bodies(base: dict, d: dict, pi: int, ti: int) -> list[str]:
     c_p = c_t - u (sqrt((R1 + R2)^2 - b^2) + g) + e b. The flat target (a box FLAT_WIDTH x FLAT_WIDTH x
     FLAT_DEPTH projectile diameters, its face normal to u) is the limit R2 -> inf at fixed b / (R1 + R2) =
     sin(theta): the contact normal is the face's, so the velocity turns instead, v_p = v (cos(theta) u +
-    sin(theta) e), with c_p = c_t - u (D / 2 + g + R1), D the box's material depth."""
+    sin(theta) e), with c_p = c_t - u (D / 2 + g + R1), D the box's material depth.
+
+    `target_truncation` k (or `none`): the target is built only within L = k R1 of the point the projectile first
+    touches (c_t + R2 (c_p + u g - c_t) / (R1 + R2) on a sphere, the face's point c_t - u D / 2 on the flat
+    target), its particles within one kernel support (2 h) of the cut held fixed: they stand for the rest of the
+    target (`bodies.<target>.keep_radius`, `keep_center`, `keep_rim`)."""
     p, t = base["bodies"][pi], base["bodies"][ti]
     pn, tn = p["name"], t["name"]
     if shapes.of(p).kind != "ball":
@@ -276,11 +288,21 @@ def _two_bodies(base: dict, d: dict, pi: int, ti: int) -> list[str]:
         cp = ct - u * (half + g + r1)
         vp = speed * (math.sqrt(1.0 - beta * beta) * u + beta * e)
         out += [f"bodies.{tn}.shape={box['shape']}", f"bodies.{tn}.size={_vec(size)}"]
+        touch = ct - u * half
     else:
         b = beta * (r1 + r2)
         cp = ct - u * (math.sqrt((r1 + r2) ** 2 - b * b) + g) + e * b
         vp = speed * u
         out += [f"bodies.{tn}.shape={p['shape']}", f"bodies.{tn}.radius={float(r2):.12g}"]
+        touch = ct + r2 * (cp + u * g - ct) / (r1 + r2)
+    k = d.get("target_truncation", NO_TRUNCATION)
+    if k != NO_TRUNCATION:
+        rim = 2.0 * base["numerics"]["h_over_dx"] * float(t["spacing"])
+        if not k * r1 > rim:
+            raise ConfigError(f"target_truncation={k}: keeps {k * r1:.3g} m of the target, not more than the held "
+                              f"rim of one kernel support ({rim:.3g} m); allowed k > {rim / r1:.3g}")
+        out += [f"bodies.{tn}.keep_radius={k * r1:.12g}", f"bodies.{tn}.keep_center={_vec(touch)}",
+                f"bodies.{tn}.keep_rim={rim:.12g}"]
     return out + [f"bodies.{pn}.center={_vec(cp)}", f"bodies.{pn}.velocity={_vec(vp)}"]
 
 

@@ -2,7 +2,8 @@
 shape, and the volume per point) placed at its centre, with its velocity, mass, h, density and flags.
 
 Particle mass m = rho_init * cell volume (kg, or kg/m in 2D), h = h_over_dx * dx (m). Global ids are assigned
-in body order, then lattice order: independent of the rank count.
+in body order, then lattice order: independent of the rank count. A truncated body (`keep_radius`) keeps the lattice
+points within that distance of `keep_center`, and holds fixed those within `keep_rim` of the cut (`kept`).
 """
 from __future__ import annotations
 
@@ -27,6 +28,18 @@ def body_boundary_flags(body: dict, rel: np.ndarray) -> np.ndarray:
             flags |= (rel[:, a] < lo[a] + body["boundary_sides"]).astype(np.int8)
             flags |= (rel[:, a] > hi[a] - body["boundary_sides"]).astype(np.int8)
     return flags
+
+
+def kept(body: dict, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A truncated body (`keep_radius` > 0): which of its lattice points at positions x (m) it keeps, those within
+    keep_radius of keep_center, and which of the kept ones are held fixed (boundary flag 1), those farther than
+    keep_radius - keep_rim: the rim stands for the rest of the body, which is not built. (mask, rim) over x."""
+    if body["keep_radius"] <= 0:
+        return np.ones(len(x), dtype=bool), np.zeros(len(x), dtype=bool)
+    d = np.linalg.norm(x - np.asarray(body["keep_center"]), axis=1)
+    keep = d <= body["keep_radius"]
+    rim = keep & (d > body["keep_radius"] - body["keep_rim"]) if body["keep_rim"] > 0 else np.zeros(len(x), bool)
+    return keep, rim
 
 
 def initial_velocity(body: dict, rel: np.ndarray) -> np.ndarray:
@@ -85,8 +98,14 @@ def build_bodies(scene: dict):
         if len(rel) == 0:
             raise ValueError(f"bodies.{b['name']}: no lattice point inside the shape (spacing too large)")
         mat = scene["materials"][b["material"]]
-        n = len(rel)
         x = rel + np.asarray(b["center"])
+        keep, rim = kept(b, x)
+        if not keep.any():
+            raise ValueError(f"bodies.{b['name']}: no lattice point within keep_radius = {b['keep_radius']:g} m of "
+                             f"keep_center {list(b['keep_center'])}")
+        flags = body_boundary_flags(b, rel)[keep] | rim[keep].astype(np.int8)  # the whole body's faces, then the rim
+        rel, x = rel[keep], x[keep]
+        n = len(rel)
         rho = initial_density(b, mat, x)
         out["x"].append(x)
         out["v"].append(initial_velocity(b, rel))
@@ -94,7 +113,7 @@ def build_bodies(scene: dict):
         out["h"].append(np.full(n, hdx * b["spacing"]))
         out["rho"].append(rho)
         out["mat"].append(np.full(n, mat_names.index(b["material"]), dtype=np.int32))
-        out["boundary"].append(body_boundary_flags(b, rel))
+        out["boundary"].append(flags)
         out["body"].append(np.full(n, ib if mat["rigid"] else -1, dtype=np.int32))
         out["piece"].append(np.full(n, ib, dtype=np.int32))
     return {k: np.concatenate(v) for k, v in out.items()}

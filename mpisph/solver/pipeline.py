@@ -53,7 +53,7 @@ def build(scene: dict) -> Pipeline:
     mats = list(scene["materials"].values())
     table = material_table(mats)
     rigid_ids = tuple(i for i, b in enumerate(scene["bodies"]) if scene["materials"][b["material"]]["rigid"])
-    boundary = any(b["boundary_bottom"] > 0 or b["boundary_sides"] > 0 for b in scene["bodies"])
+    boundary = any(b["boundary_bottom"] > 0 or b["boundary_sides"] > 0 or b["keep_rim"] > 0 for b in scene["bodies"])
     enabled = effects.enabled(scene)  # in registry order, checked against the effects' `after`
     fields = list(CORE_FIELDS)
     integrated = ["x", "v", "rho"]
