@@ -232,11 +232,35 @@ def test_the_held_rim_of_a_truncated_target_stays_put_while_the_impact_loads_the
     assert math.isclose(sim.t, 2e-4, rel_tol=0.05)
 
 
+def test_the_sponge_lines_the_rim_with_a_damping_rate_rising_as_the_square_of_the_depth():
+    """target_sponge=1 (w = R1) at L = 4 R1: the particles between L - rim - w and the rim damp at gamma = 6 (c / w)
+    s^2, s their depth into the layer over w, c = sqrt(K0 / rho); none elsewhere (the rim itself is held)."""
+    from mpisph.scene import geometry
+    b, sc = two_body(["size_ratio=4", "target_truncation=4", "target_sponge=1"])
+    t = b["target"]
+    assert t["keep_sponge"] == pytest.approx(R1)
+    d = geometry.build_bodies(sc)
+    tgt = d["piece"] == 1
+    dist = np.linalg.norm(d["x"][tgt] - np.asarray(t["keep_center"]), axis=1)
+    inner = t["keep_radius"] - t["keep_rim"] - R1
+    s = np.clip((dist - inner) / R1, 0, 1)
+    c = np.sqrt(sc["materials"]["target_dust"]["K0"] / d["rho"][tgt])
+    assert d["sponge_rate"][tgt] == pytest.approx(geometry.SPONGE_STRENGTH * c / R1 * s ** 2, rel=1e-12)
+    assert (d["sponge_rate"][tgt][dist < inner] == 0).all() and (d["sponge_rate"][~tgt] == 0).all()
+    assert (d["sponge_rate"][tgt] > 0).sum() > 100
+
+
 @pytest.mark.parametrize("settings, words", [
     (["size_ratio=4", "target_truncation=0.5"], ["target_truncation=0.5", "kernel support", "k > 0.65"]),
     (["size_ratio=4", "target_truncation=wide"], ["target_truncation=wide", "> 0", "none"]),
     (["bodies.target.keep_rim=1e-4"], ["bodies.target.keep_rim", "keep_radius > 0"]),
     (["bodies.target.keep_radius=1e-3", "bodies.target.keep_rim=2e-3"], ["keep_rim", "< keep_radius"]),
+    (["bodies.target.keep_radius=1e-3", "bodies.target.keep_rim=3e-4", "bodies.target.keep_sponge=8e-4"],
+     ["keep_rim + keep_sponge", "< keep_radius"]),
+    (["size_ratio=4", "target_sponge=1"], ["target_sponge=1", "needs target_truncation"]),
+    (["size_ratio=4", "target_truncation=1.5", "target_sponge=1"], ["target_truncation=1.5", "sponge", "k > 1.65"]),
+    (["size_ratio=4", "target_truncation=4", "target_sponge=1", "diagnostics.energy_ledger=true"],
+     ["energy_ledger", "keep_sponge", "allowed"]),
 ])
 def test_bad_truncations_are_refused_in_one_line(settings, words):
     one_line_naming(lambda: two_body(settings), words)

@@ -13,7 +13,8 @@ velocity in the job), `projectile_radius` (m, the sphere's radius with its centr
 wall stays the job's) and `phi` / `projectile_phi`; against a body target the two-body geometry (`_two_bodies`):
 `size_ratio` or `target_radius` (`flat`: the flat target), `impact_parameter` b / (R1 + R2), `relative_speed`
 (the target at rest), `projectile_radius`, `target_truncation` (the target built only within that many projectile
-radii of the first contact, its cut held fixed; `none`: whole), and the filling factors `phi` (both bodies),
+radii of the first contact, its cut held fixed; `none`: whole) with `target_sponge` (a damping layer of that many
+projectile radii inside the cut), and the filling factors `phi` (both bodies),
 `projectile_phi`, `target_phi`, each checked against its material's compressive strength curve (`_phi_settings`).
 
 Under `mpirun -n N` the cases run side by side on split communicators (as `study`): min(N, cases left) groups.
@@ -40,9 +41,9 @@ from .study import cases, parse_vary
 
 #: the map's derived keys (expanded into scene keys by `expand`): the projectile's, and the two-body geometry's
 DERIVED = ("impact_speed", "relative_speed", "projectile_radius", "target_radius", "size_ratio",
-           "impact_parameter", "phi", "projectile_phi", "target_phi", "target_truncation")
+           "impact_parameter", "phi", "projectile_phi", "target_phi", "target_truncation", "target_sponge")
 TWO_BODY_KEYS = ("relative_speed", "target_radius", "size_ratio", "impact_parameter", "target_phi",
-                 "target_truncation")
+                 "target_truncation", "target_sponge")
 #: `target_truncation=none`: the whole target
 NO_TRUNCATION = "none"
 PHI_KEYS = ("phi", "projectile_phi", "target_phi")
@@ -238,7 +239,8 @@ def _two_bodies(base: dict, d: dict, pi: int, ti: int) -> list[str]:
     `target_truncation` k (or `none`): the target is built only within L = k R1 of the point the projectile first
     touches (c_t + R2 (c_p + u g - c_t) / (R1 + R2) on a sphere, the face's point c_t - u D / 2 on the flat
     target), its particles within one kernel support (2 h) of the cut held fixed: they stand for the rest of the
-    target (`bodies.<target>.keep_radius`, `keep_center`, `keep_rim`)."""
+    target (`bodies.<target>.keep_radius`, `keep_center`, `keep_rim`). `target_sponge` w (in R1) lines the rim
+    with a layer of that width that damps the motion (`keep_sponge`)."""
     p, t = base["bodies"][pi], base["bodies"][ti]
     pn, tn = p["name"], t["name"]
     if shapes.of(p).kind != "ball":
@@ -296,13 +298,17 @@ def _two_bodies(base: dict, d: dict, pi: int, ti: int) -> list[str]:
         out += [f"bodies.{tn}.shape={p['shape']}", f"bodies.{tn}.radius={float(r2):.12g}"]
         touch = ct + r2 * (cp + u * g - ct) / (r1 + r2)
     k = d.get("target_truncation", NO_TRUNCATION)
+    sponge = float(d.get("target_sponge", 0.0)) * r1
+    if k == NO_TRUNCATION and sponge > 0:
+        raise ConfigError(f"target_sponge={d['target_sponge']}: needs target_truncation (the sponge lines the cut)")
     if k != NO_TRUNCATION:
         rim = 2.0 * base["numerics"]["h_over_dx"] * float(t["spacing"])
-        if not k * r1 > rim:
+        if not k * r1 > rim + sponge:
             raise ConfigError(f"target_truncation={k}: keeps {k * r1:.3g} m of the target, not more than the held "
-                              f"rim of one kernel support ({rim:.3g} m); allowed k > {rim / r1:.3g}")
+                              f"rim of one kernel support and the sponge ({rim + sponge:.3g} m); allowed k > "
+                              f"{(rim + sponge) / r1:.3g}")
         out += [f"bodies.{tn}.keep_radius={k * r1:.12g}", f"bodies.{tn}.keep_center={_vec(touch)}",
-                f"bodies.{tn}.keep_rim={rim:.12g}"]
+                f"bodies.{tn}.keep_rim={rim:.12g}", f"bodies.{tn}.keep_sponge={sponge:.12g}"]
     return out + [f"bodies.{pn}.center={_vec(cp)}", f"bodies.{pn}.velocity={_vec(vp)}"]
 
 

@@ -92,6 +92,10 @@ def check_energy_ledger(scene: dict) -> None:
         if scene["materials"][b["material"]]["rigid"]:
             raise ConfigError(f"diagnostics.energy_ledger = true: bodies.{b['name']} is rigid (its motion is projected "
                               "after the pair loop, which the ledger does not meter); allowed deformable bodies only")
+        if b["keep_sponge"] > 0:
+            raise ConfigError(f"diagnostics.energy_ledger = true: bodies.{b['name']}.keep_sponge = {b['keep_sponge']!r} "
+                              "damps the motion after the step, which the ledger does not meter; allowed "
+                              "keep_sponge = 0 with the ledger")
 
 
 def check_diagnostics(scene: dict) -> None:

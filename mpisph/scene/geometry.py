@@ -42,6 +42,26 @@ def kept(body: dict, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return keep, rim
 
 
+#: the sponge's peak damping rate in units of c / w (c the material's bulk sound speed sqrt(K0 / rho), w the layer's
+#: width): with gamma = gamma_max s^2 over the layer (s from 0 at its inner edge to 1 at the rim) a wave crossing it
+#: and back keeps exp(-2 int gamma dx / c) = exp(-2 SPONGE_STRENGTH / 3) = 1.8 % of its amplitude
+SPONGE_STRENGTH = 6.0
+
+
+def sponge_rates(body: dict, mat: dict, x: np.ndarray, rho: np.ndarray) -> np.ndarray:
+    """Damping rates (1/s) of a truncated body's sponge (`keep_sponge` w > 0): gamma = SPONGE_STRENGTH (c / w) s^2
+    for the particles between keep_radius - keep_rim - w and the rim, s their depth into the layer over w, c =
+    sqrt(K0 / rho); 0 elsewhere. After each step a particle's velocity is multiplied by exp(-gamma dt)
+    (`mpisph.solver.simulation.Simulation.advance`): the layer takes the impact's wave out instead of the rigid rim
+    reflecting it."""
+    w = body["keep_sponge"]
+    if body["keep_radius"] <= 0 or w <= 0:
+        return np.zeros(len(x))
+    d = np.linalg.norm(x - np.asarray(body["keep_center"]), axis=1)
+    s = np.clip((d - (body["keep_radius"] - body["keep_rim"] - w)) / w, 0.0, 1.0)
+    return SPONGE_STRENGTH * np.sqrt(mat["K0"] / rho) / w * s * s
+
+
 def initial_velocity(body: dict, rel: np.ndarray) -> np.ndarray:
     """v = v_body + omega x r (m/s); in 2D omega is the z component (rad/s)."""
     v = np.tile(np.asarray(body["velocity"], dtype=float), (len(rel), 1))
@@ -87,12 +107,12 @@ def initial_density(body: dict, mat: dict, x: np.ndarray) -> np.ndarray:
 
 
 def build_bodies(scene: dict):
-    """Positions, velocities, masses, h, density, material index, boundary flag, rigid-body index and
-    piece (the body's index in the scene) of all bodies."""
+    """Positions, velocities, masses, h, density, material index, boundary flag, rigid-body index, piece (the
+    body's index in the scene) and sponge damping rate of all bodies."""
     dim = scene["scene"]["dim"]
     mat_names = list(scene["materials"])
     hdx = scene["numerics"]["h_over_dx"]
-    out = {k: [] for k in ("x", "v", "m", "h", "rho", "mat", "boundary", "body", "piece")}
+    out = {k: [] for k in ("x", "v", "m", "h", "rho", "mat", "boundary", "body", "piece", "sponge_rate")}
     for ib, b in enumerate(scene["bodies"]):
         rel, cell = lattice_points(b, dim)
         if len(rel) == 0:
@@ -116,4 +136,5 @@ def build_bodies(scene: dict):
         out["boundary"].append(flags)
         out["body"].append(np.full(n, ib if mat["rigid"] else -1, dtype=np.int32))
         out["piece"].append(np.full(n, ib, dtype=np.int32))
+        out["sponge_rate"].append(sponge_rates(b, mat, x, rho))
     return {k: np.concatenate(v) for k, v in out.items()}

@@ -35,6 +35,9 @@ BODY_SCHEMA = {"name": "", "shape": "", "material": "", "center": None, **shapes
                # a truncated body (a large target resolved only where an impact reaches it): the particles within
                # keep_radius of keep_center (m; 0: the whole body), those within keep_rim of the cut held fixed
                "keep_radius": 0.0, "keep_center": None, "keep_rim": 0.0,
+               # and, inside the held rim, a layer of keep_sponge (m) that damps the motion (absorbs the impact's
+               # wave instead of reflecting it: `mpisph.scene.geometry.sponge_rates`)
+               "keep_sponge": 0.0,
                # the initial filling factor as a field of position (`mpisph.scene.initial_fields`; 0 / "": homogeneous)
                "phi_std": 0.0, "phi_correlation_length": 0.0, "phi_seed": 0, "phi_file": ""}
 WALL_SCHEMA = {"axis": "z", "position": 0.0, "side": "below", "slip": True, "adhesion": False, "friction": 0.0,
@@ -229,7 +232,8 @@ def _resolve_body(i: int, spec: dict, dim: int, materials: dict, folder: Path | 
         raise ConfigError(f"{where}.lattice = {b['lattice']!r}: allowed in {dim}D {', '.join(LATTICES[dim])}")
     b["center"] = _vector(f"{where}.center", b["center"] if b["center"] is not None else [0.0] * dim, dim)
     b["velocity"] = _vector(f"{where}.velocity", b["velocity"] if b["velocity"] is not None else [0.0] * dim, dim)
-    for k in ("spacing", *shapes.LENGTH_KEYS, "boundary_bottom", "boundary_sides", "keep_radius", "keep_rim"):
+    for k in ("spacing", *shapes.LENGTH_KEYS, "boundary_bottom", "boundary_sides", "keep_radius", "keep_rim",
+              "keep_sponge"):
         b[k] = _length(f"{where}.{k}", b[k])
     if not b["spacing"] > 0:
         raise ConfigError(f"{where}.spacing = {b['spacing']!r}: must be > 0 (m)")
@@ -244,7 +248,7 @@ def _resolve_body(i: int, spec: dict, dim: int, materials: dict, folder: Path | 
         if isinstance(om, list) or isinstance(om, bool) or not isinstance(om, (int, float)):
             raise ConfigError(f"{where}.angular_velocity = {om!r}: in 2D a number (rad/s, about z)")
         b["angular_velocity"] = float(om)
-    for k in ("boundary_bottom", "boundary_sides", "keep_radius", "keep_rim"):
+    for k in ("boundary_bottom", "boundary_sides", "keep_radius", "keep_rim", "keep_sponge"):
         if not b[k] >= 0:
             raise ConfigError(f"{where}.{k} = {b[k]!r}: must be >= 0 (m)")
     _resolve_keep(b, where, dim)
@@ -256,7 +260,7 @@ def _resolve_keep(b: dict, where: str, dim: int) -> None:
     """The truncation keys: keep_center a point (default the body's centre); keep_rim and keep_center only with a
     keep_radius > 0, and the rim narrower than it."""
     if b["keep_radius"] == 0:
-        for k in ("keep_rim", "keep_center"):
+        for k in ("keep_rim", "keep_sponge", "keep_center"):
             if b[k]:
                 raise ConfigError(f"{where}.{k} = {b[k]!r}: needs {where}.keep_radius > 0 (m), the radius of the "
                                   f"part of the body kept")
@@ -264,9 +268,9 @@ def _resolve_keep(b: dict, where: str, dim: int) -> None:
         return
     b["keep_center"] = _vector(f"{where}.keep_center", b["keep_center"] if b["keep_center"] is not None
                                else b["center"], dim)
-    if not b["keep_rim"] < b["keep_radius"]:
-        raise ConfigError(f"{where}.keep_rim = {b['keep_rim']!r}: allowed 0 <= keep_rim < keep_radius = "
-                          f"{b['keep_radius']!r} (m)")
+    if not b["keep_rim"] + b["keep_sponge"] < b["keep_radius"]:
+        raise ConfigError(f"{where}.keep_rim + keep_sponge = {b['keep_rim'] + b['keep_sponge']!r}: allowed 0 <= "
+                          f"keep_rim + keep_sponge < keep_radius = {b['keep_radius']!r} (m)")
 
 
 def _length(where: str, value) -> float:

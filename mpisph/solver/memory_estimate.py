@@ -44,7 +44,7 @@ STATE_FACTOR = 1.9
 #: neighbour-list bytes per owned row as a multiple of 8 B x neighbours (the list and its exact-size copy)
 LIST_FACTOR = 2.0
 #: fields `geometry.build_bodies` returns for the whole initial set
-BUILT_FIELDS = ("x", "v", "m", "h", "rho", "mat", "boundary", "body", "piece")
+BUILT_FIELDS = ("x", "v", "m", "h", "rho", "mat", "boundary", "body", "piece", "sponge_rate")
 #: bytes per rank before any particle: interpreter, numpy, numba, the compiled loops
 BASE_BYTES = 2.1e8
 GIB = 2.0 ** 30

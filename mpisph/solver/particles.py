@@ -28,6 +28,8 @@ _SPECS = [
     FieldSpec("h", SCALAR, "float64", "m", "smoothing length (kernel support 2h)"),
     FieldSpec("rho", SCALAR, "float64", "kg/m^3", "density, integrated with the continuity equation"),
     FieldSpec("boundary", SCALAR, "int8", "1", "1 for boundary particles whose acceleration is zeroed"),
+    FieldSpec("sponge_rate", SCALAR, "float64", "1/s", "damping rate of a truncated body's sponge layer: v is "
+              "multiplied by exp(-rate dt) after each step"),
     FieldSpec("body", SCALAR, "int32", "1", "rigid-body index, -1 for deformable particles"),
     FieldSpec("piece", SCALAR, "int32", "1", "index of the scene's [[bodies]] entry the particle was built in "
               "(the contact effect acts between different pieces)"),

@@ -86,6 +86,8 @@ def build(scene: dict) -> Pipeline:
         stages += list(e.stages(o))
     if boundary:
         fields.append("boundary")
+    if any(b["keep_sponge"] > 0 for b in scene["bodies"]):
+        fields.append("sponge_rate")
     if scene["decomposition"]["weights"] == "neighbours":
         fields.append("work")  # migrates with its particle, so the ORB/slab cuts can weigh by work
     if rigid_ids:

@@ -103,7 +103,7 @@ def initial_particles(scene: dict, pl, rank: int = 0, size: int = 1) -> Particle
         p.arrays[k][:] = data[k][keep]
     if "boundary" in p:
         p.boundary[:] = data["boundary"][keep]
-    for k in ("body", "piece"):
+    for k in ("body", "piece", "sponge_rate"):
         if k in p:
             p.arrays[k][:] = data[k][keep]
     for effect, _ in pl.effect_options():
@@ -358,6 +358,9 @@ class Simulation:
             self.walls.apply_friction(self.p, self.last_rates.wall_an, dt, self.weld_pressure)
             if self.ledger_friction:
                 self.friction_energy = 0.5 * self.p.m[:n] * (np.einsum("ia,ia->i", self.p.v[:n], self.p.v[:n]) - e0)
+        if "sponge_rate" in self.p:  # a truncated body's sponge layer (mpisph.scene.geometry.sponge_rates)
+            n = self.p.n_local
+            self.p.v[:n] *= np.exp(-self.p.sponge_rate[:n] * dt)[:, None]
         self.dt = dt
         self.t += dt
         self.step += 1
