@@ -67,7 +67,9 @@ def test_extrapolated_ghosts_follow_the_cube_shell_through_the_reference():
     assert far["owned"]["max"] == pytest.approx(125.0 * 1.1, rel=1e-12)
     assert far["per_step"]["refresh"]["messages"]["max"] == 6  # held at the reference's
     assert far["per_step"]["refresh"]["bytes"]["max"] == pytest.approx(6e5 * far["ghosts"]["max"] / 600.0, rel=1e-12)
-    assert sm.extrapolate([one, ref], 1, 8000)["ghosts"]["mean"] == 0.0
+    alone = sm.extrapolate([one, ref], 1, 30000)  # one rank of another size: no ghosts and no imbalance
+    assert alone["ghosts"]["mean"] == 0.0 and alone["owned"]["max"] == 30000.0
+    assert alone["pairs"]["max"] == pytest.approx(30000 * 1.2e6 / 8000, rel=1e-12)
 
 
 @pytest.mark.slow

@@ -249,12 +249,16 @@ def extrapolate(measured: list[dict], p: int, n_total: float) -> dict:
 
     f = ref["ghosts"]["mean"] / cube_shell(n_ref)
     n = n_total / p
-    imb = ref["owned"]["max"] / ref["owned"]["mean"]
+    # the imbalance (largest over mean owned rows) of the measured multi-rank run nearest in rows per rank; one rank
+    # holds everything
+    near = min((r for r in measured if r["ranks"] > 1), key=lambda r: abs(math.log(r["owned"]["mean"] / n)))
+    imb = near["owned"]["max"] / near["owned"]["mean"] if p > 1 else 1.0
     ghosts = f * cube_shell(n) if p > 1 else 0.0
     g_max = ghosts * ref["ghosts"]["max"] / ref["ghosts"]["mean"]
     one = next((r for r in measured if r["ranks"] == 1), None)
-    per_owned = (one or ref)["pairs"]["mean"] / (one or ref)["owned"]["mean"] if one else None
-    if per_owned is None:  # no one-rank run: take the reference's entries as owned + ghost ones in proportion
+    if one is not None:  # entries per owned row as on one rank
+        per_owned = one["pairs"]["mean"] / one["owned"]["mean"]
+    else:  # no one-rank run: the reference's entries shared by its owned rows and ghosts in proportion
         per_owned = ref["pairs"]["mean"] / (n_ref + ref["ghosts"]["mean"])
     per_ghost = max((ref["pairs"]["mean"] - per_owned * n_ref) / max(ref["ghosts"]["mean"], 1.0), 0.0)
     mirrors = ref["mirrors"]["mean"] / n_ref * n
