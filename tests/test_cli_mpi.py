@@ -14,6 +14,12 @@ def test_default_scene_on_two_ranks_writes_summary(mpi, tmp_path):
     assert s["simulated_time_s"] > 0
     assert "coefficient_of_restitution" in s["diagnostics"]
     assert (tmp_path / "scene.toml").is_file()
+    # what the busiest rank sent: each of the 3 steps refreshes the ghosts (to the one other rank), and at least
+    # the first build migrated rows and built the halo
+    t = s["traffic_per_rank"]
+    assert t["refresh"]["calls"] >= 3 and t["refresh"]["messages"] == t["refresh"]["calls"]
+    assert t["refresh"]["bytes"] > 0 and t["halo"]["calls"] >= 1 and t["halo"]["bytes"] > t["halo"]["calls"]
+    assert t["reduce"]["calls"] > 0 and t["reduce"]["messages"] == 0
 
 
 def test_bad_input_on_two_ranks_is_one_line_once(mpi):

@@ -398,7 +398,23 @@ def _summary(sim: Simulation, clock: dict, meta) -> dict:
         "rebalances": getattr(domain, "n_rebalances", None),
         "ghosts_per_rank": domain.sum(sim.n_ghost_rows / max(sim.n_halo_builds, 1)) / domain.size,
         "neighbour_rebuilds": sim.n_halo_builds,  # Verlet rebuilds of halo, mirrors and lists (mpisph.solver.simulation)
+        "traffic_per_rank": _traffic(domain),
     }
+
+
+def _traffic(domain) -> dict | None:
+    """What the busiest rank sent over MPI in the whole run, by purpose (`decomposition.traffic`: calls, messages to
+    other ranks, bytes; each figure the largest over the ranks); None on one rank."""
+    t = getattr(domain, "traffic", None)
+    if t is None:
+        return None
+    d = t.as_dict()
+    keys = [(k, q) for k in d for q in ("calls", "messages", "bytes")]
+    top = domain.maxima([float(d[k][q]) for k, q in keys])
+    out: dict = {k: {} for k in d}
+    for (k, q), v in zip(keys, top):
+        out[k][q] = int(v)
+    return out
 
 
 def _publish(sim: Simulation, out: Path, summary: dict, diag, quiet: bool, clock: dict, ledger=None) -> None:
