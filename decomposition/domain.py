@@ -73,6 +73,9 @@ class HaloPlan:
 
     def __post_init__(self):
         self.n_ghost = int(self.recv_counts.sum())  # ghost rows (every refresh checks it)
+        # what each refresh sends (no rows go to this rank itself: `ghost_send_lists`), counted once per plan
+        self.peers = int(np.count_nonzero(self.send_counts))
+        self.n_sent = int(self.send_counts.sum())
 
 
 class MPIDomain:
@@ -111,6 +114,11 @@ class MPIDomain:
         self._reduce = CommReduce(comm, self.traffic)
         self._plan: HaloPlan | None = None
         self._programs: dict[tuple, exchange.RefreshProgram] = {}  # prepared refreshes of the plan, by fields
+
+    @property
+    def ghost_rows(self) -> int:
+        """Ghost rows of the halo in use (0 before the first `build_halo`)."""
+        return self._plan.n_ghost if self._plan is not None else 0
 
     @property
     def name(self) -> str:
@@ -257,7 +265,7 @@ class MPIDomain:
             lay = exchange.layout(p.arrays, names)
             rows = exchange.alltoallv_rows(self.comm, exchange.pack_rows(p.arrays, lay, plan.send_idx),
                                            plan.send_counts, plan.recv_counts)
-            self.traffic.rows("refresh", plan.send_counts, exchange.row_bytes(lay))
+            self.traffic.sent("refresh", plan.peers, plan.n_sent * exchange.row_bytes(lay))
             for k, a in exchange.unpack_rows(rows, lay).items():
                 p.arrays[k][plan.n_local:plan.n_local + plan.n_ghost] = a
         self.timings["halo"] += time.perf_counter() - t0
@@ -271,7 +279,7 @@ class MPIDomain:
             prog = self._programs[key] = exchange.RefreshProgram(self.comm, width, plan.send_counts,
                                                                   plan.recv_counts)
         prog.run(views, plan.send_idx, plan.n_local)
-        self.traffic.rows("refresh", plan.send_counts, 8 * prog.send.shape[1])
+        self.traffic.sent("refresh", plan.peers, plan.n_sent * 8 * prog.send.shape[1])
 
     def _exchange_counts(self, send_counts: np.ndarray) -> np.ndarray:
         """`exchange.exchange_counts`, counted (purpose 'counts': one int64 to each rank)."""

@@ -35,9 +35,14 @@ class Traffic:
         """One Alltoallv of `send_counts[r]` rows of `row_bytes` bytes to each rank r."""
         sc = np.asarray(send_counts, dtype=np.int64).copy()
         sc[self.rank] = 0
+        self.sent(purpose, int(np.count_nonzero(sc)), int(sc.sum()) * int(row_bytes))
+
+    def sent(self, purpose: str, messages: int, nbytes: int) -> None:
+        """One row exchange of `messages` messages to other ranks carrying `nbytes` bytes in all (for a plan whose
+        peers are counted once: `MPIDomain.refresh`)."""
         self.calls[purpose] += 1
-        self.messages[purpose] += int(np.count_nonzero(sc))
-        self.bytes[purpose] += int(sc.sum()) * int(row_bytes)
+        self.messages[purpose] += messages
+        self.bytes[purpose] += nbytes
 
     def collective(self, purpose: str, payload_bytes: int) -> None:
         """One collective call carrying `payload_bytes` from this rank."""

@@ -30,16 +30,17 @@ def body_boundary_flags(body: dict, rel: np.ndarray) -> np.ndarray:
     return flags
 
 
-def kept(body: dict, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def kept(body: dict, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
     """A truncated body (`keep_radius` > 0): which of its lattice points at positions x (m) it keeps, those within
     keep_radius of keep_center, and which of the kept ones are held fixed (boundary flag 1), those farther than
-    keep_radius - keep_rim: the rim stands for the rest of the body, which is not built. (mask, rim) over x."""
+    keep_radius - keep_rim: the rim stands for the rest of the body, which is not built. (mask, rim, distance to
+    keep_center in m) over x; the distance is None for a whole body."""
     if body["keep_radius"] <= 0:
-        return np.ones(len(x), dtype=bool), np.zeros(len(x), dtype=bool)
+        return np.ones(len(x), dtype=bool), np.zeros(len(x), dtype=bool), None
     d = np.linalg.norm(x - np.asarray(body["keep_center"]), axis=1)
     keep = d <= body["keep_radius"]
     rim = keep & (d > body["keep_radius"] - body["keep_rim"]) if body["keep_rim"] > 0 else np.zeros(len(x), bool)
-    return keep, rim
+    return keep, rim, d
 
 
 #: the sponge's peak damping rate in units of c / w (c the material's bulk sound speed sqrt(K0 / rho), w the layer's
@@ -48,16 +49,15 @@ def kept(body: dict, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 SPONGE_STRENGTH = 6.0
 
 
-def sponge_rates(body: dict, mat: dict, x: np.ndarray, rho: np.ndarray) -> np.ndarray:
+def sponge_rates(body: dict, mat: dict, d: np.ndarray | None, rho: np.ndarray) -> np.ndarray:
     """Damping rates (1/s) of a truncated body's sponge (`keep_sponge` w > 0): gamma = SPONGE_STRENGTH (c / w) s^2
-    for the particles between keep_radius - keep_rim - w and the rim, s their depth into the layer over w, c =
-    sqrt(K0 / rho); 0 elsewhere. After each step a particle's velocity is multiplied by exp(-gamma dt)
+    for the particles between keep_radius - keep_rim - w and the rim, s their depth into the layer over w (d: their
+    distances to keep_center, m, from `kept`), c = sqrt(K0 / rho); 0 elsewhere. After each step a particle's velocity is multiplied by exp(-gamma dt)
     (`mpisph.solver.simulation.Simulation.advance`): the layer takes the impact's wave out instead of the rigid rim
     reflecting it."""
     w = body["keep_sponge"]
-    if body["keep_radius"] <= 0 or w <= 0:
-        return np.zeros(len(x))
-    d = np.linalg.norm(x - np.asarray(body["keep_center"]), axis=1)
+    if d is None or w <= 0:
+        return np.zeros(len(rho))
     s = np.clip((d - (body["keep_radius"] - body["keep_rim"] - w)) / w, 0.0, 1.0)
     return SPONGE_STRENGTH * np.sqrt(mat["K0"] / rho) / w * s * s
 
@@ -119,7 +119,7 @@ def build_bodies(scene: dict):
             raise ValueError(f"bodies.{b['name']}: no lattice point inside the shape (spacing too large)")
         mat = scene["materials"][b["material"]]
         x = rel + np.asarray(b["center"])
-        keep, rim = kept(b, x)
+        keep, rim, dist = kept(b, x)
         if not keep.any():
             raise ValueError(f"bodies.{b['name']}: no lattice point within keep_radius = {b['keep_radius']:g} m of "
                              f"keep_center {list(b['keep_center'])}")
@@ -136,5 +136,5 @@ def build_bodies(scene: dict):
         out["boundary"].append(flags)
         out["body"].append(np.full(n, ib if mat["rigid"] else -1, dtype=np.int32))
         out["piece"].append(np.full(n, ib, dtype=np.int32))
-        out["sponge_rate"].append(sponge_rates(b, mat, x, rho))
+        out["sponge_rate"].append(sponge_rates(b, mat, None if dist is None else dist[keep], rho))
     return {k: np.concatenate(v) for k, v in out.items()}

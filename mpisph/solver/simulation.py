@@ -101,9 +101,7 @@ def initial_particles(scene: dict, pl, rank: int = 0, size: int = 1) -> Particle
     p.gid[:] = np.arange(n, dtype=np.int64)[keep]
     for k in ("x", "v", "m", "h", "rho", "mat"):
         p.arrays[k][:] = data[k][keep]
-    if "boundary" in p:
-        p.boundary[:] = data["boundary"][keep]
-    for k in ("body", "piece", "sponge_rate"):
+    for k in ("boundary", "body", "piece", "sponge_rate"):
         if k in p:
             p.arrays[k][:] = data[k][keep]
     for effect, _ in pl.effect_options():

@@ -104,26 +104,27 @@ def run_traffic(args) -> int:
     env = {**os.environ, "NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    runs = []
-    # compile (or load) numba's cache once on one rank: P ranks that each compile would take P times the CPU (and
-    # numba's cache key changes with any source of the package)
-    warm = [sys.executable, "-m", "mpisph.app.bench.traffic", "--job", job, "--steps", "1", "--rebuilds", "1", "--out",
-            str(out.parent / "raw" / f"{out.stem}_warm.json"), *sum((["--set", s] for s in args.sets), [])]
-    pr = subprocess.run(warm, env=env, stdin=subprocess.DEVNULL, capture_output=True, text=True, timeout=args.timeout)
-    if pr.returncode != 0:
-        last = pr.stderr.strip().splitlines()[-1] if pr.stderr.strip() else pr.returncode
-        raise SystemExit(f"bench traffic: the one-rank warm-up failed: {last}")
-    for p in args.ranks:
-        raw = out.parent / "raw" / f"{out.stem}_p{p}.json"  # every rank's records, apart from the summaries
-        cmd = [_mpiexec(), "-n", str(p), sys.executable, "-m", "mpisph.app.bench.traffic", "--job", job, "--steps",
-               str(args.steps), "--rebuilds", str(args.rebuilds), "--out", str(raw),
-               *sum((["--set", s] for s in args.sets), [])]
-        t0 = time.perf_counter()
+
+    def counted(ranks: int | None, steps: int, rebuilds: int, raw: Path, what: str) -> None:
+        """`mpisph.app.bench.traffic` on `ranks` ranks (None: one, without mpiexec), its records to `raw`."""
+        cmd = [sys.executable, "-m", "mpisph.app.bench.traffic", "--job", job, "--steps", str(steps), "--rebuilds",
+               str(rebuilds), "--out", str(raw), *sum((["--set", s] for s in args.sets), [])]
+        if ranks is not None:
+            cmd = [_mpiexec(), "-n", str(ranks), *cmd]
         pr = subprocess.run(cmd, env=env, stdin=subprocess.DEVNULL, capture_output=True, text=True,
                             timeout=args.timeout)
         if pr.returncode != 0:
             last = pr.stderr.strip().splitlines()[-1] if pr.stderr.strip() else pr.returncode
-            raise SystemExit(f"bench traffic: {p} ranks failed: {last}")
+            raise SystemExit(f"bench traffic: {what} failed: {last}")
+
+    # compile (or load) numba's cache once on one rank: P ranks that each compile would take P times the CPU (and
+    # numba's cache key changes with any source of the package)
+    counted(None, 1, 1, out.parent / "raw" / f"{out.stem}_warm.json", "the one-rank warm-up")
+    runs = []
+    for p in args.ranks:
+        raw = out.parent / "raw" / f"{out.stem}_p{p}.json"  # every rank's records, apart from the summaries
+        t0 = time.perf_counter()
+        counted(p, args.steps, args.rebuilds, raw, f"{p} ranks")
         s = summarise(json.loads(raw.read_text()))
         s["bench_wall_s"] = time.perf_counter() - t0
         s["raw"] = str(raw.relative_to(out.parent))

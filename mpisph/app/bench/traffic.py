@@ -88,8 +88,7 @@ class StepRecorder:
         def counted(q):
             k = evaluate(q)
             self._pairs += k.n_pairs
-            plan = getattr(sim.domain, "_plan", None)
-            ghosts = plan.n_ghost if plan is not None else 0
+            ghosts = getattr(sim.domain, "ghost_rows", 0)  # SerialDomain: none
             self._last = (q.n_local, ghosts, len(q) - q.n_local - ghosts)
             return k
 
