@@ -19,6 +19,10 @@ The ledger's entries then are
 - dissipated in compaction and tensile flow D_bulk = W_bulk - (E_bulk - E_bulk(0)): the work the pressure did
   that the elastic branch does not give back (the Sirono flow; a damaged particle's share is in it);
 - dissipated in shear flow D_shear = W_shear - (E_shear - E_shear(0)) (von Mises);
+- with the damage effect, the damage's share of D_bulk + D_shear apart: dissipated in tension by the crack bands
+  D_damage = sum of the particles' damage_energy and by the interface bands D_bond = sum of bond_energy (what
+  the damage effect tallies at each commit, V times the tensile work of the step: `damage.tally_tensile_energy`),
+  and the rest, compaction and shear flow, D_bulk + D_shear - D_damage - D_bond;
 - dissipated by artificial viscosity D_visc = -W_viscosity;
 - dissipated by wall friction D_fric: what the Coulomb friction of `mpisph.solver.walls` takes from the kinetic
   energy after each step (its own channel, "friction");
@@ -53,6 +57,9 @@ from .resumable import Resumable
 FLUSH_STEPS = 32  # steps whose sums travel in one reduction (as `mpisph.diagnostics.bounce`): the same results
 STRESS = ("pressure", "solid_stress")  # the channels of the stress forces (`mpisph.solver.power_meter`)
 STATE = ("kinetic", "bulk", "shear", "gravity")  # state columns (`state_columns`)
+#: per-particle energies (J) an effect tallies, summed as state columns where the particles carry them: the
+#: damage effect's energy dissipated in tension (`mpisph.effects.damage`, option "ledger")
+TALLIES = ("damage_energy", "bond_energy")
 
 
 @njit(cache=True)
@@ -100,6 +107,8 @@ class EnergyLedger(Resumable):
         dim = sim.scene["scene"]["dim"]
         self.g = np.asarray(sim.scene["gravity"]["g"], dtype=float) if sim.scene["effects"]["gravity"] else \
             np.zeros(dim)
+        self.tallies = tuple(f for f in TALLIES if f in sim.p)
+        self.ns = len(STATE) + len(self.tallies)  # state columns of a row, after t
         self.work = [0.0] * len(self.channels)  # J, per channel
         self.rows = []  # per step: t, then the state columns, then the work per channel
         self._pending = []
@@ -112,7 +121,10 @@ class EnergyLedger(Resumable):
         K = p.K[:n] if "K" in p else empty
         rho0p = p.rho0p[:n] if "rho0p" in p else empty
         S = p.S[:n] if "S" in p else np.zeros((0, p.dim, p.dim))
-        return state_columns(p.m[:n], p.v[:n], p.x[:n], p.rho[:n], p.mat[:n], sim.pl.table, K, rho0p, S, self.g)
+        cols = state_columns(p.m[:n], p.v[:n], p.x[:n], p.rho[:n], p.mat[:n], sim.pl.table, K, rho0p, S, self.g)
+        if not self.tallies:
+            return cols
+        return np.concatenate([cols] + [p.arrays[f][:n, None] for f in self.tallies], axis=1)
 
     def _state_partial(self, sim):
         return sim.domain.exact_partial(self._state(sim))
@@ -153,7 +165,7 @@ class EnergyLedger(Resumable):
         if not self._pending:
             return
         totals = sim.domain.exact_totals([a for _, _, a in self._pending])
-        ns = len(STATE)
+        ns = self.ns
         for (t, dt, _), tot in zip(self._pending, totals):
             self.work = [w + dt * float(pw) for w, pw in zip(self.work, tot[ns:])]
             self.rows.append([t, *(float(x) for x in tot[:ns]), *self.work])
@@ -161,10 +173,12 @@ class EnergyLedger(Resumable):
 
     def entries(self, row) -> dict:
         """The ledger's entries (J) from one stored row (t, state, work): the module docstring's names."""
-        ns = len(STATE)
-        k, eb, es, eg = row[1:1 + ns]
+        ns = self.ns
+        k, eb, es, eg = row[1:1 + len(STATE)]
+        tally = dict(zip(self.tallies, row[1 + len(STATE):1 + ns]))
         w = dict(zip(self.channels, row[1 + ns:]))
-        k0, eb0, es0, eg0 = self.initial
+        k0, eb0, es0, eg0 = self.initial[:len(STATE)]
+        tally0 = dict(zip(self.tallies, self.initial[len(STATE):]))
         visc = w.get("viscosity", 0.0)
         inter = sum((v for c, v in w.items() if c.endswith(".interface")), 0.0)
         stress = sum((w.get(c, 0.0) for c in STRESS), 0.0)
@@ -188,11 +202,17 @@ class EnergyLedger(Resumable):
         }
         out["residual_J"] = (k + eb + es + eg - inter + out["dissipated_compaction_J"] + out["dissipated_shear_flow_J"]
                              + out["dissipated_viscous_J"] + out["dissipated_friction_J"] - (k0 + eb0 + es0 + eg0))
+        if self.tallies:  # the damage's share of the two plastic entries, apart
+            out["dissipated_damage_J"] = tally["damage_energy"] - tally0["damage_energy"]
+            if "bond_energy" in tally:
+                out["dissipated_bond_J"] = tally["bond_energy"] - tally0["bond_energy"]
+            out["dissipated_compaction_shear_flow_J"] = (out["dissipated_compaction_J"] + out["dissipated_shear_flow_J"]
+                                                         - out["dissipated_damage_J"] - out.get("dissipated_bond_J", 0.0))
         return {**out, "residual_parts": parts}
 
     def scale(self) -> float:
         """The energy the fractions divide by: the initial kinetic plus elastic energy (J)."""
-        k0, eb0, es0, _ = self.initial
+        k0, eb0, es0 = self.initial[:3]
         return k0 + eb0 + es0
 
     def result(self, sim) -> dict:
@@ -208,7 +228,7 @@ class EnergyLedger(Resumable):
             "residual_fraction": frac(e["residual_J"]),
             "residual_parts_J": e["residual_parts"],
             "residual_parts_fraction": {k: frac(v) for k, v in e["residual_parts"].items()},
-            "work_by_channel_J": dict(zip(self.channels, row[1 + len(STATE):])),
+            "work_by_channel_J": dict(zip(self.channels, row[1 + self.ns:])),
         }
 
     def series(self) -> dict:
@@ -236,6 +256,22 @@ class EnergyLedger(Resumable):
             plot(cols, self.scale(), out / "energy.png")
 
 
+def plotted(cols: dict) -> tuple:
+    """The stacked entries of energy.png present in `cols`: with the damage tallies, the damage's share apart
+    from compaction and shear flow."""
+    if "dissipated_damage_J" not in cols:
+        return PLOTTED
+    split = (("dissipated_compaction_shear_flow_J", "dissipated: compaction, shear flow"),
+             ("dissipated_damage_J", "dissipated: tensile damage"), ("dissipated_bond_J", "dissipated: interface bonds"))
+    out = []
+    for key, lab in PLOTTED:
+        if key == "dissipated_compaction_J":
+            out += [e for e in split if e[0] in cols]
+        elif key != "dissipated_shear_flow_J":
+            out.append((key, lab))
+    return tuple(out)
+
+
 #: the stacked entries of energy.png (energy.csv's columns) and their labels
 PLOTTED = (("kinetic_J", "kinetic"), ("elastic_J", "elastic"), ("interface_J", "interface"),
            ("dissipated_compaction_J", "dissipated: compaction, tensile flow"),
@@ -249,7 +285,8 @@ def plot(cols: dict, scale: float, png) -> None:
     plt = pyplot()
     t = cols["t_s"] * 1e3
     fig, ax = plt.subplots(figsize=(7, 4))
-    ax.stackplot(t, *[cols[k] / scale for k, _ in PLOTTED], labels=[lab for _, lab in PLOTTED], alpha=0.8)
+    shown = plotted(cols)
+    ax.stackplot(t, *[cols[k] / scale for k, _ in shown], labels=[lab for _, lab in shown], alpha=0.8)
     ax.plot(t, cols["residual_J"] / scale, "k--", label="residual (of which: stress mismatch, integration, ...)")
     ax.set_xlabel("t (ms)")
     ax.set_ylabel("energy / initial kinetic + elastic")

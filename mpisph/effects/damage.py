@@ -16,6 +16,9 @@ criterion ("mean": the Sirono tensile branch on the mean stress softens; "princi
 of -p I + S is capped at (1 - D) |T| and opens the band normal to it, `damage.commit_all_principal`).
 Bond parameters: materials.<name>.work_of_separation W (J/m^2), [damage] interface_band_width (in h) and
 interface_strength (the band's peak as a fraction of |T|).
+With the energy ledger (option "ledger") each particle also tallies the energy it has dissipated in tension, in J:
+damage_energy (its crack band) and bond_energy (its interface band), sum of V dw over the commits
+(`damage.tally_tensile_energy`); the ledger reports their sums apart from compaction and shear flow.
 Counters: damage_failed (particles that reached D = 1, once each), damage_snap_back_guarded (particles whose
 damage started with the guard's larger g: they over-dissipate), interface_bonds_opened (band particles whose bond
 reached 1).
@@ -40,7 +43,9 @@ def bonded(scene) -> bool:
         m["eos"] == "sirono" and m.get("work_of_separation") is not None for m in scene["materials"].values())
 
 
-BOND_FIELDS = ("bond_damage", "bond_open", "bond_work", "bond_mark")
+BOND_FIELDS = ("bond_damage", "bond_open", "bond_work")
+#: the energy ledger's tallies (`diagnostics.energy_ledger`): the energy dissipated in tension, per particle (J)
+LEDGER_FIELDS = ("damage_energy",)
 
 
 #: the interface band's width in smoothing lengths, w = b h (docs/ACCURACY.md: the interface bond)
@@ -49,10 +54,15 @@ INTERFACE_BAND_WIDTH = 1.2
 
 class Damage(Effect):
     def options(self, scene):
-        return (True, "bond") if bonded(scene) else (True,)
+        """(True,), then "bond" where the interfaces bond, "ledger" where the energy ledger tallies the energy
+        dissipated in tension (fields damage_energy, and bond_energy with "bond")."""
+        return ((True,) + (("bond",) if bonded(scene) else ())
+                + (("ledger",) if scene["diagnostics"]["energy_ledger"] else ()))
 
     def fields_for(self, opts):
-        return self.fields + (BOND_FIELDS if "bond" in opts else ())
+        bond, ledger = "bond" in opts, "ledger" in opts
+        return (self.fields + (BOND_FIELDS if bond else ()) + (("damage_mark",) if bond or ledger else ())
+                + (LEDGER_FIELDS if ledger else ()) + (("bond_energy",) if bond and ledger else ()))
 
     def values(self, scene):
         return ()
@@ -109,14 +119,20 @@ class Damage(Effect):
     def commit(self, q, hooks, opts):
         par = hooks.scene["damage"]
         n, margin = q.n_local, float(par["snap_back_margin"])
-        if "bond" in opts:  # the interface band's work first, so that the bulk damage below never sees it
-            damage.update_bonds(n, q.mat, q.h, q.rho, q.K, q.damage_work, q.bond_mark,
+        bond, ledger = "bond" in opts, "ledger" in opts
+        if ledger:  # the work since the last commit, before the interface band takes its share
+            before, mark = q.damage_work[:n].copy(), q.damage_mark[:n].copy()
+        if bond:  # the interface band's work first, so that the bulk damage below never sees it
+            damage.update_bonds(n, q.mat, q.h, q.rho, q.K, q.damage_work, q.damage_mark,
                                 hooks.stage("bond_band_pairs"), hooks.stage("bond_wall_pairs"),
                                 hooks.stage("bond_open_pairs"), q.bond_damage, q.bond_open, q.bond_work, q.damage,
                                 q.strength, hooks.table, float(par["interface_band_width"]),
                                 float(par["interface_strength"]), margin, hooks.counts)
         damage.update_all(n, q.mat, q.h, q.rho, q.K, q.damage, q.damage_work, q.strength, hooks.table,
                           float(par["band_width"]), margin, hooks.counts)
+        if ledger:
+            damage.tally_tensile_energy(n, q.m, q.rho, q.damage_work, before, mark, q.damage_mark, q.damage_energy,
+                                        q.bond_energy if bond else q.damage_energy, bond)
 
 
 #: the fields this effect introduces
@@ -131,8 +147,12 @@ SPECS = (
               "pairs are open (0 otherwise)"),
     FieldSpec("bond_work", "scalar", "float64", "J/m^3", "inelastic tensile work done in an interface band (drives "
               "the bond damage)"),
-    FieldSpec("bond_mark", "scalar", "float64", "J/m^3", "damage_work at the last commit (what the interface band's "
-              "work is told apart by)"),
+    FieldSpec("damage_mark", "scalar", "float64", "J/m^3", "damage_work at the last commit (what the work of a step "
+              "is told apart by: the interface band's share, the energy ledger's tallies)"),
+    FieldSpec("damage_energy", "scalar", "float64", "J", "energy dissipated in tension by the particle's crack band, "
+              "sum of V d(damage_work) over the commits (with the energy ledger)"),
+    FieldSpec("bond_energy", "scalar", "float64", "J", "energy dissipated in tension by the particle's interface band, "
+              "sum of V d(bond_work) over the commits (with the energy ledger and the interface bond)"),
 )
 
 EFFECT = Damage("damage", __doc__.splitlines()[0], field_specs=SPECS, fields=("damage", "damage_work", "strength"),

@@ -126,7 +126,8 @@ def update_bonds(n, mat, h, rho, K, work, mark, band_pairs, wall_pairs, open_pai
     support in the step's last evaluation), and a Sirono particle facing a wall's images (wall_pairs[i] > 0: the
     wall is the symmetry plane, the images the other body, so the particle holds half the interface's work). The
     tensile work a band particle's commits added since the last call (work[i] - mark[i], J/m^3) is the
-    interface's: it moves to bond_work[i], and the bond damage is bond[i] = max(bond[i], damage_of_work(bond_work[i],
+    interface's while the bond holds (bond[i] < 1 and bond_open[i] = 0; once open the work is the body's, as any
+    particle's): it moves to bond_work[i], and the bond damage is bond[i] = max(bond[i], damage_of_work(bond_work[i],
     W' / w)), w = band h, W' = W (W / 2 facing a wall only), W the material's work of separation. Its strength
     factor (the tensile branch's; von Mises keeps 1 - damage) is strength = min(1 - damage, s (1 - bond)), s from
     `bond_strength`, until its interface is open (bond = 1 or bond_open = 1); then 1 - damage again, since the
@@ -143,8 +144,8 @@ def update_bonds(n, mat, h, rho, K, work, mark, band_pairs, wall_pairs, open_pai
         if band_pairs[i] > 0.0 or wall_pairs[i] > 0.0:
             w_sep = row[WORK_OF_SEPARATION] if band_pairs[i] > 0.0 else 0.5 * row[WORK_OF_SEPARATION]
             dw = work[i] - mark[i]
-            if dw != 0.0:
-                work[i] = mark[i]
+            if dw != 0.0 and bond[i] < 1.0 and bond_open[i] == 0.0:  # an open interface holds no tension: the
+                work[i] = mark[i]  # work of a band particle whose bond has opened is its body's (its crack band's)
                 bond_work[i] += dw
             w = band * h[i]
             if bond[i] < 1.0 and bond_work[i] > 0.0:
@@ -164,6 +165,26 @@ def update_bonds(n, mat, h, rho, K, work, mark, band_pairs, wall_pairs, open_pai
             bond_work[i] = 0.0
             strength[i] = 1.0 - damage[i]
         mark[i] = work[i]
+
+
+@njit(cache=True)
+def tally_tensile_energy(n, m, rho, work, before, mark, last, energy, bond_energy, bond):
+    """The energy (J) the commits of this step dissipated in tension, per particle 0..n-1, for the energy ledger
+    (docs/PHYSICS.md: the energy ledger). Called after `update_bonds` and `update_all`, with `before` = work and
+    `mark` = last as they were before `update_bonds` (J/m^3): the work added since the last call is
+    before - mark; the share `update_bonds` moved to the interface band (before - work) is the interface bond's,
+    the rest (work - mark) the crack band's. Each is dissipated at this commit's volume V = m / rho (m^3):
+    energy += V (work - mark), bond_energy += V (before - work) where `bond`. Then last = work."""
+    for i in range(n):
+        vol = m[i] / rho[i]
+        bulk = work[i] - mark[i]
+        if bulk != 0.0:
+            energy[i] += vol * bulk
+        if bond:
+            moved = before[i] - work[i]
+            if moved != 0.0:
+                bond_energy[i] += vol * moved
+        last[i] = work[i]
 
 
 CRITERIA = ("mean", "principal")  # [damage] criterion: the Sirono mean-stress branch, or Rankine's largest

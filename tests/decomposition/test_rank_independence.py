@@ -24,12 +24,13 @@ CASES = {
                   ["bodies.upper.radius=0.25e-3", "bodies.lower.radius=0.25e-3", "bodies.upper.center=[0, 0, 0.3e-3]",
                    "bodies.lower.center=[0, 0, -0.3e-3]", "output.every_time=0"]),
     # the same at 2 m/s with the interface bond (docs/PHYSICS.md: the interface bond): band sides, bond damage and
-    # open flags on ghosts, the bond's work routed at the commit
+    # open flags on ghosts, the bond's work routed at the commit, the ledger's tallies of the work in tension
     "bond3d": ("jobs/two_aggregates.toml", 200,
                ["bodies.upper.radius=0.25e-3", "bodies.lower.radius=0.25e-3", "bodies.upper.center=[0, 0, 0.27e-3]",
                 "bodies.lower.center=[0, 0, -0.27e-3]", "bodies.upper.velocity=[0, 0, -1.0]",
                 "bodies.lower.velocity=[0, 0, 1.0]", "effects.damage=true", "materials.dust.fracture_energy=0.03",
-                "materials.dust.work_of_separation=5e-5", "contact.weld_pressure=inf", "output.every_time=0"]),
+                "materials.dust.work_of_separation=5e-5", "contact.weld_pressure=inf", "output.every_time=0",
+                "diagnostics.energy_ledger=true"]),
     # the surface attraction (docs/PHYSICS.md): the pair potential across ranks, between bodies and with wall images
     "surface3d": ("jobs/two_aggregates.toml", 200,
                   ["bodies.upper.radius=0.25e-3", "bodies.lower.radius=0.25e-3", "bodies.upper.center=[0, 0, 0.27e-3]",

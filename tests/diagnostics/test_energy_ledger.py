@@ -129,6 +129,48 @@ def test_ledger_leaves_the_run_as_it_is_and_finds_the_no_slip_images(tmp_path):
     assert led["residual_parts_fraction"]["stress_mismatch_J"] > 0.02
 
 
+def damaged_impact(ledger: bool):
+    """The default scene at 4 per radius hit at 5 m/s with tensile damage (G_f = 1e-3 J/m^2) to 1 ms: the
+    simulation, with `ledger` its energy ledger's result, and each particle's smallest and largest volume (by
+    gid, m^3)."""
+    from mpisph.solver.simulation import Simulation
+    sc = scene.load(jobs.path("default"), ["bodies.aggregate.spacing=1.25e-4", "bodies.aggregate.velocity=[0,0,-5]",
+                                            "effects.damage=true", "materials.dust.fracture_energy=1e-3",
+                                            f"diagnostics.energy_ledger={str(ledger).lower()}"])
+    sim = Simulation(sc)
+    led = EnergyLedger(sim) if ledger else None
+    vol = sim.p.m / sim.p.rho  # by gid: the smallest and largest volume each particle had after a step
+    v_min, v_max = vol.copy(), vol.copy()
+    while sim.t < 1e-3:
+        sim.advance()
+        if led is not None:
+            led.update(sim)
+        g, vol = sim.p.gid, sim.p.m / sim.p.rho
+        v_min[g], v_max[g] = np.minimum(v_min[g], vol), np.maximum(v_max[g], vol)
+    return sim, (led.result(sim) if led is not None else None), (v_min, v_max)
+
+
+def test_ledger_books_the_tensile_damage_apart_and_leaves_the_run_as_it_is():
+    plain, _, _ = damaged_impact(False)
+    sim, led, (v_min, v_max) = damaged_impact(True)
+    assert "damage_energy" not in plain.p and "damage_energy" in sim.p  # tallied only for the ledger
+    assert np.array_equal(plain.p.x, sim.p.x) and np.array_equal(plain.p.damage, sim.p.damage)
+    n_failed = int(np.sum(sim.p.damage >= 1.0))
+    assert n_failed > 0 and led["dissipated_damage_J"] > 0
+    # the damage's share of the plastic entries, apart: the rest is compaction and shear flow
+    plastic = led["dissipated_compaction_J"] + led["dissipated_shear_flow_J"]
+    assert led["dissipated_damage_J"] + led["dissipated_compaction_shear_flow_J"] == pytest.approx(plastic,
+                                                                                                   rel=1e-12)
+    # the tally is each particle's tensile work omega (J/m^3, never decreasing) at the volumes it did it at:
+    # between its smallest and its largest volume times omega. V_end omega is no measure of it: a failed
+    # particle carries no tension and expands as its neighbours leave (here to 15 times its volume)
+    p = sim.p
+    e, w, g = p.damage_energy, p.damage_work, p.gid
+    assert np.all(e >= v_min[g] * w * (1 - 1e-12)) and np.all(e <= v_max[g] * w * (1 + 1e-12))
+    assert led["dissipated_damage_J"] == pytest.approx(float(np.sum(e)), rel=1e-12)
+    assert led["dissipated_damage_J"] < 0.2 * float(np.sum(p.m / p.rho * w))
+
+
 def test_murnaghan_bulk_density_is_the_integral_of_its_branch():
     rho0, K0, n = 2540.0, 3.9e10, 4.0  # glass (the seed's Murnaghan target)
     w = lambda rho: elastic_energy.murnaghan_bulk_density(rho, rho0, K0, n)  # noqa: E731

@@ -112,7 +112,7 @@ def test_the_interface_bond_is_absent_without_a_work_of_separation_and_built_wit
     assert "bond_damage" not in plain.fields and plain.options.get("damage") == (True,)
     bond = pipeline.build(default("effects.damage=true", "materials.dust.fracture_energy=0.27",
                                   "materials.dust.work_of_separation=1e-4", "contact.weld_pressure=inf"))
-    assert {"bond_damage", "bond_open", "bond_work", "bond_mark", "strength"} <= set(bond.fields)
+    assert {"bond_damage", "bond_open", "bond_work", "damage_mark", "strength"} <= set(bond.fields)
     assert bond.options.get("damage") == (True, "bond") and "bond" in bond.options.get("contact")
     assert {"bond_damage", "bond_open"} <= set(bond.ghost_fields)
 

@@ -259,3 +259,21 @@ def test_the_band_strength_is_lowered_where_the_band_would_snap_back():
     eps_f = 2.0 * (1.0e-4 / w) / (s * t)  # linear softening from s |T| over the band's energy W / w
     assert eps_f >= 2.0 * s * t / k * (1.0 - 1e-12)
     assert damage.bond_strength(t, k, 1.0, w, 0.8, 2.0) == 0.8  # the interface_strength ratio caps it
+
+
+def test_tensile_energy_tally_books_each_steps_work_at_its_volume_and_splits_the_interface_share():
+    """The ledger's tally: a particle's dissipated energy is the sum over commits of V times the work added since
+    the last one (not V_end times the total work), and the share the interface band took goes to the bond."""
+    m, n = np.array([2e-9, 2e-9]), 2
+    work, last = np.zeros(n), np.zeros(n)
+    energy, bond_energy = np.zeros(n), np.zeros(n)
+    for rho, dw in ((300.0, 10.0), (250.0, 30.0)):  # the particle expands as it opens
+        before, mark = work + dw, last.copy()
+        work = before.copy()
+        work[1] = mark[1]  # particle 1 is an interface band's: update_bonds moved its step's work to the bond
+        damage.tally_tensile_energy(n, m, np.full(n, rho), work, before, mark, last, energy, bond_energy, True)
+    v1, v2 = 2e-9 / 300.0, 2e-9 / 250.0
+    assert energy[0] == pytest.approx(10.0 * v1 + 30.0 * v2, rel=1e-15) and bond_energy[0] == 0.0
+    assert energy[0] < 40.0 * v2  # V_end times the total overstates an opening particle's energy
+    assert bond_energy[1] == pytest.approx(10.0 * v1 + 30.0 * v2, rel=1e-15) and energy[1] == 0.0
+    assert np.array_equal(last, work)
