@@ -230,6 +230,11 @@ def _resolve_body(i: int, spec: dict, dim: int, materials: dict, folder: Path | 
         raise ConfigError(f"{where}.material = {b['material']!r}: allowed {', '.join(materials)}")
     if b["lattice"] not in LATTICES[dim]:
         raise ConfigError(f"{where}.lattice = {b['lattice']!r}: allowed in {dim}D {', '.join(LATTICES[dim])}")
+    fills = shapes.LATTICE_SHAPES.get(b["lattice"])
+    if fills is not None and b["shape"] not in fills:
+        others = ", ".join(n for n in LATTICES[dim] if n not in shapes.LATTICE_SHAPES)
+        raise ConfigError(f"{where}.lattice = {b['lattice']!r}: fills only shape {' or '.join(fills)} (shape is "
+                          f"{b['shape']!r}); allowed for it: {others}")
     b["center"] = _vector(f"{where}.center", b["center"] if b["center"] is not None else [0.0] * dim, dim)
     b["velocity"] = _vector(f"{where}.velocity", b["velocity"] if b["velocity"] is not None else [0.0] * dim, dim)
     for k in ("spacing", *shapes.LENGTH_KEYS, "boundary_bottom", "boundary_sides", "keep_radius", "keep_rim",

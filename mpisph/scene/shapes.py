@@ -5,8 +5,10 @@ keys and their checks, its lattice points, volume (area in 2D, m^d), material ex
 another body is measured on, and its particle count estimated without building the lattice. Module functions take
 a resolved body spec (`mpisph.scene.reader`) and ask the body's shape.
 
-Lattices (`LATTICES`): 'cubic' (square in 2D, simple cubic in 3D; cell volume dx^d) and 'triangular' (2D: rows
-sqrt(3)/2 dx apart, odd rows shifted by dx / 2; cell area sqrt(3)/2 dx^2). On both the nearest neighbours lie one
+Lattices (`LATTICES`): 'cubic' (square in 2D, simple cubic in 3D; cell volume dx^d), 'triangular' (2D: rows
+sqrt(3)/2 dx apart, odd rows shifted by dx / 2; cell area sqrt(3)/2 dx^2) and, for spheres and circles only,
+'shells' (concentric shells one spacing apart, `shell_points`: a round surface without the cubic lattice's
+polar facets; its cell volume is dx^d on average, each point's own given with the points). On both the nearest neighbours lie one
 spacing away (triangular: within a row, and sqrt((dx/2)^2 + (sqrt(3)/2 dx)^2) = dx to the next rows). Points sit
 at the body's centre plus lattice vectors, so round bodies are symmetric about their centre; a lattice is built
 on the box of the shape's half extents and carved to the shape (round shapes strictly inside the radius), then
@@ -80,7 +82,41 @@ class Lattice:
         return int((r2 < radius * radius).sum()) - 1
 
 
-LATTICES = {"cubic": Lattice("cubic", (2, 3)), "triangular": Lattice("triangular", (2,))}
+LATTICES = {"cubic": Lattice("cubic", (2, 3)), "triangular": Lattice("triangular", (2,)),
+            "shells": Lattice("shells", (2, 3))}
+#: the shapes a lattice kind can fill (the others fill every shape)
+LATTICE_SHAPES = {"shells": ("sphere", "circle")}
+GOLDEN_ANGLE = math.pi * (3.0 - math.sqrt(5.0))  # rad: the Fibonacci sphere's turn from one point to the next
+
+
+def shell_points(radius: float, dx: float, dim: int) -> tuple[np.ndarray, np.ndarray]:
+    """A ball of `radius` (m) as concentric shells (the 'shells' lattice): K = round(radius / dx) shells of
+    thickness t = radius / K at radii r_k = (k + 1/2) t, shell k holding N_k = round(4 pi r_k^2 / t^2) points
+    (3D; a Fibonacci sphere, z_i = 1 - (2 i + 1) / N_k, turning by the golden angle) or round(2 pi r_k / t)
+    (2D, evenly spaced), each standing for an equal share of its shell's volume (m^3; m^2 in 2D), returned per
+    point. The outermost points lie t / 2 inside the radius on every side, so the material surface is the sphere's
+    to second order in t / radius (a cubic lattice carved to a sphere leaves a flat facet of radius ~sqrt(2 R dx)
+    at each pole: docs/VALIDATION.md, "The elastic contact against Hertz")."""
+    k_shells = max(1, int(math.floor(radius / dx + 0.5)))
+    t = radius / k_shells
+    pts, cells = [], []
+    for k in range(k_shells):
+        r = (k + 0.5) * t
+        if dim == 3:
+            n = max(1, round(4.0 * math.pi * r * r / (t * t)))
+            z = 1.0 - (2.0 * np.arange(n) + 1.0) / n
+            rho = np.sqrt(np.maximum(0.0, 1.0 - z * z))
+            phi = GOLDEN_ANGLE * np.arange(n)
+            unit = np.column_stack([rho * np.cos(phi), rho * np.sin(phi), z])
+            shell = 4.0 / 3.0 * math.pi * ((k + 1) ** 3 - k ** 3) * t ** 3
+        else:
+            n = max(1, round(2.0 * math.pi * r / t))
+            a = 2.0 * math.pi * (np.arange(n) + 0.5) / n
+            unit = np.column_stack([np.cos(a), np.sin(a)])
+            shell = math.pi * ((k + 1) ** 2 - k ** 2) * t ** 2
+        pts.append(r * unit)
+        cells.append(np.full(n, shell / n))
+    return np.concatenate(pts), np.concatenate(cells)
 
 
 def steps(length: float, dx: float) -> int:
@@ -302,8 +338,13 @@ def of(body: dict) -> Shape:
 
 
 # ---- per body ------------------------------------------------------------------------------------------------
-def lattice_points(body: dict, dim: int) -> tuple[np.ndarray, float]:
-    """Points (n, dim) of `body` relative to its centre, in lexicographic order, and the volume per point."""
+def lattice_points(body: dict, dim: int) -> tuple[np.ndarray, float | np.ndarray]:
+    """Points (n, dim) of `body` relative to its centre, in lexicographic order, and the volume per point (one
+    number, or one per point for the 'shells' lattice)."""
+    if body["lattice"] == "shells":
+        pts, cells = shell_points(body["radius"], body["spacing"], dim)
+        order = np.lexsort(pts.T[::-1])
+        return pts[order], cells[order]
     shape = of(body)
     half = shape.half_box(body)
     pts = lattice_of(body).grid(half, body["spacing"])

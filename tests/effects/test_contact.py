@@ -287,3 +287,28 @@ def test_with_the_surface_attraction_small_bodies_stick_where_large_ones_bounce(
     large = _slow_pair(tmp_path, 2e-3, 0.005)
     assert small["stopped_by"] == "recaptured" and small["max_rebound_velocity_m_s"] > 0.0  # rebounded, pulled back
     assert large["stopped_by"] == "separated" and large["coefficient_of_restitution"] > 0.3
+
+
+@pytest.mark.slow
+def test_an_elastic_sphere_with_a_round_surface_meets_hertz(tmp_path):
+    """The contact's elastic limit, Hertz (1882): a linear-elastic sphere (E 10 MPa, nu 0.3, R 1 cm) on the
+    frictionless target at 1.25 m/s, the symmetry plane of two twins at 2.5 m/s (jobs/studies/hertz_contact.py),
+    built on concentric shells at 8 per radius (lattice = 'shells'; the carved cubic lattice's polar facet, a
+    flat punch ~sqrt(2 R dx) wide, makes the same sphere 35 % shorter and stiffer: docs/VALIDATION.md). Within
+    10 %: the pulse's duration above 2 % of its peak (Hertz's own pulse by that measure: 0.950 t_c), its peak
+    force and the approach from the contact's start to the peak."""
+    import sys
+    from pathlib import Path
+
+    import mpisph
+    sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "jobs" / "studies"))
+    import hertz_contact as hz
+    res = mpisph.run(hz.scene(8, "wall", "shells"), tmp_path / "hertz", overwrite=True, quiet=True)
+    t, vn = res.series["t_s"], res.series["v_normal_m_s"]
+    force = res.particles()["m"].sum() * np.gradient(vn, t)
+    on = t[force > 0.02 * force.max()]
+    t_c, f_max = hz.hertz()
+    assert (on[-1] - on[0]) / (0.950 * t_c) == pytest.approx(1.0, abs=0.1)
+    assert force.max() / f_max == pytest.approx(1.0, abs=0.1)
+    approach, _ = hz.indentation(t, vn, force)
+    assert approach / hz.hertz_indentation("wall") == pytest.approx(1.0, abs=0.1)

@@ -24,7 +24,7 @@ BOXES = [("box", 3, "cubic"), ("rectangle", 2, "cubic"), ("rectangle", 2, "trian
 # ---- the registry ----------------------------------------------------------------------------------------------
 def test_scene_allows_the_registered_shapes_and_reads_their_keys():
     assert scene.SHAPES == {2: ("circle", "rectangle", "ring"), 3: ("sphere", "box")}
-    assert scene.LATTICES == {2: ("cubic", "triangular"), 3: ("cubic",)}
+    assert scene.LATTICES == {2: ("cubic", "triangular", "shells"), 3: ("cubic", "shells")}
     assert set(shapes.KEYS) <= set(scene.BODY_SCHEMA)
     assert {s.kind for s in shapes.SHAPES.values()} == {"ball", "ring", "box"}
 
@@ -96,6 +96,39 @@ def test_nearest_neighbours_and_the_kernel_bound(name, dim, shell):
     bound = lat.nearest / SUPPORT
     assert lat.within(SUPPORT * bound * (1 - 1e-6), dim) == 0
     assert lat.within(SUPPORT * bound * (1 + 1e-6), dim) == shell
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+@pytest.mark.parametrize("radius", [8.0, 6.4])
+def test_shells_fill_the_ball_to_its_radius_with_one_spacing_between_points(dim, radius):
+    """The 'shells' lattice: its points' volumes add up to the ball's, its shells lie at (k + 1/2) t, t = R / K,
+    so the outermost is t / 2 inside the radius everywhere (no polar facet), and its points are about one
+    spacing apart (the kernel's support 2.6 dx at h/dx 1.3 holds their neighbours)."""
+    shape = "sphere" if dim == 3 else "circle"
+    b = body(shape, dim, "shells", radius=radius * DX)
+    pts, cells = shapes.lattice_points(b, dim)
+    assert np.all(np.diff(np.lexsort(pts.T[::-1])) == 1)
+    assert cells.sum() == pytest.approx(shapes.volume(b), rel=1e-12)
+    k = round(radius)
+    t = radius * DX / k
+    r = np.sqrt((pts ** 2).sum(axis=1))
+    np.testing.assert_allclose(np.sort(np.unique(np.round(r / t - 0.5, 9))), np.arange(k), atol=1e-9)
+    assert r.max() == pytest.approx(radius * DX - 0.5 * t, rel=1e-12)
+    assert len(pts) == pytest.approx(shapes.volume(b) / t ** dim, rel=0.02)
+    d = np.sqrt(((pts[:, None, :] - pts[None, :, :]) ** 2).sum(axis=2))
+    np.fill_diagonal(d, np.inf)
+    nearest = d.min(axis=1) / t
+    assert nearest.min() > 0.8 and 0.9 < np.median(nearest) < 1.1
+
+
+def test_shells_fill_round_bodies_only():
+    with pytest.raises(ConfigError) as e:
+        scene.resolve({"scene": {"name": "s", "dim": 3, "t_end": 1e-3},
+                       "materials": {"m": {"eos": "linear", "rho0": 1000.0, "K0": 1e6}},
+                       "bodies": [{"name": "b", "shape": "box", "material": "m", "size": [1e-3] * 3,
+                                   "spacing": 1e-4, "lattice": "shells"}]})
+    assert str(e.value).startswith("bodies.b.lattice = 'shells': fills only shape sphere or circle")
+    assert "\n" not in str(e.value) and "allowed for it: cubic" in str(e.value)
 
 
 # ---- extent, gaps ----------------------------------------------------------------------------------------------
