@@ -89,6 +89,11 @@ LATTICE_SHAPES = {"shells": ("sphere", "circle")}
 GOLDEN_ANGLE = math.pi * (3.0 - math.sqrt(5.0))  # rad: the Fibonacci sphere's turn from one point to the next
 
 
+def shell_count(radius: float, dx: float) -> int:
+    """The shells of a ball of `radius` at spacing dx (m): round(radius / dx), at least 1."""
+    return max(1, int(math.floor(radius / dx + 0.5)))
+
+
 def shell_points(radius: float, dx: float, dim: int) -> tuple[np.ndarray, np.ndarray]:
     """A ball of `radius` (m) as concentric shells (the 'shells' lattice): K = round(radius / dx) shells of
     thickness t = radius / K at radii r_k = (k + 1/2) t, shell k holding N_k = round(4 pi r_k^2 / t^2) points
@@ -97,7 +102,7 @@ def shell_points(radius: float, dx: float, dim: int) -> tuple[np.ndarray, np.nda
     point. The outermost points lie t / 2 inside the radius on every side, so the material surface is the sphere's
     to second order in t / radius (a cubic lattice carved to a sphere leaves a flat facet of radius ~sqrt(2 R dx)
     at each pole: docs/VALIDATION.md, "The elastic contact against Hertz")."""
-    k_shells = max(1, int(math.floor(radius / dx + 0.5)))
+    k_shells = shell_count(radius, dx)
     t = radius / k_shells
     pts, cells = [], []
     for k in range(k_shells):
@@ -134,7 +139,9 @@ def lattice_of(body: dict) -> Lattice:
 
 
 def cell_volume(body: dict, dim: int) -> float:
-    """Volume (m^3; m^2 in 2D) per lattice point of `body`."""
+    """Volume (m^3; m^2 in 2D) per lattice point of `body` (on shells, the mean: t^d, t the shell thickness)."""
+    if body["lattice"] == "shells":
+        return (body["radius"] / shell_count(body["radius"], body["spacing"])) ** dim
     return lattice_of(body).cell(body["spacing"], dim)
 
 

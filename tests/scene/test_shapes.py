@@ -115,6 +115,7 @@ def test_shells_fill_the_ball_to_its_radius_with_one_spacing_between_points(dim,
     np.testing.assert_allclose(np.sort(np.unique(np.round(r / t - 0.5, 9))), np.arange(k), atol=1e-9)
     assert r.max() == pytest.approx(radius * DX - 0.5 * t, rel=1e-12)
     assert len(pts) == pytest.approx(shapes.volume(b) / t ** dim, rel=0.02)
+    assert shapes.cell_volume(b, dim) == pytest.approx(t ** dim, rel=1e-12)  # the mean cell the diagnostics read
     d = np.sqrt(((pts[:, None, :] - pts[None, :, :]) ** 2).sum(axis=2))
     np.fill_diagonal(d, np.inf)
     nearest = d.min(axis=1) / t
