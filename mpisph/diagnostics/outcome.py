@@ -113,20 +113,25 @@ COMPACTED = 0.01
 STABLE = 0.02
 
 
-def classify(x, v, m, h, target, normal, v0: float, collided: bool = True, phi=None, phi_initial=None) -> dict:
+def classify(x, v, m, h, target, normal, v0: float, collided: bool = True, phi=None, phi_initial=None,
+             contact_normal=None) -> dict:
     """The outcome of the projectile particles (x m, v m/s, m kg, h m) on `target` (Wall or BodyTarget); `normal`
     points from the target to the projectile's side, `v0` (m/s, > 0) is the impact speed, `collided` whether a
     contact was seen before (a fragment touching now counts too); `phi`, `phi_initial`: the projectile particles'
     filling factors now and at the start (optional; a BodyTarget carries its own), for the compaction of the
     pieces. Pieces, touching and stuck: `fragments`. Against a body target the rules are over both bodies'
     particles (`_bodies`); against a wall over the projectile's (this module's docstring). Both add the
-    four-population figures and the outcome type of Geretshauser et al. 2011 (`populations`)."""
+    four-population figures and the outcome type of Geretshauser et al. 2011 (`populations`). Against a body
+    target, `contact_normal` (unit, from the target to the projectile: the line of centres at first contact,
+    `contact_normal`) adds normal_restitution e_n = (v_rel . n_c) / (v0 normal . n_c): the rebound's normal speed
+    over the approach's along the contact's normal (e_n = e head-on; e along `normal` goes negative when an oblique
+    projectile grazes past)."""
     x, v, m, h = (np.asarray(a, dtype=float) for a in (x, v, m, h))
     normal = np.asarray(normal, dtype=float) / np.linalg.norm(normal)
     if not v0 > 0:
         raise ValueError(f"classify: impact speed v0 = {v0!r} must be > 0")
     if isinstance(target, BodyTarget) and len(target.x):
-        return _bodies(x, v, m, h, target, normal, v0, collided, phi, phi_initial)
+        return _bodies(x, v, m, h, target, normal, v0, collided, phi, phi_initial, contact_normal)
     dim = x.shape[1]
     vrel = v - target.velocity(dim)
     pc = fragments.pieces(x, v, m, h, target, v0)
@@ -201,7 +206,7 @@ def _mean(dphi, m, sel) -> float | None:
     return float((m[sel] * dphi[sel]).sum() / m[sel].sum())
 
 
-def _bodies(x, v, m, h, target, normal, v0, collided, phi, phi_initial) -> dict:
+def _bodies(x, v, m, h, target, normal, v0, collided, phi, phi_initial, contact_normal=None) -> dict:
     """`classify` against a body target: over both bodies' particles (this module's docstring, "Two bodies")."""
     n, dim = x.shape
     pc = fragments.pieces(x, v, m, h, target, v0, label_target=True)
@@ -264,7 +269,12 @@ def _bodies(x, v, m, h, target, normal, v0, collided, phi, phi_initial) -> dict:
             state[c] = "receding" if un > 0 else "approaching"
     share = {s: float(c_mass[state == s].sum()) for s in ("contact", "approaching", "sliding", "receding")}
     vrel = v - target.velocity(dim)
-    vn_all = float((m[:, None] * vrel).sum(axis=0) @ normal / mp)
+    v_cm = (m[:, None] * vrel).sum(axis=0) / mp
+    vn_all = float(v_cm @ normal)
+    e_n = vn_all / v0
+    if contact_normal is not None:
+        n_c = np.asarray(contact_normal, dtype=float)
+        e_n = float(v_cm @ n_c) / (v0 * float(normal @ n_c))
     any_touch = len(pc.contacts) > 0
     collided = bool(collided or any_touch or abs(vn_all + v0) > COLLIDED * v0)
     unsettled = (share["contact"] + share["approaching"]) / m_small
@@ -306,6 +316,7 @@ def _bodies(x, v, m, h, target, normal, v0, collided, phi, phi_initial) -> dict:
         "target_kind": "body",
         "impact_speed_m_s": float(v0),
         "restitution": vn_all / v0,
+        "normal_restitution": e_n,
         "largest_fragment_restitution": float(pc.vcm[p_order[0]] @ normal / v0) if nf else None,
         "stuck_mass_fraction": stuck_p,
         "transferred_mass_fraction": transferred,
@@ -480,8 +491,28 @@ def filling_factors(sim, g, first_gid: int, stop_gid: int):
             np.where(porous, g.m[sel] / (rows[:, RHO0] * cell), 1.0))
 
 
+def contact_normal(projectile: dict, target: dict, v_rel) -> np.ndarray | None:
+    """The unit line of centres (from the target's centre to the projectile's) where two spheres (circles in 2D)
+    first touch when they move on straight lines at the relative velocity v_rel (m/s) from their scene centres:
+    the smallest t >= 0 with |d + v_rel t| = R1 + R2, d the centres' offset (m); None where either body is not
+    round, or where the projectile misses."""
+    if projectile["shape"] not in ("sphere", "circle") or target["shape"] not in ("sphere", "circle"):
+        return None
+    d = np.asarray(projectile["center"], dtype=float) - np.asarray(target["center"], dtype=float)
+    u = np.asarray(v_rel, dtype=float)
+    reach = float(projectile["radius"] + target["radius"])
+    a, b, c = float(u @ u), 2.0 * float(d @ u), float(d @ d) - reach * reach
+    if c <= 0.0:  # touching already: the offset's direction
+        return d / np.linalg.norm(d)
+    disc = b * b - 4.0 * a * c
+    if a == 0.0 or disc < 0.0 or b >= 0.0:
+        return None
+    t = (-b - math.sqrt(disc)) / (2.0 * a)
+    return (d + u * t) / reach
+
+
 def classify_run(sim, projectile: tuple[int, int], wall, target: tuple[int, int] | None, normal, v0: float,
-                 collided: bool = True) -> dict:
+                 collided: bool = True, contact_normal=None) -> dict:
     """`classify` on a running simulation (collective: the root gathers and classifies, every rank gets the
     result): the projectile's particles (gids [first, stop)) on the wall, or on the target body (gids [first,
     stop)), with their filling factors (`filling_factors`); adds time_s."""
@@ -495,7 +526,8 @@ def classify_run(sim, projectile: tuple[int, int], wall, target: tuple[int, int]
         else:
             t = (g.gid >= target[0]) & (g.gid < target[1])
             tgt = BodyTarget(g.x[t], g.h[t], g.v[t], g.m[t], *filling_factors(sim, g, *target))
-        res = classify(g.x[sel], g.v[sel], g.m[sel], g.h[sel], tgt, normal, v0, collided, phi, phi0)
+        res = classify(g.x[sel], g.v[sel], g.m[sel], g.h[sel], tgt, normal, v0, collided, phi, phi0,
+                       contact_normal if wall is None else None)
         res["time_s"] = float(sim.t)
     return sim.domain.bcast(res)
 
@@ -526,8 +558,10 @@ class Monitor:
                 normal = -(vp - vt)
             nn = float(np.linalg.norm(normal))
             v0 = -float((vp - vt) @ normal) / nn if nn > 0 else 0.0
-            info = (normal / nn if nn > 0 else normal, v0)
-        self.normal, self.v0 = sim.domain.bcast(info)
+            n_c = None if self.wall is not None else contact_normal(sc["bodies"][self.body.index],
+                                                                     sc["bodies"][ti], vp - vt)
+            info = (normal / nn if nn > 0 else normal, v0, n_c)
+        self.normal, self.v0, self.contact_normal = sim.domain.bcast(info)
         if not self.v0 > 0:
             from ..errors import ConfigError
             raise ConfigError(f"outcome: the projectile does not move toward the target (normal speed {self.v0!r} m/s)")
@@ -544,7 +578,7 @@ class Monitor:
 
     def check(self, sim) -> dict:
         res = classify_run(sim, (self.body.first_gid, self.body.stop_gid), self.wall, self.target_range,
-                           self.normal, self.v0, self.collided)
+                           self.normal, self.v0, self.collided, self.contact_normal)
         self.collided = res["collided"]
         if res["touching"] and self.first_contact is None:
             self.first_contact = res["time_s"]

@@ -4,7 +4,8 @@ away from a wall at z = 0 (or a target block), with set velocities. v0 = 1 m/s t
 import numpy as np
 import pytest
 
-from mpisph.diagnostics.outcome import (BodyTarget, StopRule, Wall, classify, mass_distribution, STUCK_SPEED)
+from mpisph.diagnostics.outcome import (BodyTarget, StopRule, Wall, classify, contact_normal, mass_distribution,
+                                        STUCK_SPEED)
 
 DX = 1e-4
 H = 1.3 * DX
@@ -196,6 +197,33 @@ def test_two_separated_bodies_moving_apart_bounce_with_both_intact():
     # the same bodies still closing in: approaching, undecided
     r = run([block(4, [0, 0, 10 * DX], [0, 0, -0.2])], target=body_target(TARGET))
     assert r["outcome"] == "undecided" and r["unsettled_mass_fraction"] == 1.0
+
+
+def test_the_contact_normal_of_two_spheres_is_their_line_of_centres_at_first_touch():
+    """Straight-line approach at the relative velocity: head-on along the axis; at b = 0.5 (the offset half of
+    R1 + R2) the line of centres is 30 degrees off it; a projectile that misses, or a box, has none."""
+    sphere = {"shape": "sphere", "radius": 0.5e-3, "center": [0.0, 0.0, 0.0]}
+    up = {**sphere, "center": [0.0, 0.0, 1.05e-3]}
+    np.testing.assert_allclose(contact_normal(up, sphere, [0.0, 0.0, -2.0]), [0.0, 0.0, 1.0], atol=1e-15)
+    oblique = {**sphere, "center": [0.5e-3, 0.0, 1.05e-3]}
+    np.testing.assert_allclose(contact_normal(oblique, sphere, [0.0, 0.0, -2.0]), [0.5, 0.0, np.sqrt(0.75)],
+                               atol=1e-12)
+    assert contact_normal({**sphere, "center": [1.1e-3, 0.0, 1.05e-3]}, sphere, [0.0, 0.0, -2.0]) is None
+    assert contact_normal(up, sphere, [0.0, 0.0, 2.0]) is None  # moving apart
+    assert contact_normal(up, {"shape": "box", "size": [4e-3] * 3, "center": [0.0, 0.0, -1e-3]}, [0, 0, -2]) is None
+
+
+def test_an_oblique_rebound_has_its_restitution_along_the_contact_normal():
+    """The projectile met the target at 30 degrees off the impact axis (b = 0.5) and leaves at (0.6, 0, 0.1) v0:
+    along the axis e = 0.1; along the contact normal e_n = (0.6 sin 30 + 0.1 cos 30) / cos 30 (the approach's
+    normal speed is v0 cos 30)."""
+    n_c = [0.5, 0.0, np.sqrt(0.75)]
+    x, v, m, h = join(block(4, [0, 0, 10 * DX], [0.6, 0, 0.1]))
+    r = classify(x, v, m, h, body_target(TARGET), UP, 1.0, contact_normal=n_c)
+    assert r["outcome"] == "bouncing" and r["restitution"] == pytest.approx(0.1)
+    assert r["normal_restitution"] == pytest.approx((0.3 + 0.1 * np.sqrt(0.75)) / np.sqrt(0.75), rel=1e-12)
+    head_on = classify(x, v, m, h, body_target(TARGET), UP, 1.0)  # no contact normal: e_n is e
+    assert head_on["normal_restitution"] == head_on["restitution"]
 
 
 def test_two_bodies_touching_at_rest_are_one_piece_sticking_and_compaction_tells_penetration():
