@@ -24,7 +24,7 @@ E, NU, RHO, R, V = 10e6, 0.3, 1000.0, 0.01, 2.5
 def hertz() -> tuple[float, float]:
     """(contact time s, peak force N) of the twins in Hertz's theory."""
     rs, es, ms = R / 2, E / (2 * (1 - NU ** 2)), 4 / 3 * math.pi * R ** 3 * RHO / 2
-    dmax = (15 * ms * V ** 2 / (16 * es * math.sqrt(rs))) ** 0.4
+    dmax = hertz_indentation("twin")
     return 2.87 * (ms ** 2 / (rs * es ** 2 * V)) ** 0.2, 4 / 3 * es * math.sqrt(rs) * dmax ** 1.5
 
 
@@ -68,10 +68,10 @@ def main(argv=None) -> None:
     on = t[force > 0.02 * force.max()]
     th, fh = hertz()
     d_peak, slope = indentation(t, vn, force)
-    print(f"{args.target}, {args.per_radius} per radius, {args.lattice} {' '.join(args.overrides)}: {res.summary['particles']} "
-          f"particles; contact {on[-1] - on[0]:.3e} s = {(on[-1] - on[0]) / th:.3f} of Hertz's {th:.3e} s; peak force "
-          f"{force.max():.2f} N = {force.max() / fh:.3f} of Hertz's {fh:.2f} N; approach from the contact's start to its "
-          f"peak {d_peak / hertz_indentation(args.target):.3f} of Hertz's delta_max; loading F ~ delta^{slope:.2f}")
+    print(f"{args.target}, {args.per_radius} per radius, {args.lattice} {' '.join(args.overrides)}: "
+          f"{res.summary['particles']} particles; contact {on[-1] - on[0]:.3e} s = {(on[-1] - on[0]) / th:.3f} of Hertz's {th:.3e} s; peak force "
+          f"{force.max():.2f} N = {force.max() / fh:.3f} of Hertz's {fh:.2f} N; approach from the contact's start to "
+          f"its peak {d_peak / hertz_indentation(args.target):.3f} of Hertz's delta_max; loading F ~ delta^{slope:.2f}")
 
 
 def hertz_indentation(target: str) -> float:

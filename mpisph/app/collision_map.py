@@ -53,7 +53,8 @@ FLAT = "flat"
 FLAT_WIDTH = 4.0
 FLAT_DEPTH = 2.0
 CSV_COLUMNS = ("case", "outcome", "provisional", "outcome_type", "restitution", "normal_restitution",
-               "stuck_mass_fraction", "transferred_mass_fraction", "eroded_mass_fraction", "sliding_mass_fraction", "unsettled_mass_fraction", "n_fragments", "largest_fragment_mass_fraction",
+               "stuck_mass_fraction", "transferred_mass_fraction", "eroded_mass_fraction", "sliding_mass_fraction",
+               "unsettled_mass_fraction", "n_fragments", "largest_fragment_mass_fraction",
                "largest_receding_mass_fraction", "decided", "time_s", "cap_s", "crossing_time_s", "steps",
                "particles", "ranks", "cpu_time_s", "wall_time_s", "first_step_s", "failed")
 

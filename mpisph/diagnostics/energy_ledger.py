@@ -49,6 +49,7 @@ import numpy as np
 from numba import njit
 
 from .. import materials as MT
+from ..effects.damage import TALLY_FIELDS
 from ..physics import elastic_energy
 from ..physics.eos import bulk_stiffness
 from ..physics.strength import shear_modulus
@@ -57,9 +58,6 @@ from .resumable import Resumable
 FLUSH_STEPS = 32  # steps whose sums travel in one reduction (as `mpisph.diagnostics.bounce`): the same results
 STRESS = ("pressure", "solid_stress")  # the channels of the stress forces (`mpisph.solver.power_meter`)
 STATE = ("kinetic", "bulk", "shear", "gravity")  # state columns (`state_columns`)
-#: per-particle energies (J) an effect tallies, summed as state columns where the particles carry them: the
-#: damage effect's energy dissipated in tension (`mpisph.effects.damage`, option "ledger")
-TALLIES = ("damage_energy", "bond_energy")
 
 
 @njit(cache=True)
@@ -107,7 +105,9 @@ class EnergyLedger(Resumable):
         dim = sim.scene["scene"]["dim"]
         self.g = np.asarray(sim.scene["gravity"]["g"], dtype=float) if sim.scene["effects"]["gravity"] else \
             np.zeros(dim)
-        self.tallies = tuple(f for f in TALLIES if f in sim.p)
+        # the damage effect's per-particle energies dissipated in tension (J, option "ledger"), summed as state
+        # columns where the particles carry them
+        self.tallies = tuple(f for f in TALLY_FIELDS if f in sim.p)
         self.ns = len(STATE) + len(self.tallies)  # state columns of a row, after t
         self.work = [0.0] * len(self.channels)  # J, per channel
         self.rows = []  # per step: t, then the state columns, then the work per channel
@@ -206,8 +206,9 @@ class EnergyLedger(Resumable):
             out["dissipated_damage_J"] = tally["damage_energy"] - tally0["damage_energy"]
             if "bond_energy" in tally:
                 out["dissipated_bond_J"] = tally["bond_energy"] - tally0["bond_energy"]
-            out["dissipated_compaction_shear_flow_J"] = (out["dissipated_compaction_J"] + out["dissipated_shear_flow_J"]
-                                                         - out["dissipated_damage_J"] - out.get("dissipated_bond_J", 0.0))
+            plastic = out["dissipated_compaction_J"] + out["dissipated_shear_flow_J"]
+            out["dissipated_compaction_shear_flow_J"] = (plastic - out["dissipated_damage_J"]
+                                                         - out.get("dissipated_bond_J", 0.0))
         return {**out, "residual_parts": parts}
 
     def scale(self) -> float:
@@ -262,7 +263,8 @@ def plotted(cols: dict) -> tuple:
     if "dissipated_damage_J" not in cols:
         return PLOTTED
     split = (("dissipated_compaction_shear_flow_J", "dissipated: compaction, shear flow"),
-             ("dissipated_damage_J", "dissipated: tensile damage"), ("dissipated_bond_J", "dissipated: interface bonds"))
+             ("dissipated_damage_J", "dissipated: tensile damage"),
+             ("dissipated_bond_J", "dissipated: interface bonds"))
     out = []
     for key, lab in PLOTTED:
         if key == "dissipated_compaction_J":

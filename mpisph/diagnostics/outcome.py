@@ -527,7 +527,7 @@ def classify_run(sim, projectile: tuple[int, int], wall, target: tuple[int, int]
             t = (g.gid >= target[0]) & (g.gid < target[1])
             tgt = BodyTarget(g.x[t], g.h[t], g.v[t], g.m[t], *filling_factors(sim, g, *target))
         res = classify(g.x[sel], g.v[sel], g.m[sel], g.h[sel], tgt, normal, v0, collided, phi, phi0,
-                       contact_normal if wall is None else None)
+                       contact_normal)
         res["time_s"] = float(sim.t)
     return sim.domain.bcast(res)
 

@@ -44,8 +44,9 @@ def bonded(scene) -> bool:
 
 
 BOND_FIELDS = ("bond_damage", "bond_open", "bond_work")
-#: the energy ledger's tallies (`diagnostics.energy_ledger`): the energy dissipated in tension, per particle (J)
-LEDGER_FIELDS = ("damage_energy",)
+#: the energy ledger's tallies (`diagnostics.energy_ledger`): the energy dissipated in tension, per particle (J),
+#: by the crack band and (with the interface bond) by the interface band
+TALLY_FIELDS = ("damage_energy", "bond_energy")
 
 
 #: the interface band's width in smoothing lengths, w = b h (docs/ACCURACY.md: the interface bond)
@@ -62,7 +63,7 @@ class Damage(Effect):
     def fields_for(self, opts):
         bond, ledger = "bond" in opts, "ledger" in opts
         return (self.fields + (BOND_FIELDS if bond else ()) + (("damage_mark",) if bond or ledger else ())
-                + (LEDGER_FIELDS if ledger else ()) + (("bond_energy",) if bond and ledger else ()))
+                + (TALLY_FIELDS[:2 if bond else 1] if ledger else ()))
 
     def values(self, scene):
         return ()
@@ -120,8 +121,10 @@ class Damage(Effect):
         par = hooks.scene["damage"]
         n, margin = q.n_local, float(par["snap_back_margin"])
         bond, ledger = "bond" in opts, "ledger" in opts
-        if ledger:  # the work since the last commit, before the interface band takes its share
-            before, mark = q.damage_work[:n].copy(), q.damage_mark[:n].copy()
+        if ledger:  # the work and its mark as they were before the interface band takes its share
+            before, mark = q.damage_work, q.damage_mark
+            if bond:  # update_bonds moves the band's share and resets the mark: keep copies
+                before, mark = before[:n].copy(), mark[:n].copy()
         if bond:  # the interface band's work first, so that the bulk damage below never sees it
             damage.update_bonds(n, q.mat, q.h, q.rho, q.K, q.damage_work, q.damage_mark,
                                 hooks.stage("bond_band_pairs"), hooks.stage("bond_wall_pairs"),

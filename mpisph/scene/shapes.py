@@ -8,10 +8,11 @@ a resolved body spec (`mpisph.scene.reader`) and ask the body's shape.
 Lattices (`LATTICES`): 'cubic' (square in 2D, simple cubic in 3D; cell volume dx^d), 'triangular' (2D: rows
 sqrt(3)/2 dx apart, odd rows shifted by dx / 2; cell area sqrt(3)/2 dx^2) and, for spheres and circles only,
 'shells' (concentric shells one spacing apart, `shell_points`: a round surface without the cubic lattice's
-polar facets; its cell volume is dx^d on average, each point's own given with the points). On both the nearest neighbours lie one
-spacing away (triangular: within a row, and sqrt((dx/2)^2 + (sqrt(3)/2 dx)^2) = dx to the next rows). Points sit
-at the body's centre plus lattice vectors, so round bodies are symmetric about their centre; a lattice is built
-on the box of the shape's half extents and carved to the shape (round shapes strictly inside the radius), then
+polar facets; its cell volume is dx^d on average, each point's own given with the points). On the cubic and the
+triangular lattice the nearest neighbours lie one spacing away (triangular: within a row, and
+sqrt((dx/2)^2 + (sqrt(3)/2 dx)^2) = dx to the next rows). Points sit at the body's centre plus lattice vectors, so
+round bodies are symmetric about their centre; a lattice is built on the box of the shape's half extents and
+carved to the shape (round shapes strictly inside the radius), then
 put in lexicographic order of position.
 
 Material extent: each lattice point stands for a cell of one spacing, so a body's material ends half a spacing
@@ -110,9 +111,9 @@ def shell_points(radius: float, dx: float, dim: int) -> tuple[np.ndarray, np.nda
         if dim == 3:
             n = max(1, round(4.0 * math.pi * r * r / (t * t)))
             z = 1.0 - (2.0 * np.arange(n) + 1.0) / n
-            rho = np.sqrt(np.maximum(0.0, 1.0 - z * z))
-            phi = GOLDEN_ANGLE * np.arange(n)
-            unit = np.column_stack([rho * np.cos(phi), rho * np.sin(phi), z])
+            ring = np.sqrt(np.maximum(0.0, 1.0 - z * z))  # the unit sphere's radius about the axis at z
+            turn = GOLDEN_ANGLE * np.arange(n)
+            unit = np.column_stack([ring * np.cos(turn), ring * np.sin(turn), z])
             shell = 4.0 / 3.0 * math.pi * ((k + 1) ** 3 - k ** 3) * t ** 3
         else:
             n = max(1, round(2.0 * math.pi * r / t))
